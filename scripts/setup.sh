@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Installs the Debian packages the project needs (only those missing), then
+# configures and builds it in ./build. Idempotent: a second run only rebuilds
+# what changed. Usage: scripts/setup.sh [extra cmake -D options...]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PACKAGES=(
+  build-essential cmake pkg-config git
+  libeigen3-dev                                  # core linear algebra
+  libgtest-dev libgmock-dev libbenchmark-dev     # tests and benchmarks
+  libcli11-dev                                   # command-line flags
+  libpng-dev                                     # PNG previews and depth images
+  libprotobuf-dev protobuf-compiler              # wire format
+  libgrpc++-dev libgrpc-dev protobuf-compiler-grpc  # RPC framework
+  libspdlog-dev                                  # logging
+  prometheus-cpp-dev                             # metrics endpoint
+  nlohmann-json3-dev                             # JSON config files and reports
+  openssl                                        # test certificates (TLS tests)
+  prometheus                                     # real Prometheus for the metrics test
+  python3 python3-numpy python3-matplotlib       # plots in docs/
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "setup: installing missing Debian packages: ${missing[*]}"
+  SUDO=""
+  [[ $(id -u) -ne 0 ]] && SUDO="sudo"
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq || echo "setup: apt-get update failed; trying the local package lists"
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+BUILD_DIR=${TOF_BUILD_DIR:-build}
+cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
+cmake --build "$BUILD_DIR" -j"$(nproc)"

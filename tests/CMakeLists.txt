@@ -1,0 +1,7 @@
+add_subdirectory(core)
+add_subdirectory(sim)
+add_subdirectory(accuracy)
+if(TOF_BUILD_SERVICE)
+  add_subdirectory(service)
+  add_subdirectory(client)
+endif()
