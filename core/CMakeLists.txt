@@ -24,3 +24,9 @@ target_link_libraries(tof_core PUBLIC Eigen3::Eigen Threads::Threads)
 
 add_executable(tof-demo tools/demo_main.cc)
 target_link_libraries(tof-demo PRIVATE tof_core CLI11::CLI11)
+
+# Accuracy work: Cramer-Rao bound and nonlinear least-squares polishing.
+# (sources added here)
+
+# Performance work: fast estimator kernels.
+# (sources added here)
