@@ -1,0 +1,65 @@
+#include "tof/wire/raw_frame_codec.h"
+
+#include <bit>
+#include <cstring>
+
+#include "tof/wire/array_codec.h"
+
+namespace tof::wire {
+
+StatusOr<DecodedRawFrame> RawFrameFromProto(const v1::RawFrame& frame,
+                                            const FrameGeometry& geometry,
+                                            std::string_view field) {
+  const std::string name = std::string(field) + ".samples";
+  StatusOr<Shape> shape =
+      CheckArray(frame.samples(), v1::DTYPE_FLOAT32, 3, name);
+  if (!shape.ok()) return shape.status();
+  const Shape expected = {static_cast<std::uint64_t>(geometry.rows),
+                          static_cast<std::uint64_t>(geometry.cols),
+                          static_cast<std::uint64_t>(
+                              SamplesPerSubpixel(geometry.layout))};
+  TOF_RETURN_IF_ERROR(CheckShape(*shape, expected, name));
+
+  DecodedRawFrame out;
+  out.frame_id_ = frame.frame_id();
+  out.capture_time_ns_ = frame.capture_time_ns();
+  out.view_.rows = geometry.rows;
+  out.view_.cols = geometry.cols;
+  out.view_.layout = geometry.layout;
+  const std::string& bytes = frame.samples().data();
+  const std::size_t count = bytes.size() / sizeof(float);
+  const bool aligned =
+      reinterpret_cast<std::uintptr_t>(bytes.data()) % alignof(float) == 0;
+  if (std::endian::native == std::endian::little && aligned) {
+    out.view_.samples = std::span<const float>(
+        reinterpret_cast<const float*>(bytes.data()), count);
+    return out;
+  }
+  StatusOr<TypedArray<float>> copy = UnpackFloat32(frame.samples(), name, 3);
+  if (!copy.ok()) return copy.status();
+  out.copy_ = std::move(copy->values);
+  out.view_.samples = std::span<const float>(out.copy_);
+  return out;
+}
+
+Status RawFrameToProto(const RawFrameView& view,
+                       std::uint64_t frame_id,
+                       std::int64_t capture_time_ns,
+                       v1::RawFrame* out) {
+  if (view.rows < 0 || view.cols < 0) {
+    return InvalidArgument("frame: negative rows or cols");
+  }
+  const Shape shape = {static_cast<std::uint64_t>(view.rows),
+                       static_cast<std::uint64_t>(view.cols),
+                       static_cast<std::uint64_t>(
+                           SamplesPerSubpixel(view.layout))};
+  v1::Array samples;
+  Status packed = PackFloat32(view.samples, shape, &samples);
+  if (!packed.ok()) return InvalidArgument("frame.samples: " + packed.message());
+  out->set_frame_id(frame_id);
+  out->set_capture_time_ns(capture_time_ns);
+  *out->mutable_samples() = std::move(samples);
+  return Status::Ok();
+}
+
+}  // namespace tof::wire
