@@ -6,6 +6,7 @@ add_library(tof_core STATIC
   src/decode.cc
   src/pixel_paths.cc
   src/estimator.cc
+  src/estimator_support.cc
   src/baseline_estimator.cc
   src/idft_estimator.cc
   src/matrix_pencil.cc

@@ -1,0 +1,56 @@
+#pragma once
+// Nonlinear least-squares polishing of an estimator's paths: the maximum
+// likelihood fit of the model of crlb.h,
+//
+//   minimise_{t, a}  sum_l | X_l - sum_k a_k exp(-j w_l t_k) |^2,
+//
+// started from the depths another estimator (normally the matrix pencil)
+// found. Under white Gaussian noise this is the ML estimate, whose error
+// reaches the Cramer-Rao bound of crlb.h above the threshold SNR.
+//
+// Method: variable projection (Golub & Pereyra 1973). For fixed delays the
+// amplitudes solve a linear least-squares problem on the stacked real system
+// [Re V; Im V] a = [Re X; Im X] (real a_k) or its complex counterpart; the
+// projected residual is minimised over the delays alone by Levenberg-Marquardt
+// with Kaufman's Jacobian. Fixed-size Eigen kernels for P <= 3.
+//
+// Contract: the polished paths replace `inout` only if the fit's cost is
+// lower than the cost of the same amplitude model at the starting depths;
+// otherwise `inout` is left exactly as it was (the estimator's answer).
+// Replaced paths: depths wrapped into [0, plan.unambiguous_range_m()) and
+// re-sorted by depth, amplitude[k] = |a_k|, residual = ||X - V a|| / ||X||.
+
+#include "tof/frequency_plan.h"
+#include "tof/crlb.h"
+#include "tof/phasor_cube.h"
+#include "tof/pixel_paths.h"
+#include "tof/status.h"
+
+namespace tof {
+
+struct PolishOptions {
+  // Real amplitudes once the IRF is calibrated (the physical model); use
+  // kComplex on uncalibrated data, where each path keeps a free phase.
+  AmplitudeModel amplitude_model = AmplitudeModel::kReal;
+  // Levenberg-Marquardt iterations (each solves a P x P system).
+  int max_iterations = 6;
+  // Stop when a step moves every depth by less than this, metres.
+  double depth_tolerance_m = 1e-7;
+  // Initial LM damping relative to the mean diagonal of J^T J.
+  double initial_damping = 1e-3;
+};
+
+// Errors: invalid options (iterations < 1, negative tolerance or damping),
+// x's size differs from the plan or holds NaN/Inf, inout is null or its
+// count is outside 1..kMaxPaths or above what the plan identifies (P with
+// real amplitudes needs 2P <= 2N, complex 3P <= 2N), or a starting depth is
+// not finite. A pixel with count == 0 is left alone (OK).
+Status PolishPaths(const FrequencyPlan& plan,
+                   const Eigen::Ref<const PhasorVector>& x,
+                   const PolishOptions& options,
+                   PixelPaths* inout);
+
+// Checks the options alone (for configuration-time validation).
+Status ValidatePolishOptions(const PolishOptions& options);
+
+}  // namespace tof

@@ -1,0 +1,290 @@
+#include "tof/path_polish.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+
+#include "tof/units.h"
+
+namespace tof {
+namespace {
+
+// Largest stacked row count (2N) served by the stack-allocated kernels.
+constexpr int kMaxFixedRows = 64;
+// A Gram matrix A^T A with reciprocal condition below this means the paths'
+// columns are (numerically) dependent: the depths are not separable.
+constexpr double kMinGramReciprocalCondition = 1e-12;
+// Damping grows by this factor after a rejected step and shrinks after an
+// accepted one (Levenberg-Marquardt).
+constexpr double kDampingFactor = 10.0;
+constexpr double kMaxDamping = 1e12;
+
+// Variable-projection kernel for P paths (PT, or Eigen::Dynamic) with MT
+// linear amplitude parameters (P for real, 2P for complex amplitudes).
+// Parameters are depths in metres; the model's angular frequency per metre
+// of depth is k_l = 2 w_l / c.
+template <int PT, int MT, int MaxR>
+class VarProKernel {
+ public:
+  using MatA = Eigen::Matrix<double, Eigen::Dynamic, MT, Eigen::ColMajor, MaxR,
+                             MT>;
+  using MatJ = Eigen::Matrix<double, Eigen::Dynamic, PT, Eigen::ColMajor, MaxR,
+                             PT>;
+  using VecR = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, MaxR,
+                             1>;
+  using VecM = Eigen::Matrix<double, MT, 1>;
+  using MatM = Eigen::Matrix<double, MT, MT>;
+  using VecP = Eigen::Matrix<double, PT, 1>;
+  using MatP = Eigen::Matrix<double, PT, PT>;
+
+  VarProKernel(const FrequencyPlan& plan,
+               const Eigen::Ref<const PhasorVector>& x,
+               int paths,
+               bool complex_amplitudes)
+      : n_(plan.size()),
+        p_(paths),
+        m_(complex_amplitudes ? 2 * paths : paths),
+        complex_(complex_amplitudes),
+        k_(n_),
+        b_(2 * n_) {
+    for (int l = 0; l < n_; ++l) {
+      k_[l] = 2.0 * plan.angular_frequency(l) / kSpeedOfLightMps;
+      b_(l) = x(l).real();
+      b_(n_ + l) = x(l).imag();
+    }
+  }
+
+  // Linear fit at `depths`: fills a_, r_ (= b - A a), A_, gram_ solver;
+  // returns the cost ||r||^2, or +inf when the columns are dependent.
+  double Fit(const VecP& depths) {
+    BuildA(depths);
+    gram_.compute(A_.transpose() * A_);
+    if (gram_.info() != Eigen::Success ||
+        !(gram_.rcond() > kMinGramReciprocalCondition)) {
+      return std::numeric_limits<double>::infinity();
+    }
+    a_ = gram_.solve(A_.transpose() * b_);
+    r_ = b_ - A_ * a_;
+    const double cost = r_.squaredNorm();
+    return std::isfinite(cost) ? cost : std::numeric_limits<double>::infinity();
+  }
+
+  // Kaufman's approximation of the Jacobian of the projected residual with
+  // respect to the depths, at the last Fit: J_k = -P_perp (dA/dd_k) a.
+  void Jacobian(const VecP& depths, MatJ* jac) const {
+    jac->resize(2 * n_, p_);
+    for (int q = 0; q < p_; ++q) {
+      const double d = depths(q);
+      const double ar = a_(q);
+      const double ai = complex_ ? a_(p_ + q) : 0.0;
+      for (int l = 0; l < n_; ++l) {
+        // z = exp(-j k d); model column for a real part [Re z; Im z], for an
+        // imaginary part [-Im z; Re z]; dz/dd = -j k z.
+        const double c = std::cos(k_[l] * d);
+        const double s = std::sin(k_[l] * d);
+        // Re z = c, Im z = -s. d(Re z)/dd = -k s, d(Im z)/dd = -k c.
+        const double dre = -k_[l] * s;
+        const double dim = -k_[l] * c;
+        // d/dd of ar * [Re z; Im z] + ai * [-Im z; Re z].
+        (*jac)(l, q) = ar * dre - ai * dim;
+        (*jac)(n_ + l, q) = ar * dim + ai * dre;
+      }
+    }
+    // Project out the span of A: J <- -(J - A G^-1 A^T J).
+    const Eigen::Matrix<double, MT, PT> coeff =
+        gram_.solve(A_.transpose() * (*jac));
+    *jac = A_ * coeff - *jac;
+  }
+
+  const VecM& amplitudes() const { return a_; }
+  const VecR& residual() const { return r_; }
+  double signal_norm() const { return b_.norm(); }
+
+ private:
+  void BuildA(const VecP& depths) {
+    A_.resize(2 * n_, m_);
+    for (int q = 0; q < p_; ++q) {
+      for (int l = 0; l < n_; ++l) {
+        const double c = std::cos(k_[l] * depths(q));
+        const double s = std::sin(k_[l] * depths(q));
+        A_(l, q) = c;        // Re z
+        A_(n_ + l, q) = -s;  // Im z
+        if (complex_) {
+          A_(l, p_ + q) = s;       // -Im z
+          A_(n_ + l, p_ + q) = c;  // Re z
+        }
+      }
+    }
+  }
+
+  int n_;
+  int p_;
+  int m_;
+  bool complex_;
+  std::vector<double> k_;
+  VecR b_;
+  MatA A_;
+  VecM a_;
+  VecR r_;
+  Eigen::LDLT<MatM> gram_;
+};
+
+double WrapDepth(double depth_m, double range_m) {
+  double w = std::fmod(depth_m, range_m);
+  if (w < 0.0) w += range_m;
+  if (w >= range_m) w = 0.0;  // fmod rounding at the top edge
+  return w;
+}
+
+template <int PT, int MT, int MaxR>
+void Polish(const FrequencyPlan& plan,
+            const Eigen::Ref<const PhasorVector>& x,
+            const PolishOptions& options,
+            PixelPaths* inout) {
+  using Kernel = VarProKernel<PT, MT, MaxR>;
+  const int p = inout->count;
+  const bool complex = options.amplitude_model == AmplitudeModel::kComplex;
+  Kernel kernel(plan, x, p, complex);
+  const double norm = kernel.signal_norm();
+  if (norm == 0.0) return;  // no signal: nothing to fit
+
+  typename Kernel::VecP depths;
+  depths.resize(p);
+  for (int q = 0; q < p; ++q) depths(q) = inout->depth_m[q];
+  const double start_cost = kernel.Fit(depths);
+  if (!std::isfinite(start_cost)) return;  // degenerate start: keep it
+
+  double cost = start_cost;
+  double damping = -1.0;  // set from J^T J on the first iteration
+  typename Kernel::MatJ jac;
+  typename Kernel::VecP best = depths;
+  for (int it = 0; it < options.max_iterations; ++it) {
+    kernel.Jacobian(best, &jac);
+    const typename Kernel::MatP jtj = jac.transpose() * jac;
+    const typename Kernel::VecP jtr = jac.transpose() * kernel.residual();
+    if (damping < 0.0) damping = options.initial_damping * jtj.trace() / p;
+    bool accepted = false;
+    while (!accepted && damping <= kMaxDamping * (1.0 + jtj.trace())) {
+      typename Kernel::MatP lhs = jtj;
+      lhs.diagonal().array() += damping;
+      const typename Kernel::VecP step = -lhs.ldlt().solve(jtr);
+      if (!step.allFinite()) break;
+      const typename Kernel::VecP trial = best + step;
+      const double trial_cost = kernel.Fit(trial);
+      if (trial_cost < cost) {
+        accepted = true;
+        best = trial;
+        cost = trial_cost;
+        damping = std::max(damping / kDampingFactor, 0.0);
+        if (step.cwiseAbs().maxCoeff() < options.depth_tolerance_m) {
+          it = options.max_iterations;  // converged
+        }
+      } else {
+        damping = damping == 0.0 ? 1e-12 : damping * kDampingFactor;
+      }
+    }
+    if (!accepted) break;  // no descent direction left: at a minimum
+  }
+  if (!(cost < start_cost)) return;  // keep the estimator's answer
+
+  // Refit at the accepted depths (the last Fit may have been a rejected
+  // trial) and write the polished paths.
+  cost = kernel.Fit(best);
+  const double range = plan.unambiguous_range_m();
+  const auto& a = kernel.amplitudes();
+  for (int q = 0; q < p; ++q) {
+    inout->depth_m[q] = WrapDepth(best(q), range);
+    inout->amplitude[q] =
+        complex ? std::hypot(a(q), a(p + q)) : std::abs(a(q));
+  }
+  inout->residual = std::sqrt(cost) / norm;
+  SortPathsByDepth(inout);
+}
+
+}  // namespace
+
+Status ValidatePolishOptions(const PolishOptions& options) {
+  if (options.max_iterations < 1) {
+    return InvalidArgument("polish max_iterations must be >= 1, got " +
+                           std::to_string(options.max_iterations));
+  }
+  if (!(options.depth_tolerance_m >= 0.0) ||
+      !std::isfinite(options.depth_tolerance_m)) {
+    return InvalidArgument("polish depth_tolerance_m must be finite and >= 0");
+  }
+  if (!(options.initial_damping >= 0.0) ||
+      !std::isfinite(options.initial_damping)) {
+    return InvalidArgument("polish initial_damping must be finite and >= 0");
+  }
+  if (options.amplitude_model != AmplitudeModel::kReal &&
+      options.amplitude_model != AmplitudeModel::kComplex) {
+    return InvalidArgument("polish amplitude_model is not a known model");
+  }
+  return Status::Ok();
+}
+
+Status PolishPaths(const FrequencyPlan& plan,
+                   const Eigen::Ref<const PhasorVector>& x,
+                   const PolishOptions& options,
+                   PixelPaths* inout) {
+  TOF_RETURN_IF_ERROR(ValidatePolishOptions(options));
+  if (inout == nullptr) return InvalidArgument("polish: paths pointer is null");
+  const int n = plan.size();
+  if (x.size() != n) {
+    return InvalidArgument("polish: x has " + std::to_string(x.size()) +
+                           " coefficients but the plan has " +
+                           std::to_string(n) + " frequencies");
+  }
+  if (!x.allFinite()) {
+    return InvalidArgument("polish: x holds NaN or Inf");
+  }
+  const int p = inout->count;
+  if (p == 0) return Status::Ok();
+  if (p < 0 || p > kMaxPaths) {
+    return InvalidArgument("polish: path count " + std::to_string(p) +
+                           " is outside 0.." + std::to_string(kMaxPaths));
+  }
+  const bool complex = options.amplitude_model == AmplitudeModel::kComplex;
+  const int params = complex ? 3 * p : 2 * p;
+  if (params > 2 * n) {
+    return OutOfRange("polish: " + std::to_string(p) + " paths need " +
+                      std::to_string(params) + " real parameters but " +
+                      std::to_string(n) + " frequencies give only " +
+                      std::to_string(2 * n) + " real observations");
+  }
+  for (int q = 0; q < p; ++q) {
+    if (!std::isfinite(inout->depth_m[q])) {
+      return InvalidArgument("polish: starting depth of path " +
+                             std::to_string(q) + " is not finite");
+    }
+  }
+
+  constexpr int kDyn = Eigen::Dynamic;
+  if (2 * n <= kMaxFixedRows) {
+    if (!complex) {
+      switch (p) {
+        case 1: Polish<1, 1, kMaxFixedRows>(plan, x, options, inout); break;
+        case 2: Polish<2, 2, kMaxFixedRows>(plan, x, options, inout); break;
+        case 3: Polish<3, 3, kMaxFixedRows>(plan, x, options, inout); break;
+        default: Polish<kDyn, kDyn, kDyn>(plan, x, options, inout);
+      }
+    } else {
+      switch (p) {
+        case 1: Polish<1, 2, kMaxFixedRows>(plan, x, options, inout); break;
+        case 2: Polish<2, 4, kMaxFixedRows>(plan, x, options, inout); break;
+        case 3: Polish<3, 6, kMaxFixedRows>(plan, x, options, inout); break;
+        default: Polish<kDyn, kDyn, kDyn>(plan, x, options, inout);
+      }
+    }
+  } else {
+    Polish<kDyn, kDyn, kDyn>(plan, x, options, inout);
+  }
+  return Status::Ok();
+}
+
+}  // namespace tof

@@ -1,0 +1,216 @@
+#include "tof/pipeline.h"
+
+#include <algorithm>
+#include <chrono>
+#include <mutex>
+#include <string>
+
+#include "tof/baseline_estimator.h"
+#include "tof/decode.h"
+#include "tof/irf_calibration.h"
+#include "tof/self_compensation.h"
+
+namespace tof {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double SecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// Runs body(pixel) over every pixel, on the pool when there is one. Returns
+// the first error any pixel reported.
+Status ForEachPixel(int pixels,
+                    WorkerPool* pool,
+                    const std::function<Status(int)>& body) {
+  std::mutex mutex;
+  Status first_error;
+  auto run = [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) {
+      Status s = body(static_cast<int>(i));
+      if (!s.ok()) {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (first_error.ok()) first_error = std::move(s);
+        return;
+      }
+    }
+  };
+  if (pool == nullptr) {
+    run(0, static_cast<std::size_t>(pixels));
+  } else {
+    const std::size_t grain = std::max<std::size_t>(
+        16, static_cast<std::size_t>(pixels) / (8 * std::max(1u, pool->size())));
+    pool->ParallelFor(static_cast<std::size_t>(pixels), grain, run);
+  }
+  return first_error;
+}
+
+}  // namespace
+
+std::string_view RefinementName(Refinement r) {
+  switch (r) {
+    case Refinement::kIrf:
+      return "irf";
+    case Refinement::kSelfCompensation:
+      return "sc";
+    case Refinement::kPdfSelfCompensation:
+      return "pdf-sc";
+    case Refinement::kCadzow:
+      return "cadzow";
+  }
+  return "unknown";
+}
+
+StatusOr<Refinement> ParseRefinement(std::string_view name) {
+  for (Refinement r : {Refinement::kIrf, Refinement::kSelfCompensation,
+                       Refinement::kPdfSelfCompensation, Refinement::kCadzow}) {
+    if (name == RefinementName(r)) return r;
+  }
+  return InvalidArgument("unknown refinement '" + std::string(name) +
+                         "' (expected irf, sc, pdf-sc or cadzow)");
+}
+
+Pipeline::Pipeline(PipelineConfig config,
+                   std::shared_ptr<const CalibrationData> calibration,
+                   std::unique_ptr<Estimator> estimator)
+    : config_(std::move(config)),
+      calibration_(std::move(calibration)),
+      estimator_(std::move(estimator)) {}
+
+StatusOr<std::unique_ptr<Pipeline>> Pipeline::Create(
+    PipelineConfig config,
+    std::shared_ptr<const CalibrationData> calibration) {
+  TOF_RETURN_IF_ERROR(config.tile.Validate(config.plan));
+
+  StatusOr<std::unique_ptr<Estimator>> estimator =
+      InvalidArgument("pipeline: unknown method");
+  switch (config.method) {
+    case Method::kBaseline:
+      estimator = MakeBaselineEstimator(config.plan);
+      break;
+    case Method::kIdft:
+      estimator = MakeIdftEstimator(config.plan, config.idft);
+      break;
+    case Method::kMatrixPencil:
+      estimator = MakeMatrixPencilEstimator(config.plan, config.matrix_pencil);
+      break;
+  }
+  if (!estimator.ok()) return estimator.status();
+  const int supported = (*estimator)->max_supported_paths();
+  if (config.max_paths < 1 || config.max_paths > supported) {
+    return InvalidArgument("max_paths: " + std::to_string(config.max_paths) +
+                           " is not in [1, " + std::to_string(supported) +
+                           "] for method " +
+                           std::string(MethodName(config.method)) + " with " +
+                           std::to_string(config.plan.size()) + " frequencies");
+  }
+
+  bool needs_calibration = false;
+  for (Refinement r : config.refinements) {
+    const std::string name(RefinementName(r));
+    if (r == Refinement::kCadzow) {
+      TOF_RETURN_IF_ERROR(ValidateCadzow(
+          config.plan, {config.cadzow_iterations, config.max_paths}));
+      continue;
+    }
+    needs_calibration = true;
+    if (calibration == nullptr) {
+      return FailedPrecondition("refinement '" + name +
+                                "' needs a calibration, none was given");
+    }
+    const bool present =
+        (r == Refinement::kIrf && calibration->irf_gains.size() > 0) ||
+        (r == Refinement::kSelfCompensation &&
+         calibration->compensation.size() > 0) ||
+        (r == Refinement::kPdfSelfCompensation &&
+         calibration->pdf_compensation.size() > 0);
+    if (!present) {
+      const char* field = r == Refinement::kIrf ? "irf_gains"
+                          : r == Refinement::kSelfCompensation
+                              ? "compensation"
+                              : "pdf_compensation";
+      return FailedPrecondition("refinement '" + name + "' needs the " + field +
+                                " of calibration '" + calibration->id +
+                                "', which has none");
+    }
+  }
+  if (needs_calibration) {
+    TOF_RETURN_IF_ERROR(ValidateCalibration(*calibration));
+    if (!(calibration->plan == config.plan)) {
+      return FailedPrecondition("calibration '" + calibration->id +
+                                "' was made for a different frequency plan");
+    }
+  }
+  return std::unique_ptr<Pipeline>(new Pipeline(
+      std::move(config), std::move(calibration), std::move(*estimator)));
+}
+
+Status Pipeline::Run(const RawFrameView& frame,
+                     WorkerPool* pool,
+                     DepthMaps* out,
+                     StageTimings* timings) const {
+  const auto start = Clock::now();
+  StatusOr<PhasorCube> cube = Decode(frame, config_.tile, config_.plan);
+  if (!cube.ok()) return cube.status();
+  if (timings != nullptr) timings->decode_s = SecondsSince(start);
+  return RunOnCube(std::move(*cube), pool, out, timings);
+}
+
+Status Pipeline::RunOnCube(PhasorCube cube,
+                           WorkerPool* pool,
+                           DepthMaps* out,
+                           StageTimings* timings) const {
+  if (cube.frequency_count() != config_.plan.size()) {
+    return InvalidArgument("phasor cube has " +
+                           std::to_string(cube.frequency_count()) +
+                           " frequencies, plan has " +
+                           std::to_string(config_.plan.size()));
+  }
+  auto start = Clock::now();
+  for (Refinement r : config_.refinements) {
+    switch (r) {
+      case Refinement::kIrf:
+        TOF_RETURN_IF_ERROR(ApplyIrfGains(calibration_->irf_gains, &cube));
+        break;
+      case Refinement::kSelfCompensation:
+        TOF_RETURN_IF_ERROR(ApplyCompensation(calibration_->compensation, &cube));
+        break;
+      case Refinement::kPdfSelfCompensation:
+        TOF_RETURN_IF_ERROR(
+            ApplyCompensation(calibration_->pdf_compensation, &cube));
+        break;
+      case Refinement::kCadzow: {
+        const CadzowOptions options{config_.cadzow_iterations, config_.max_paths};
+        TOF_RETURN_IF_ERROR(ForEachPixel(cube.pixel_count(), pool, [&](int i) {
+          CadzowDenoise(options, cube.data.col(i));
+          return Status::Ok();
+        }));
+        break;
+      }
+    }
+  }
+  if (timings != nullptr) timings->refine_s = SecondsSince(start);
+
+  start = Clock::now();
+  DepthMaps maps;
+  maps.Resize(cube.rows, cube.cols, config_.max_paths);
+  const std::size_t plane = maps.plane_size();
+  TOF_RETURN_IF_ERROR(ForEachPixel(cube.pixel_count(), pool, [&](int i) {
+    PixelPaths paths;
+    TOF_RETURN_IF_ERROR(
+        estimator_->Estimate(cube.data.col(i), config_.max_paths, &paths));
+    for (int k = 0; k < paths.count; ++k) {
+      maps.depth_m[k * plane + i] = static_cast<float>(paths.depth_m[k]);
+      maps.amplitude[k * plane + i] = static_cast<float>(paths.amplitude[k]);
+    }
+    maps.path_count[i] = static_cast<std::uint8_t>(paths.count);
+    maps.residual[i] = static_cast<float>(paths.residual);
+    return Status::Ok();
+  }));
+  if (timings != nullptr) timings->estimate_s = SecondsSince(start);
+  *out = std::move(maps);
+  return Status::Ok();
+}
+
+}  // namespace tof
