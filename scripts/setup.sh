@@ -18,6 +18,7 @@ PACKAGES=(
   nlohmann-json3-dev                             # JSON config files and reports
   openssl                                        # test certificates (TLS tests)
   prometheus                                     # real Prometheus for the metrics test
+  python3-yaml docker-compose                    # deploy/validate.py: manifests, Compose schema
   python3 python3-numpy python3-matplotlib       # plots in docs/
 )
 

@@ -1,0 +1,45 @@
+# Alerting rules for the reconstruction service. Checked with
+# `promtool check rules` by deploy/validate.py.
+groups:
+  - name: tof-server
+    rules:
+      - alert: TofServerDown
+        expr: up{job="tof-server"} == 0
+        for: 1m
+        labels:
+          severity: critical
+        annotations:
+          summary: "tof-server {{ $labels.instance }} is not being scraped"
+
+      - alert: TofFrameErrorRatioHigh
+        # More than 5 % of frames failed over the last 5 minutes.
+        expr: |
+          sum(rate(tof_frames_total{status="error"}[5m]))
+            / clamp_min(sum(rate(tof_frames_total[5m])), 1e-9) > 0.05
+        for: 5m
+        labels:
+          severity: warning
+        annotations:
+          summary: "more than 5 % of frames end in an error"
+
+      - alert: TofFrameLatencyP99High
+        # End-to-end per-frame server time (queue wait excluded) above 100 ms.
+        expr: |
+          histogram_quantile(0.99,
+            sum by (le) (rate(tof_stage_duration_seconds_bucket{stage="total"}[5m]))) > 0.1
+        for: 10m
+        labels:
+          severity: warning
+        annotations:
+          summary: "p99 frame time above 100 ms: add replicas or cores"
+
+      - alert: TofQueueWaitP95High
+        # Frames wait for a worker: the pod is saturated.
+        expr: |
+          histogram_quantile(0.95,
+            sum by (le) (rate(tof_queue_wait_seconds_bucket[5m]))) > 0.05
+        for: 10m
+        labels:
+          severity: warning
+        annotations:
+          summary: "p95 queue wait above 50 ms: the worker pool is saturated"
