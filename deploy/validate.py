@@ -10,7 +10,8 @@ What it checks (each check prints one line; the exit code is 1 if any fails):
     exist, the Prometheus scrape target naming the server service and its
     metrics port, Grafana's provisioning; `docker-compose config -q` (schema)
     when docker-compose is installed;
-  * prometheus.yml and alerts.yml: `promtool check config` (also checks rules);
+  * prometheus.yml and alerts.yml: `promtool check config` (also checks rules)
+    and `promtool test rules alerts_test.yml` (the alerts fire when they should);
   * Grafana: the data source URL, the dashboard provider path matching the
     compose mount, and the dashboard (unique panel ids, every panel has a
     PromQL target, required panels present, every metric it names exists);
@@ -323,6 +324,11 @@ def check_prometheus(c, deploy_dir, require_tools):
     r = subprocess.run([tool, "check", "config", conf], capture_output=True, text=True)
     c.check(r.returncode == 0, "promtool check config prometheus.yml (and its rule files)",
             (r.stderr + r.stdout).strip())
+    tests = os.path.join(deploy_dir, "prometheus", "alerts_test.yml")
+    if c.check(os.path.isfile(tests), "alert rules have unit tests (alerts_test.yml)"):
+        r = subprocess.run([tool, "test", "rules", tests], capture_output=True, text=True)
+        c.check(r.returncode == 0, "promtool test rules alerts_test.yml",
+                (r.stderr + r.stdout).strip()[-1500:])
 
 
 def alert_exprs(parsed):

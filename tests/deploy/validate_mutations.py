@@ -69,6 +69,8 @@ MUTATIONS = [
      "Prometheus scrapes tof-server:<metrics port>"),
     ("prometheus/alerts.yml", 'expr: up{job="tof-server"} == 0', 'expr: up{job="tof-server" == 0',
      "promtool check config prometheus.yml"),
+    ("prometheus/alerts.yml", "[5m])), 1e-9) > 0.05", "[5m])), 1e-9) > 0.5",
+     "promtool test rules alerts_test.yml"),
     ("grafana/provisioning/datasources/prometheus.yaml", "url: http://prometheus:9090",
      "url: http://prom:9090", "Grafana data source points at the prometheus service"),
     ("grafana/provisioning/dashboards/tof.yaml", "path: /var/lib/grafana/dashboards",
