@@ -13,6 +13,12 @@ option(TOF_BUILD_SERVICE "Build the gRPC service (proto, server, client)" ON)
 option(TOF_BUILD_BENCHMARKS "Build the Google Benchmark binaries" ON)
 option(TOF_NATIVE "Tune for the build machine (-march=native)" OFF)
 
+# Reuse compiled objects across build directories when ccache is present.
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
 # Warnings on for every target of the project.
 add_compile_options(-Wall -Wextra)
 if(TOF_NATIVE)
