@@ -70,6 +70,7 @@ class [[nodiscard]] StatusOr final {
   T&& value() && { return std::get<T>(std::move(storage_)); }
   T& operator*() & { return value(); }
   const T& operator*() const& { return value(); }
+  T&& operator*() && { return std::move(*this).value(); }
   T* operator->() { return &value(); }
   const T* operator->() const { return &value(); }
 

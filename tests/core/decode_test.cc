@@ -1,0 +1,124 @@
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "support/phasor_model.h"
+#include "tof/decode.h"
+
+namespace tof {
+namespace {
+
+// Tap samples whose four-bucket combination is exactly `x`, with an offset
+// `dc` common to all taps (ambient light; the differential cancels it):
+// m(0) - m(pi) = Re X, m(3pi/2) - m(pi/2) = Im X.
+void WriteTaps(Complex x, float dc, float* taps) {
+  taps[0] = dc + 0.5f * static_cast<float>(x.real());   // m(0)
+  taps[1] = dc - 0.5f * static_cast<float>(x.real());   // m(pi)
+  taps[2] = dc - 0.5f * static_cast<float>(x.imag());   // m(pi/2)
+  taps[3] = dc + 0.5f * static_cast<float>(x.imag());   // m(3pi/2)
+}
+
+struct Synthesized {
+  std::vector<float> samples;
+  std::vector<PhasorVector> truth;  // per macro-pixel, plan order
+};
+
+Synthesized Synthesize(int rows, int cols, const MosaicTile& tile,
+                       const FrequencyPlan& plan, SampleLayout layout) {
+  Synthesized s;
+  const int spp = SamplesPerSubpixel(layout);
+  s.samples.resize(static_cast<std::size_t>(rows) * cols * spp);
+  const int mr = rows / tile.height(), mc = cols / tile.width();
+  for (int p = 0; p < mr * mc; ++p) {
+    s.truth.push_back(testing::IdealPhasors(
+        plan, {{0.37 * p + 1.0, 100.0 + p}, {20.0 - 0.1 * p, 30.0}}));
+  }
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < cols; ++c) {
+      const int pixel = (r / tile.height()) * mc + c / tile.width();
+      const int l = plan.IndexOf(tile.harmonic_at(r % tile.height(), c % tile.width()));
+      const Complex x = s.truth[pixel][l];
+      float* out = &s.samples[(static_cast<std::size_t>(r) * cols + c) * spp];
+      if (layout == SampleLayout::kFourTap) {
+        WriteTaps(x, 500.0f, out);
+      } else {
+        out[0] = static_cast<float>(x.real());    // m(0) - m(pi)
+        out[1] = static_cast<float>(-x.imag());   // m(pi/2) - m(3pi/2)
+      }
+    }
+  }
+  return s;
+}
+
+TEST(Decode, FourTapFrameDecodesToTheExactPhasors) {
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  const MosaicTile tile = MosaicTile::Default();
+  Synthesized s = Synthesize(8, 12, tile, plan, SampleLayout::kFourTap);
+  auto cube = Decode({8, 12, SampleLayout::kFourTap, s.samples}, tile, plan);
+  ASSERT_TRUE(cube.ok()) << cube.status().ToString();
+  ASSERT_EQ(cube->rows, 2);
+  ASSERT_EQ(cube->cols, 3);
+  for (int p = 0; p < 6; ++p) {
+    EXPECT_TRUE(testing::VectorsNear(cube->data.col(p), s.truth[p], 1e-3)) << p;
+  }
+}
+
+TEST(Decode, DifferentialFrameAndPermutedTile) {
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  std::vector<int> permuted = {16, 3, 9, 1, 12, 5, 2, 14, 7, 11, 4, 15, 8, 6, 13, 10};
+  const MosaicTile tile = *MosaicTile::Create(4, 4, permuted);
+  Synthesized s = Synthesize(4, 8, tile, plan, SampleLayout::kDifferential);
+  auto cube = Decode({4, 8, SampleLayout::kDifferential, s.samples}, tile, plan);
+  ASSERT_TRUE(cube.ok()) << cube.status().ToString();
+  for (int p = 0; p < 2; ++p) {
+    EXPECT_TRUE(testing::VectorsNear(cube->data.col(p), s.truth[p], 1e-3));
+  }
+}
+
+TEST(Decode, NonSquareTileForEightFrequencies) {
+  const FrequencyPlan plan = *FrequencyPlan::FirstHarmonics(8);
+  const MosaicTile tile = *MosaicTile::ForPlan(plan, 2, 4);
+  Synthesized s = Synthesize(4, 8, tile, plan, SampleLayout::kFourTap);
+  auto cube = Decode({4, 8, SampleLayout::kFourTap, s.samples}, tile, plan);
+  ASSERT_TRUE(cube.ok());
+  EXPECT_EQ(cube->rows, 2);
+  EXPECT_EQ(cube->cols, 2);
+  EXPECT_TRUE(testing::VectorsNear(cube->data.col(3), s.truth[3], 1e-3));
+}
+
+TEST(Decode, RejectsBadFrames) {
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  const MosaicTile tile = MosaicTile::Default();
+  std::vector<float> samples(8 * 8 * 4, 1.0f);
+  // Not a multiple of the tile.
+  auto bad_size = Decode({6, 8, SampleLayout::kFourTap,
+                          std::span<const float>(samples).first(6 * 8 * 4)},
+                         tile, plan);
+  ASSERT_FALSE(bad_size.ok());
+  EXPECT_NE(bad_size.status().message().find("multiple"), std::string::npos);
+  // Wrong sample count.
+  auto short_frame = Decode({8, 8, SampleLayout::kFourTap,
+                             std::span<const float>(samples).first(100)},
+                            tile, plan);
+  ASSERT_FALSE(short_frame.ok());
+  EXPECT_NE(short_frame.status().message().find("expected 256"), std::string::npos);
+  // NaN and Inf name the subpixel.
+  samples[(5 * 8 + 2) * 4 + 1] = std::numeric_limits<float>::quiet_NaN();
+  auto nan = Decode({8, 8, SampleLayout::kFourTap, samples}, tile, plan);
+  ASSERT_FALSE(nan.ok());
+  EXPECT_NE(nan.status().message().find("row 5, column 2"), std::string::npos)
+      << nan.status().message();
+  samples[(5 * 8 + 2) * 4 + 1] = std::numeric_limits<float>::infinity();
+  EXPECT_FALSE(Decode({8, 8, SampleLayout::kFourTap, samples}, tile, plan).ok());
+  // A tile that does not cover the plan.
+  const MosaicTile small = *MosaicTile::Create(2, 2, {1, 2, 3, 4});
+  std::vector<float> ok_samples(8 * 8 * 4, 1.0f);
+  auto uncovered = Decode({8, 8, SampleLayout::kFourTap, ok_samples}, small, plan);
+  ASSERT_FALSE(uncovered.ok());
+  EXPECT_NE(uncovered.status().message().find("harmonic 5"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace tof

@@ -1,0 +1,309 @@
+// Equivalence of the fast matrix pencil (tof/fast_matrix_pencil.h) with the
+// reference implementation (tof/matrix_pencil.h) on the same inputs.
+// Tolerances: noise-free depths within 1e-6 m of the reference (and of the
+// truth), amplitudes and residuals within 1e-6 (relative / absolute);
+// noisy data: depth RMSE within 5 % of the reference's over 1500 trials per
+// path count with a fixed seed. Every test runs once per kernel instruction
+// set this CPU supports.
+
+#include "tof/fast_matrix_pencil.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "tof/matrix_pencil.h"
+#include "tof/units.h"
+
+namespace tof {
+namespace {
+
+struct Scene {
+  std::vector<double> depth_m;    // sorted, increasing
+  std::vector<double> amplitude;  // real, positive
+};
+
+PhasorVector Synthesize(const FrequencyPlan& plan, const Scene& scene) {
+  PhasorVector x = PhasorVector::Zero(plan.size());
+  for (std::size_t k = 0; k < scene.depth_m.size(); ++k) {
+    const double t = DepthToDelay(scene.depth_m[k]);
+    for (int l = 0; l < plan.size(); ++l) {
+      x[l] += scene.amplitude[k] *
+              std::polar(1.0, -plan.angular_frequency(l) * t);
+    }
+  }
+  return x;
+}
+
+// Depths in [1 m, range - 1 m), at least `separation_m` apart, amplitudes in
+// [0.3, 1].
+Scene RandomScene(std::mt19937_64& rng,
+                  int paths,
+                  double range_m,
+                  double separation_m) {
+  std::uniform_real_distribution<double> depth(1.0, range_m - 1.0);
+  std::uniform_real_distribution<double> amplitude(0.3, 1.0);
+  Scene scene;
+  while (static_cast<int>(scene.depth_m.size()) < paths) {
+    const double d = depth(rng);
+    bool ok = true;
+    for (double e : scene.depth_m) ok = ok && std::abs(d - e) >= separation_m;
+    if (ok) scene.depth_m.push_back(d);
+  }
+  std::sort(scene.depth_m.begin(), scene.depth_m.end());
+  for (int k = 0; k < paths; ++k) scene.amplitude.push_back(amplitude(rng));
+  return scene;
+}
+
+// Distance on the depth circle [0, range).
+double CircularError(double a, double b, double range) {
+  const double d = std::fmod(std::abs(a - b), range);
+  return std::min(d, range - d);
+}
+
+// Fast estimator with the kernel capped at `isa` (skips if the CPU lacks it).
+class FastMatrixPencilTest : public ::testing::TestWithParam<std::string> {
+ protected:
+  std::unique_ptr<FastMatrixPencilEstimator> MakeFast(
+      const FrequencyPlan& plan,
+      const MatrixPencilOptions& options = {}) {
+    setenv("TOF_FAST_MP_ISA", GetParam().c_str(), 1);
+    auto fast = MakeFastMatrixPencilEstimator(plan, options);
+    unsetenv("TOF_FAST_MP_ISA");
+    EXPECT_TRUE(fast.ok()) << fast.status().ToString();
+    return std::move(*fast);
+  }
+  std::unique_ptr<Estimator> MakeReference(
+      const FrequencyPlan& plan,
+      const MatrixPencilOptions& options = {}) {
+    auto ref = MakeMatrixPencilEstimator(plan, options);
+    EXPECT_TRUE(ref.ok()) << ref.status().ToString();
+    return std::move(*ref);
+  }
+  // True when the requested kernel is what runs (else the test is moot).
+  bool KernelAvailable(const FastMatrixPencilEstimator& fast) {
+    return fast.kernel_isa() == GetParam();
+  }
+};
+
+TEST_P(FastMatrixPencilTest, NoiseFreeMatchesReferenceAndTruth) {
+  std::mt19937_64 rng(20261213);
+  for (int n : {4, 8, 16}) {
+    const FrequencyPlan plan = *FrequencyPlan::FirstHarmonics(n);
+    auto fast = MakeFast(plan);
+    if (!KernelAvailable(*fast)) GTEST_SKIP() << GetParam() << " not on this CPU";
+    auto ref = MakeReference(plan);
+    const double range = plan.unambiguous_range_m();
+    for (int p = 1; p <= std::min(3, fast->max_supported_paths()); ++p) {
+      // Fewer frequencies resolve less: keep paths apart accordingly.
+      const double separation = range / (n / 2.0 + 1.0);
+      for (int trial = 0; trial < 40; ++trial) {
+        const Scene scene = RandomScene(rng, p, range, separation);
+        const PhasorVector x = Synthesize(plan, scene);
+        PixelPaths f;
+        PixelPaths r;
+        ASSERT_TRUE(fast->Estimate(x, p, &f).ok());
+        ASSERT_TRUE(ref->Estimate(x, p, &r).ok());
+        ASSERT_EQ(f.count, p);
+        ASSERT_EQ(r.count, p);
+        for (int k = 0; k < p; ++k) {
+          EXPECT_LT(CircularError(f.depth_m[k], r.depth_m[k], range), 1e-6)
+              << "N=" << n << " P=" << p << " path " << k;
+          EXPECT_LT(CircularError(f.depth_m[k], scene.depth_m[k], range), 1e-6)
+              << "N=" << n << " P=" << p << " path " << k;
+          EXPECT_NEAR(f.amplitude[k], r.amplitude[k], 1e-6 * r.amplitude[k]);
+          EXPECT_NEAR(f.amplitude[k], scene.amplitude[k], 1e-6);
+        }
+        EXPECT_NEAR(f.residual, r.residual, 1e-6);
+        EXPECT_LT(f.residual, 1e-6);
+      }
+    }
+  }
+}
+
+TEST_P(FastMatrixPencilTest, NoisyDepthRmseWithinFivePercentOfReference) {
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  auto fast = MakeFast(plan);
+  if (!KernelAvailable(*fast)) GTEST_SKIP() << GetParam() << " not on this CPU";
+  auto ref = MakeReference(plan);
+  const double range = plan.unambiguous_range_m();
+  std::mt19937_64 rng(42);
+  constexpr int kTrials = 1500;
+  // Per-coefficient complex noise: 2 % of a unit path (about 34 dB SNR for
+  // the strongest path, down to 24 dB for the weakest).
+  std::normal_distribution<double> noise(0.0, 0.02 / std::sqrt(2.0));
+  for (int p = 1; p <= 3; ++p) {
+    double ref_se = 0;
+    double fast_se = 0;
+    double fast_ref_max = 0;
+    PhasorMatrix batch(plan.size(), kTrials);
+    std::vector<Scene> scenes;
+    for (int trial = 0; trial < kTrials; ++trial) {
+      scenes.push_back(RandomScene(rng, p, range, 4.0));
+      PhasorVector x = Synthesize(plan, scenes.back());
+      for (int l = 0; l < plan.size(); ++l) x[l] += Complex(noise(rng), noise(rng));
+      batch.col(trial) = x;
+    }
+    std::vector<PixelPaths> fast_out(kTrials);
+    ASSERT_TRUE(fast->EstimateBatch(batch, p, fast_out).ok());
+    for (int trial = 0; trial < kTrials; ++trial) {
+      PixelPaths r;
+      ASSERT_TRUE(ref->Estimate(batch.col(trial), p, &r).ok());
+      ASSERT_EQ(fast_out[trial].count, p);
+      for (int k = 0; k < p; ++k) {
+        const double truth = scenes[trial].depth_m[k];
+        ref_se += std::pow(CircularError(r.depth_m[k], truth, range), 2);
+        fast_se += std::pow(CircularError(fast_out[trial].depth_m[k], truth, range), 2);
+        fast_ref_max = std::max(
+            fast_ref_max, CircularError(fast_out[trial].depth_m[k], r.depth_m[k], range));
+      }
+    }
+    const double ref_rmse = std::sqrt(ref_se / (kTrials * p));
+    const double fast_rmse = std::sqrt(fast_se / (kTrials * p));
+    EXPECT_NEAR(fast_rmse / ref_rmse, 1.0, 0.05)
+        << "P=" << p << " fast " << fast_rmse << " m, reference " << ref_rmse
+        << " m";
+    // Same estimator: pixel by pixel the two agree far inside the noise.
+    EXPECT_LT(fast_ref_max, 0.05 * ref_rmse + 1e-6) << "P=" << p;
+  }
+}
+
+TEST_P(FastMatrixPencilTest, BatchEqualsSinglePixelCalls) {
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  auto fast = MakeFast(plan);
+  if (!KernelAvailable(*fast)) GTEST_SKIP() << GetParam() << " not on this CPU";
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  // 21 pixels: two full batches and a partial one.
+  PhasorMatrix x(plan.size(), 21);
+  for (int i = 0; i < x.cols(); ++i) {
+    PhasorVector v = Synthesize(plan, RandomScene(rng, 2, 37.0, 4.0));
+    for (int l = 0; l < plan.size(); ++l) v[l] += Complex(noise(rng), noise(rng));
+    x.col(i) = v;
+  }
+  std::vector<PixelPaths> batch(x.cols());
+  ASSERT_TRUE(fast->EstimateBatch(x, 2, batch).ok());
+  for (int i = 0; i < x.cols(); ++i) {
+    PixelPaths single;
+    ASSERT_TRUE(fast->Estimate(x.col(i), 2, &single).ok());
+    ASSERT_EQ(single.count, batch[i].count);
+    for (int k = 0; k < single.count; ++k) {
+      EXPECT_NEAR(single.depth_m[k], batch[i].depth_m[k], 1e-9);
+      EXPECT_NEAR(single.amplitude[k], batch[i].amplitude[k], 1e-9);
+    }
+    EXPECT_NEAR(single.residual, batch[i].residual, 1e-9);
+  }
+}
+
+TEST_P(FastMatrixPencilTest, DegeneratePixelsGetTheReferenceAnswer) {
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  auto fast = MakeFast(plan);
+  if (!KernelAvailable(*fast)) GTEST_SKIP() << GetParam() << " not on this CPU";
+  auto ref = MakeReference(plan);
+  // No signal.
+  PixelPaths f;
+  PixelPaths r;
+  const PhasorVector zero = PhasorVector::Zero(plan.size());
+  ASSERT_TRUE(fast->Estimate(zero, 3, &f).ok());
+  ASSERT_TRUE(ref->Estimate(zero, 3, &r).ok());
+  EXPECT_EQ(f.count, r.count);
+  EXPECT_EQ(f.residual, r.residual);
+  // One noise-free path asked for as three: the signal subspace is rank
+  // deficient; the fast path must give exactly the reference's answer.
+  const PhasorVector one = Synthesize(plan, {{12.5}, {0.8}});
+  ASSERT_TRUE(fast->Estimate(one, 3, &f).ok());
+  ASSERT_TRUE(ref->Estimate(one, 3, &r).ok());
+  ASSERT_EQ(f.count, r.count);
+  for (int k = 0; k < r.count; ++k) {
+    EXPECT_EQ(f.depth_m[k], r.depth_m[k]);
+    EXPECT_EQ(f.amplitude[k], r.amplitude[k]);
+  }
+  // Two paths at the same depth are one path: same answer as the reference.
+  const PhasorVector same = Synthesize(plan, {{7.0, 7.0}, {0.5, 0.5}});
+  ASSERT_TRUE(fast->Estimate(same, 2, &f).ok());
+  ASSERT_TRUE(ref->Estimate(same, 2, &r).ok());
+  ASSERT_EQ(f.count, r.count);
+  for (int k = 0; k < r.count; ++k) EXPECT_EQ(f.depth_m[k], r.depth_m[k]);
+}
+
+TEST_P(FastMatrixPencilTest, OutsideKernelScopeDelegatesToReference) {
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  std::mt19937_64 rng(3);
+  const PhasorVector x = Synthesize(plan, RandomScene(rng, 4, 37.0, 5.0));
+  // P = 4 (no closed-form roots) and automatic path count.
+  for (const MatrixPencilOptions& options :
+       {MatrixPencilOptions{}, MatrixPencilOptions{0, true, 0.05}}) {
+    auto fast = MakeFast(plan, options);
+    auto ref = MakeReference(plan, options);
+    PixelPaths f;
+    PixelPaths r;
+    ASSERT_TRUE(fast->Estimate(x, 4, &f).ok());
+    ASSERT_TRUE(ref->Estimate(x, 4, &r).ok());
+    ASSERT_EQ(f.count, r.count);
+    for (int k = 0; k < r.count; ++k) EXPECT_EQ(f.depth_m[k], r.depth_m[k]);
+  }
+}
+
+TEST_P(FastMatrixPencilTest, ExplicitPencilParameterMatchesReference) {
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  for (int pencil : {3, 5, 7, 10, 12}) {
+    const MatrixPencilOptions options{pencil, false, 0.05};
+    auto fast = MakeFast(plan, options);
+    if (!KernelAvailable(*fast)) GTEST_SKIP() << GetParam() << " not on this CPU";
+    auto ref = MakeReference(plan, options);
+    for (int trial = 0; trial < 20; ++trial) {
+      PhasorVector x = Synthesize(plan, RandomScene(rng, 3, 37.0, 5.0));
+      for (int l = 0; l < plan.size(); ++l) x[l] += Complex(noise(rng), noise(rng));
+      PixelPaths f;
+      PixelPaths r;
+      ASSERT_TRUE(fast->Estimate(x, 3, &f).ok());
+      ASSERT_TRUE(ref->Estimate(x, 3, &r).ok());
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_LT(CircularError(f.depth_m[k], r.depth_m[k], 37.47), 1e-4)
+            << "L=" << pencil;
+      }
+      EXPECT_NEAR(f.residual, r.residual, 1e-6);
+    }
+  }
+}
+
+TEST_P(FastMatrixPencilTest, BadInputIsAnErrorNamingThePixel) {
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  auto fast = MakeFast(plan);
+  PhasorMatrix x = PhasorMatrix::Ones(plan.size(), 12);
+  x(5, 9) = Complex(std::nan(""), 0);
+  std::vector<PixelPaths> out(12);
+  Status s = fast->EstimateBatch(x, 1, out);
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(s.message().find("pixel 9"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("coefficient 5"), std::string::npos) << s.message();
+
+  std::vector<PixelPaths> short_out(3);
+  EXPECT_FALSE(fast->EstimateBatch(PhasorMatrix::Ones(16, 4), 1, short_out).ok());
+  EXPECT_FALSE(fast->EstimateBatch(PhasorMatrix::Ones(15, 3), 1, short_out).ok());
+  EXPECT_FALSE(fast->EstimateBatch(PhasorMatrix::Ones(16, 3), 0, short_out).ok());
+  EXPECT_FALSE(fast->EstimateBatch(PhasorMatrix::Ones(16, 3), 11, short_out).ok());
+  PixelPaths paths;
+  EXPECT_FALSE(fast->Estimate(PhasorVector::Ones(8), 1, &paths).ok());
+
+  // Same factory errors as the reference.
+  EXPECT_FALSE(MakeFastMatrixPencilEstimator(
+                   *FrequencyPlan::Create(4e6, {1, 2, 4, 8}))
+                   .ok());
+  EXPECT_FALSE(MakeFastMatrixPencilEstimator(plan, {16, false, 0.05}).ok());
+}
+
+INSTANTIATE_TEST_SUITE_P(Isa,
+                         FastMatrixPencilTest,
+                         ::testing::Values("generic", "avx2", "avx512"),
+                         [](const auto& info) { return info.param; });
+
+}  // namespace
+}  // namespace tof
