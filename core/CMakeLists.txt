@@ -30,4 +30,26 @@ target_link_libraries(tof-demo PRIVATE tof_core CLI11::CLI11)
 # (sources added here)
 
 # Performance work: fast estimator kernels.
-# (sources added here)
+# The batch kernel is compiled once per instruction set and dispatched at run
+# time (fast_matrix_pencil.cc), so the default portable build still uses
+# AVX2/AVX-512 where the CPU has them. -fno-math-errno lets sqrt vectorise;
+# -ffp-contract=fast allows FMA in the kernel only.
+target_sources(tof_core PRIVATE
+  src/fast_matrix_pencil.cc
+  src/fast_matrix_pencil_kernel_generic.cc
+  src/fast_matrix_pencil_kernel_avx2.cc
+  src/fast_matrix_pencil_kernel_avx512.cc
+)
+set(TOF_FAST_KERNEL_FLAGS -fno-math-errno -ffp-contract=fast -Wno-psabi)
+set_source_files_properties(src/fast_matrix_pencil_kernel_generic.cc
+  PROPERTIES COMPILE_OPTIONS "${TOF_FAST_KERNEL_FLAGS}")
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64"
+   AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties(src/fast_matrix_pencil_kernel_avx2.cc
+    PROPERTIES COMPILE_OPTIONS "${TOF_FAST_KERNEL_FLAGS};-mavx2;-mfma")
+  set_source_files_properties(src/fast_matrix_pencil_kernel_avx512.cc
+    PROPERTIES COMPILE_OPTIONS
+    "${TOF_FAST_KERNEL_FLAGS};-mavx512f;-mavx512dq;-mavx512vl;-mavx2;-mfma")
+  set_source_files_properties(src/fast_matrix_pencil.cc
+    PROPERTIES COMPILE_DEFINITIONS TOF_FAST_MP_X86_VARIANTS)
+endif()

@@ -1,0 +1,155 @@
+// Macro-pixels per second of every depth-retrieval method, one core.
+// Every benchmark reports items_per_second = macro-pixels/s; inputs are
+// pre-generated noisy P-path phasors (bench_inputs.h), results are consumed
+// with benchmark::DoNotOptimize.
+//
+//   BM_Baseline<P, N>                  baseline four-bucket (P = 1 only)
+//   BM_Idft<lambda, P, N>              IDFT, super-resolution lambda
+//   BM_MatrixPencilReference<P, N>     reference SVD matrix pencil
+//   BM_MatrixPencil<P, N>              fast matrix pencil, batch entry point
+//   BM_MatrixPencilPerPixel<P, N>      fast matrix pencil, Estimate() per pixel
+//
+// Run: build-*/bench/tof-bench-estimators [--benchmark_filter=...]
+// The fast kernel's instruction set is printed in the context
+// (TOF_FAST_MP_ISA=generic|avx2 caps it).
+
+#include <benchmark/benchmark.h>
+
+#include <memory>
+#include <vector>
+
+#include "bench_inputs.h"
+#include "tof/baseline_estimator.h"
+#include "tof/fast_matrix_pencil.h"
+#include "tof/idft_estimator.h"
+#include "tof/matrix_pencil.h"
+
+namespace tof::bench {
+namespace {
+
+FrequencyPlan Plan(int n) { return *FrequencyPlan::FirstHarmonics(n); }
+
+// Runs `estimator` over `pixels` pre-generated pixels per iteration.
+void RunPerPixel(benchmark::State& state,
+                 const Estimator& estimator,
+                 const FrequencyPlan& plan,
+                 int paths,
+                 int pixels) {
+  const PhasorMatrix x = NoisyPhasors(plan, paths, pixels);
+  PixelPaths out;
+  for (auto _ : state) {
+    for (int p = 0; p < pixels; ++p) {
+      if (!estimator.Estimate(x.col(p), paths, &out).ok()) {
+        state.SkipWithError("Estimate failed");
+        return;
+      }
+      benchmark::DoNotOptimize(out);
+    }
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * pixels);
+}
+
+template <int P, int N>
+void BM_Baseline(benchmark::State& state) {
+  const FrequencyPlan plan = Plan(N);
+  auto estimator = MakeBaselineEstimator(plan);
+  RunPerPixel(state, **estimator, plan, P, 4096);
+}
+
+template <int Lambda, int P, int N>
+void BM_Idft(benchmark::State& state) {
+  const FrequencyPlan plan = Plan(N);
+  IdftOptions options;
+  options.lambda = Lambda;
+  options.min_separation_m = 1.0;
+  auto estimator = MakeIdftEstimator(plan, options);
+  if (!estimator.ok() || (*estimator)->max_supported_paths() < P) {
+    state.SkipWithError("P not supported");
+    return;
+  }
+  RunPerPixel(state, **estimator, plan, P, Lambda >= 1000 ? 64 : 512);
+}
+
+template <int P, int N>
+void BM_MatrixPencilReference(benchmark::State& state) {
+  const FrequencyPlan plan = Plan(N);
+  auto estimator = MakeMatrixPencilEstimator(plan);
+  if ((*estimator)->max_supported_paths() < P) {
+    state.SkipWithError("P > floor(2N/3)");
+    return;
+  }
+  RunPerPixel(state, **estimator, plan, P, 512);
+}
+
+template <int P, int N>
+void BM_MatrixPencilPerPixel(benchmark::State& state) {
+  const FrequencyPlan plan = Plan(N);
+  auto estimator = MakeFastMatrixPencilEstimator(plan);
+  if ((*estimator)->max_supported_paths() < P) {
+    state.SkipWithError("P > floor(2N/3)");
+    return;
+  }
+  state.SetLabel(std::string((*estimator)->kernel_isa()));
+  RunPerPixel(state, **estimator, plan, P, 4096);
+}
+
+template <int P, int N>
+void BM_MatrixPencil(benchmark::State& state) {
+  const FrequencyPlan plan = Plan(N);
+  auto estimator = MakeFastMatrixPencilEstimator(plan);
+  if ((*estimator)->max_supported_paths() < P) {
+    state.SkipWithError("P > floor(2N/3)");
+    return;
+  }
+  state.SetLabel(std::string((*estimator)->kernel_isa()));
+  constexpr int kPixels = 4096;
+  const PhasorMatrix x = NoisyPhasors(plan, P, kPixels);
+  std::vector<PixelPaths> out(kPixels);
+  for (auto _ : state) {
+    if (!(*estimator)->EstimateBatch(x, P, out).ok()) {
+      state.SkipWithError("EstimateBatch failed");
+      return;
+    }
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * kPixels);
+}
+
+#define TOF_BENCH_SIZES(bm)   \
+  BENCHMARK_TEMPLATE(bm, 1, 4);  \
+  BENCHMARK_TEMPLATE(bm, 2, 4);  \
+  BENCHMARK_TEMPLATE(bm, 1, 8);  \
+  BENCHMARK_TEMPLATE(bm, 2, 8);  \
+  BENCHMARK_TEMPLATE(bm, 3, 8);  \
+  BENCHMARK_TEMPLATE(bm, 1, 16); \
+  BENCHMARK_TEMPLATE(bm, 2, 16); \
+  BENCHMARK_TEMPLATE(bm, 3, 16)
+
+BENCHMARK_TEMPLATE(BM_Baseline, 1, 4);
+BENCHMARK_TEMPLATE(BM_Baseline, 1, 8);
+BENCHMARK_TEMPLATE(BM_Baseline, 1, 16);
+
+#define TOF_BENCH_IDFT(lambda)                \
+  BENCHMARK_TEMPLATE(BM_Idft, lambda, 1, 4);  \
+  BENCHMARK_TEMPLATE(BM_Idft, lambda, 2, 4);  \
+  BENCHMARK_TEMPLATE(BM_Idft, lambda, 3, 4);  \
+  BENCHMARK_TEMPLATE(BM_Idft, lambda, 1, 8);  \
+  BENCHMARK_TEMPLATE(BM_Idft, lambda, 2, 8);  \
+  BENCHMARK_TEMPLATE(BM_Idft, lambda, 3, 8);  \
+  BENCHMARK_TEMPLATE(BM_Idft, lambda, 1, 16); \
+  BENCHMARK_TEMPLATE(BM_Idft, lambda, 2, 16); \
+  BENCHMARK_TEMPLATE(BM_Idft, lambda, 3, 16)
+TOF_BENCH_IDFT(100);
+TOF_BENCH_IDFT(1000);
+
+// P = 3 needs N >= 5 (P <= floor(2N/3)), so N = 4 stops at P = 2.
+TOF_BENCH_SIZES(BM_MatrixPencilReference);
+TOF_BENCH_SIZES(BM_MatrixPencil);
+TOF_BENCH_SIZES(BM_MatrixPencilPerPixel);
+
+}  // namespace
+}  // namespace tof::bench
+
+BENCHMARK_MAIN();

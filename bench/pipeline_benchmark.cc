@@ -1,0 +1,176 @@
+// Frame-level stages and the whole Pipeline::Run, on frames of
+// S x S subpixels (S = 128: 1,024 macro-pixels; S = 1024: 65,536).
+// items_per_second = macro-pixels/s; frames_per_second for frame benchmarks.
+//
+//   BM_Decode/S                     four-tap raw frame -> phasor cube
+//   BM_SelfCompensation/S           C * cube (one matrix product per frame)
+//   BM_Cadzow<P>                    Algorithm 1 per pixel (15 iterations)
+//   BM_PipelineRun/S/threads/P      decode + SC + matrix pencil, worker pool
+//                                   of `threads` (the caller thread helps)
+//
+// Run: build-*/bench/tof-bench-pipeline [--benchmark_filter=...]
+
+#include <benchmark/benchmark.h>
+
+#include <memory>
+#include <vector>
+
+#include <Eigen/QR>
+
+#include "bench_inputs.h"
+#include "tof/cadzow.h"
+#include "tof/decode.h"
+#include "tof/pipeline.h"
+#include "tof/self_compensation.h"
+#include "tof/worker_pool.h"
+
+namespace tof::bench {
+namespace {
+
+constexpr int kTile = 4;
+
+// A unitary N x N compensation (norm preserving, so repeated in-place
+// application stays bounded), fixed seed.
+PhasorMatrix UnitaryCompensation(int n) {
+  std::mt19937_64 rng(99);
+  std::normal_distribution<double> g(0.0, 1.0);
+  PhasorMatrix a(n, n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) a(i, j) = Complex(g(rng), g(rng));
+  }
+  a += 8.0 * PhasorMatrix::Identity(n, n);  // close to the identity, like SC
+  return Eigen::HouseholderQR<PhasorMatrix>(a).householderQ() *
+         PhasorMatrix::Identity(n, n);
+}
+
+struct Frame {
+  int subpixels = 0;
+  int macro = 0;
+  std::vector<float> samples;
+  RawFrameView view() const {
+    return {subpixels, subpixels, SampleLayout::kFourTap, samples};
+  }
+};
+
+Frame MakeFrame(int subpixels, int paths) {
+  Frame f;
+  f.subpixels = subpixels;
+  f.macro = subpixels / kTile;
+  const PhasorMatrix x =
+      NoisyPhasors(FrequencyPlan::Default(), paths, f.macro * f.macro);
+  f.samples = RawFrameFromPhasors(x, f.macro, f.macro);
+  return f;
+}
+
+void BM_Decode(benchmark::State& state) {
+  const Frame frame = MakeFrame(static_cast<int>(state.range(0)), 2);
+  const MosaicTile tile = MosaicTile::Default();
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  for (auto _ : state) {
+    StatusOr<PhasorCube> cube = Decode(frame.view(), tile, plan);
+    benchmark::DoNotOptimize(cube->data.data());
+  }
+  const int pixels = frame.macro * frame.macro;
+  state.SetItemsProcessed(state.iterations() * pixels);
+  state.counters["frames_per_second"] =
+      benchmark::Counter(state.iterations(), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_Decode)->Arg(128)->Arg(1024)->Unit(benchmark::kMillisecond);
+
+void BM_SelfCompensation(benchmark::State& state) {
+  const int macro = static_cast<int>(state.range(0)) / kTile;
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  PhasorCube cube{macro, macro, NoisyPhasors(plan, 2, macro * macro)};
+  const PhasorMatrix c = UnitaryCompensation(plan.size());
+  for (auto _ : state) {
+    if (!ApplyCompensation(c, &cube).ok()) {
+      state.SkipWithError("ApplyCompensation failed");
+      return;
+    }
+    benchmark::DoNotOptimize(cube.data.data());
+  }
+  state.SetItemsProcessed(state.iterations() * macro * macro);
+  state.counters["frames_per_second"] =
+      benchmark::Counter(state.iterations(), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_SelfCompensation)->Arg(128)->Arg(1024)->Unit(benchmark::kMillisecond);
+
+template <int P>
+void BM_Cadzow(benchmark::State& state) {
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  constexpr int kPixels = 256;
+  const PhasorMatrix input = NoisyPhasors(plan, P, kPixels);
+  PhasorMatrix x = input;
+  const CadzowOptions options{15, P};
+  for (auto _ : state) {
+    x = input;
+    for (int p = 0; p < kPixels; ++p) CadzowDenoise(options, x.col(p));
+    benchmark::DoNotOptimize(x.data());
+  }
+  state.SetItemsProcessed(state.iterations() * kPixels);
+}
+BENCHMARK_TEMPLATE(BM_Cadzow, 1);
+BENCHMARK_TEMPLATE(BM_Cadzow, 2);
+BENCHMARK_TEMPLATE(BM_Cadzow, 3);
+
+// Decode + SC + matrix pencil on a pool of range(1) threads, P = range(2).
+void BM_PipelineRun(benchmark::State& state) {
+  const int subpixels = static_cast<int>(state.range(0));
+  const unsigned threads = static_cast<unsigned>(state.range(1));
+  const int paths = static_cast<int>(state.range(2));
+  const Frame frame = MakeFrame(subpixels, paths);
+  auto calibration = std::make_shared<CalibrationData>();
+  calibration->id = "bench";
+  calibration->version = 1;
+  calibration->compensation = UnitaryCompensation(calibration->plan.size());
+  PipelineConfig config;
+  config.method = Method::kMatrixPencil;
+  config.max_paths = paths;
+  config.refinements = {Refinement::kSelfCompensation};
+  auto pipeline = Pipeline::Create(config, calibration);
+  if (!pipeline.ok()) {
+    state.SkipWithError(pipeline.status().ToString().c_str());
+    return;
+  }
+  std::unique_ptr<WorkerPool> pool;
+  if (threads > 0) pool = std::make_unique<WorkerPool>(threads);
+  DepthMaps out;
+  StageTimings timings;
+  double decode_s = 0;
+  double refine_s = 0;
+  double estimate_s = 0;
+  for (auto _ : state) {
+    Status s = (*pipeline)->Run(frame.view(), pool.get(), &out, &timings);
+    if (!s.ok()) {
+      state.SkipWithError(s.ToString().c_str());
+      return;
+    }
+    decode_s += timings.decode_s;
+    refine_s += timings.refine_s;
+    estimate_s += timings.estimate_s;
+    benchmark::DoNotOptimize(out.depth_m.data());
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.SetItemsProcessed(state.iterations() * frame.macro * frame.macro);
+  state.counters["frames_per_second"] =
+      benchmark::Counter(n, benchmark::Counter::kIsRate);
+  state.counters["decode_ms"] = 1e3 * decode_s / n;
+  state.counters["refine_ms"] = 1e3 * refine_s / n;
+  state.counters["estimate_ms"] = 1e3 * estimate_s / n;
+}
+// threads = 0: the calling thread alone; 1: one pool thread + the caller
+// (two cores busy).
+BENCHMARK(BM_PipelineRun)
+    ->ArgNames({"S", "threads", "P"})
+    ->Args({128, 0, 3})
+    ->Args({128, 1, 3})
+    ->Args({1024, 0, 3})
+    ->Args({1024, 1, 3})
+    ->Args({1024, 1, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+}  // namespace
+}  // namespace tof::bench
+
+BENCHMARK_MAIN();

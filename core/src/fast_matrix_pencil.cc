@@ -1,0 +1,230 @@
+#include "tof/fast_matrix_pencil.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+#include "estimator_support.h"
+#include "fast_matrix_pencil_kernel.h"
+#include "tof/units.h"
+
+namespace tof {
+namespace internal {
+
+FastMpKernel SelectFastMpKernel(const char** isa_name) {
+  // Optional cap for measurements: TOF_FAST_MP_ISA=generic|avx2|avx512.
+  const char* cap = std::getenv("TOF_FAST_MP_ISA");
+  const auto allowed = [cap](const char* isa) {
+    if (cap == nullptr) return true;
+    if (std::strcmp(cap, "generic") == 0) return false;
+    if (std::strcmp(cap, "avx2") == 0) return std::strcmp(isa, "avx2") == 0;
+    return true;
+  };
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__) && \
+    defined(TOF_FAST_MP_X86_VARIANTS)
+  __builtin_cpu_init();
+  if (allowed("avx512") && __builtin_cpu_supports("avx512f")) {
+    *isa_name = "avx512";
+    return &FastMpKernelAvx512;
+  }
+  if (allowed("avx2") && __builtin_cpu_supports("avx2") &&
+      __builtin_cpu_supports("fma")) {
+    *isa_name = "avx2";
+    return &FastMpKernelAvx2;
+  }
+#else
+  (void)allowed;
+#endif
+  *isa_name = "generic";
+  return &FastMpKernelGeneric;
+}
+
+}  // namespace internal
+
+namespace {
+
+using internal::FastMpBatch;
+using internal::FastMpShape;
+using internal::kFastMpLanes;
+
+// Same rule as the reference (matrix_pencil.cc): L = N / 2 unless given,
+// clamped so that L >= P and 2 (N - L) >= P.
+int ChoosePencilParameter(int requested, int n, int p) {
+  const int upper = n - (p + 1) / 2;
+  const int l = requested > 0 ? requested : n / 2;
+  return std::clamp(l, std::min(p, upper), upper);
+}
+
+class FastMatrixPencil final : public FastMatrixPencilEstimator {
+ public:
+  FastMatrixPencil(FrequencyPlan plan,
+                   MatrixPencilOptions options,
+                   std::unique_ptr<Estimator> reference)
+      : plan_(std::move(plan)),
+        options_(options),
+        reference_(std::move(reference)) {
+    kernel_ = internal::SelectFastMpKernel(&isa_);
+    step_ = plan_.size() > 1 ? plan_.HarmonicStep() : plan_.harmonic(0);
+    shift_period_s_ = 1.0 / (step_ * plan_.base_frequency_hz());
+    step_angular_ = kTwoPi * step_ * plan_.base_frequency_hz();
+  }
+
+  std::string_view name() const override { return reference_->name(); }
+  int max_supported_paths() const override {
+    return reference_->max_supported_paths();
+  }
+  std::string_view kernel_isa() const override { return isa_; }
+
+  Status Estimate(const Eigen::Ref<const PhasorVector>& x,
+                  int max_paths,
+                  PixelPaths* out) const override {
+    TOF_RETURN_IF_ERROR(internal::CheckEstimateInput(
+        name(), x, plan_.size(), max_paths, max_supported_paths()));
+    FastMpShape shape;
+    if (!KernelShape(max_paths, &shape)) {
+      return reference_->Estimate(x, max_paths, out);
+    }
+    // One pixel in every lane (a batch costs the same as one lane).
+    FastMpBatch batch;
+    for (int i = 0; i < shape.coefficients; ++i) {
+      for (int lane = 0; lane < kFastMpLanes; ++lane) {
+        batch.y_re[i][lane] = x[i].real();
+        batch.y_im[i][lane] = x[i].imag();
+      }
+    }
+    kernel_(shape, &batch);
+    if (batch.solved[0] == 0) return reference_->Estimate(x, max_paths, out);
+    Unpack(batch, 0, shape.paths, out);
+    return Status::Ok();
+  }
+
+  Status EstimateBatch(const Eigen::Ref<const PhasorMatrix>& x,
+                       int max_paths,
+                       std::span<PixelPaths> out) const override {
+    const int n = plan_.size();
+    if (x.rows() != n) {
+      return InvalidArgument(std::string(name()) + ": expected " +
+                             std::to_string(n) +
+                             " coefficients (rows) per pixel, got " +
+                             std::to_string(x.rows()));
+    }
+    if (static_cast<std::size_t>(x.cols()) != out.size()) {
+      return InvalidArgument(std::string(name()) + ": " +
+                             std::to_string(x.cols()) + " pixels but " +
+                             std::to_string(out.size()) + " outputs");
+    }
+    if (max_paths < 1 || max_paths > max_supported_paths()) {
+      return InvalidArgument(std::string(name()) + ": max_paths " +
+                             std::to_string(max_paths) + " is not in [1, " +
+                             std::to_string(max_supported_paths()) + "]");
+    }
+    const int count = static_cast<int>(x.cols());
+    FastMpShape shape;
+    if (!KernelShape(max_paths, &shape)) {
+      for (int p = 0; p < count; ++p) {
+        Status s = reference_->Estimate(x.col(p), max_paths, &out[p]);
+        if (!s.ok()) return PixelError(p, s);
+      }
+      return Status::Ok();
+    }
+    FastMpBatch batch;
+    for (int begin = 0; begin < count; begin += kFastMpLanes) {
+      const int used = std::min(kFastMpLanes, count - begin);
+      // Gather to lane-minor layout; unused lanes repeat the last pixel.
+      double sum = 0;
+      for (int lane = 0; lane < kFastMpLanes; ++lane) {
+        const Complex* column = x.col(begin + std::min(lane, used - 1)).data();
+        for (int i = 0; i < n; ++i) {
+          batch.y_re[i][lane] = column[i].real();
+          batch.y_im[i][lane] = column[i].imag();
+          sum += std::abs(column[i].real()) + std::abs(column[i].imag());
+        }
+      }
+      if (!std::isfinite(sum)) {
+        for (int lane = 0; lane < used; ++lane) {
+          Status s = internal::CheckEstimateInput(
+              name(), x.col(begin + lane), n, max_paths, max_supported_paths());
+          if (!s.ok()) return PixelError(begin + lane, s);
+        }
+      }
+      kernel_(shape, &batch);
+      for (int lane = 0; lane < used; ++lane) {
+        PixelPaths* paths = &out[begin + lane];
+        if (batch.solved[lane] != 0) {
+          Unpack(batch, lane, shape.paths, paths);
+        } else {
+          Status s =
+              reference_->Estimate(x.col(begin + lane), max_paths, paths);
+          if (!s.ok()) return PixelError(begin + lane, s);
+        }
+      }
+    }
+    return Status::Ok();
+  }
+
+ private:
+  // The kernel's scope; false -> the reference solves.
+  bool KernelShape(int max_paths, FastMpShape* shape) const {
+    const int n = plan_.size();
+    if (options_.estimate_path_count || n < 2 ||
+        n > internal::kFastMpMaxCoefficients ||
+        max_paths > internal::kFastMpMaxPaths) {
+      return false;
+    }
+    const int pencil =
+        ChoosePencilParameter(options_.pencil_parameter, n, max_paths);
+    // Needs noise dimensions beside the signal subspace, and 2 (N-L) >= P.
+    if (pencil + 1 <= max_paths || 2 * (n - pencil) < max_paths) return false;
+    shape->coefficients = n;
+    shape->pencil = pencil;
+    shape->paths = max_paths;
+    return true;
+  }
+
+  void Unpack(const FastMpBatch& batch,
+              int lane,
+              int paths,
+              PixelPaths* out) const {
+    *out = PixelPaths{};
+    out->count = paths;
+    for (int k = 0; k < paths; ++k) {
+      const double phase =
+          std::atan2(batch.root_im[k][lane], batch.root_re[k][lane]);
+      out->depth_m[k] = DelayToDepth(
+          internal::WrapDelay(phase / step_angular_, shift_period_s_));
+      out->amplitude[k] = batch.amplitude[k][lane];
+    }
+    out->residual = batch.residual[lane];
+    SortPathsByDepth(out);
+  }
+
+  Status PixelError(int pixel, const Status& s) const {
+    return Status(s.code(), "pixel " + std::to_string(pixel) + ": " +
+                                s.message());
+  }
+
+  FrequencyPlan plan_;
+  MatrixPencilOptions options_;
+  std::unique_ptr<Estimator> reference_;
+  internal::FastMpKernel kernel_ = nullptr;
+  const char* isa_ = "generic";
+  int step_ = 1;
+  double shift_period_s_ = 0;
+  double step_angular_ = 0;
+};
+
+}  // namespace
+
+StatusOr<std::unique_ptr<FastMatrixPencilEstimator>>
+MakeFastMatrixPencilEstimator(const FrequencyPlan& plan,
+                              const MatrixPencilOptions& options) {
+  StatusOr<std::unique_ptr<Estimator>> reference =
+      MakeMatrixPencilEstimator(plan, options);
+  if (!reference.ok()) return reference.status();
+  return std::unique_ptr<FastMatrixPencilEstimator>(
+      new FastMatrixPencil(plan, options, std::move(*reference)));
+}
+
+}  // namespace tof

@@ -1,0 +1,58 @@
+#pragma once
+// Internal: the structure-of-arrays batch kernel behind
+// FastMatrixPencilEstimator (see tof/fast_matrix_pencil.h for the method).
+//
+// One call solves kFastMpLanes macro-pixels at once; every arithmetic step is
+// a kFastMpLanes-wide vector operation. The same source
+// (fast_matrix_pencil_kernel.inc) is compiled once per instruction set
+// (generic x86-64, AVX2+FMA, AVX-512) and the best one the CPU supports is
+// picked at run time, so a default (portable) build still uses wide vectors.
+// Each instruction-set variant lives in its own namespace, so no inline
+// function compiled for a wider ISA can leak into the generic code path.
+
+namespace tof::internal {
+
+inline constexpr int kFastMpLanes = 8;      // pixels per batch
+inline constexpr int kFastMpMaxCoefficients = 32;  // N
+inline constexpr int kFastMpMaxPaths = 3;   // P solved in closed form
+
+struct FastMpShape {
+  int coefficients = 0;  // N (uniform plan), 2 <= N <= kFastMpMaxCoefficients
+  int pencil = 0;        // L, P <= L <= N - 1, 2 (N - L) >= P
+  int paths = 0;         // P, 1..kFastMpMaxPaths
+};
+
+// Per-batch input and output, lane-minor: value[i][lane].
+struct alignas(64) FastMpBatch {
+  // Input: the coefficients y_i = X_{l_i}, i = 0..N-1 (plan order).
+  double y_re[kFastMpMaxCoefficients][kFastMpLanes];
+  double y_im[kFastMpMaxCoefficients][kFastMpLanes];
+  // Output per path k: the unit-modulus shift-invariance eigenvalue
+  // u_k = exp(+j s w0 t_k) (its angle is the delay phase), the amplitude
+  // magnitude |a_k| of the least-squares fit, and per lane the relative
+  // residual ||y - V a|| / ||y||.
+  double root_re[kFastMpMaxPaths][kFastMpLanes];
+  double root_im[kFastMpMaxPaths][kFastMpLanes];
+  double amplitude[kFastMpMaxPaths][kFastMpLanes];
+  double residual[kFastMpLanes];
+  // 1 when the lane was solved; 0 when the lane is degenerate (no signal,
+  // rank-deficient subspace, subspace iteration or root finder not converged,
+  // coinciding roots) and must be solved by the reference implementation.
+  double solved[kFastMpLanes];
+  // Diagnostics: subspace iterations the batch needed.
+  int subspace_iterations;
+};
+
+using FastMpKernel = void (*)(const FastMpShape& shape, FastMpBatch* batch);
+
+// Variants (defined in fast_matrix_pencil_kernel_<isa>.cc).
+void FastMpKernelGeneric(const FastMpShape& shape, FastMpBatch* batch);
+void FastMpKernelAvx2(const FastMpShape& shape, FastMpBatch* batch);
+void FastMpKernelAvx512(const FastMpShape& shape, FastMpBatch* batch);
+
+// The widest variant this CPU runs; `isa_name` receives "avx512", "avx2" or
+// "generic". The environment variable TOF_FAST_MP_ISA (same spellings) caps
+// the choice, for measurements.
+FastMpKernel SelectFastMpKernel(const char** isa_name);
+
+}  // namespace tof::internal

@@ -1,0 +1,439 @@
+// The fast forward-backward matrix pencil, kFastMpLanes pixels at a time.
+// Included by fast_matrix_pencil_kernel_<isa>.cc, which defines
+// TOF_FAST_MP_NAMESPACE (a namespace unique to the instruction set) and
+// TOF_FAST_MP_ENTRY (the entry point declared in fast_matrix_pencil_kernel.h).
+// Uses GCC/Clang vector extensions only: no Eigen, no std templates, so the
+// code compiled with wide-ISA flags cannot be shared with other translation
+// units through inline-function merging.
+//
+// Method, per pixel (y_i, i = 0..N-1; L the pencil parameter; n = L + 1):
+//  1. The forward-backward Hankel Z = [H; Pi conj(H) Pi] (H(r, c) = y_{r+c})
+//     is centro-Hermitian, so with the sparse unitary Q_n of the unitary
+//     matrix pencil, Q^H Z^H Z Q = 2 Re((H Q)^H (H Q)) =: 2 S is real
+//     symmetric n x n. S costs one real rank-2 update per Hankel row.
+//  2. The rank-P dominant subspace E of S by orthogonal (subspace) iteration
+//     from a fixed start; converged when the Rayleigh-Ritz residual
+//     ||S E - E B||_F is below 1e-3 of the mean non-signal eigenvalue (or
+//     1e-13 of trace S). V = Q E spans the same subspace as the reference's
+//     top-P right singular vectors of Z.
+//  3. V is conjugate-centro (V_{n-1-i} = conj V_i), so the shift-invariance
+//     least-squares Phi = (V1^H V1)^-1 V1^H V2 needs half the products and
+//     V1^H V1 = I - w w^H is inverted in closed form (Sherman-Morrison).
+//  4. Eigenvalues of the P x P Phi: P = 1 direct, P = 2 quadratic formula,
+//     P = 3 Durand-Kerner iteration on the characteristic cubic.
+//  5. Amplitudes: the P x P normal equations of the unit-modulus Vandermonde
+//     system (Cholesky), then the residual from the explicit fit.
+// Any lane whose step fails a check is marked unsolved for the reference.
+
+#include <cstring>
+
+#include "fast_matrix_pencil_kernel.h"
+
+namespace tof::internal {
+namespace TOF_FAST_MP_NAMESPACE {
+namespace {
+
+#define TOF_FMP_INLINE inline __attribute__((always_inline))
+
+constexpr int W = kFastMpLanes;
+constexpr int kMaxN = kFastMpMaxCoefficients;
+constexpr int kMaxP = kFastMpMaxPaths;
+
+typedef double Vec __attribute__((vector_size(W * sizeof(double))));
+typedef long long Mask __attribute__((vector_size(W * sizeof(long long))));
+
+// Convergence and degeneracy thresholds (dimensionless, see the header).
+constexpr double kSubspaceKappa = 1e-3;      // residual vs noise eigenvalue
+constexpr double kSubspaceFloor = 1e-13;     // residual vs trace S
+constexpr int kMaxSubspaceIterations = 24;
+constexpr double kRankFloor = 1e-9;          // basis norm vs trace S
+constexpr double kMinPencilDenominator = 1e-10;  // 1 - ||w||^2
+constexpr int kMaxRootIterations = 60;
+constexpr double kRootStep2 = 1e-28;         // |dz|^2 to stop (|z| ~ 1)
+constexpr double kRootAccept2 = 1e-22;       // |dz|^2 accepted as converged
+constexpr double kMinRootModulus2 = 1e-20;
+constexpr double kMinCholeskyPivot = 1e-8;   // pivot^2 / N: distinct paths
+constexpr double kInvSqrt2 = 0.70710678118654752440;
+
+TOF_FMP_INLINE Vec Splat(double s) { return Vec{} + s; }
+TOF_FMP_INLINE Vec Load(const double* p) {
+  Vec v;
+  std::memcpy(&v, p, sizeof(Vec));
+  return v;
+}
+TOF_FMP_INLINE void Store(double* p, Vec v) { std::memcpy(p, &v, sizeof(Vec)); }
+TOF_FMP_INLINE Vec Sqrt(Vec v) {
+  Vec r;
+  for (int i = 0; i < W; ++i) r[i] = __builtin_sqrt(v[i]);
+  return r;
+}
+TOF_FMP_INLINE Vec Max(Vec a, Vec b) { return a > b ? a : b; }
+TOF_FMP_INLINE bool All(Mask m) {
+  long long acc = -1;
+  for (int i = 0; i < W; ++i) acc &= m[i];
+  return acc != 0;
+}
+// All-ones where v is finite (NaN and Inf give v - v != 0).
+TOF_FMP_INLINE Mask Finite(Vec v) { return (v - v) == Splat(0.0); }
+
+struct CVec {
+  Vec re;
+  Vec im;
+};
+TOF_FMP_INLINE CVec Add(CVec a, CVec b) { return {a.re + b.re, a.im + b.im}; }
+TOF_FMP_INLINE CVec Sub(CVec a, CVec b) { return {a.re - b.re, a.im - b.im}; }
+TOF_FMP_INLINE CVec Mul(CVec a, CVec b) {
+  return {a.re * b.re - a.im * b.im, a.re * b.im + a.im * b.re};
+}
+// conj(a) * b
+TOF_FMP_INLINE CVec ConjMul(CVec a, CVec b) {
+  return {a.re * b.re + a.im * b.im, a.re * b.im - a.im * b.re};
+}
+TOF_FMP_INLINE CVec Conj(CVec a) { return {a.re, -a.im}; }
+TOF_FMP_INLINE CVec Scale(CVec a, Vec s) { return {a.re * s, a.im * s}; }
+TOF_FMP_INLINE Vec Abs2(CVec a) { return a.re * a.re + a.im * a.im; }
+TOF_FMP_INLINE CVec Div(CVec a, CVec b) {
+  const Vec inv = Splat(1.0) / Abs2(b);
+  return Scale(ConjMul(b, a), inv);
+}
+TOF_FMP_INLINE CVec Zero() { return {Splat(0.0), Splat(0.0)}; }
+TOF_FMP_INLINE CVec Real(Vec v) { return {v, Splat(0.0)}; }
+TOF_FMP_INLINE CVec Sqrt(CVec d) {
+  const Vec r = Sqrt(Abs2(d));
+  const Vec half = Splat(0.5);
+  const Vec re = Sqrt(Max((r + d.re) * half, Splat(0.0)));
+  const Vec im = Sqrt(Max((r - d.re) * half, Splat(0.0)));
+  return {re, d.im < Splat(0.0) ? -im : im};
+}
+
+// A fixed, generic start basis for the subspace iteration (any full-rank
+// matrix works; a hash keeps it free of structure aligned with the data).
+constexpr double StartEntry(int row, int column) {
+  unsigned h = static_cast<unsigned>(row * 7919 + column * 104729 + 12345);
+  h *= 2654435761u;
+  h ^= h >> 15;
+  h *= 2246822519u;
+  h ^= h >> 13;
+  return static_cast<double>(h) / 2147483648.0 - 1.0;
+}
+
+// Modified Gram-Schmidt of the P columns y into x; flags lanes whose
+// columns are (numerically) dependent.
+template <int P>
+TOF_FMP_INLINE void Orthonormalize(int n,
+                                   Vec (&y)[kMaxP][kMaxN],
+                                   Vec rank_floor2,
+                                   Vec (&x)[kMaxP][kMaxN],
+                                   Mask* degenerate) {
+  for (int k = 0; k < P; ++k) {
+    for (int j = 0; j < k; ++j) {
+      Vec r = Splat(0.0);
+      for (int i = 0; i < n; ++i) r += x[j][i] * y[k][i];
+      for (int i = 0; i < n; ++i) y[k][i] -= r * x[j][i];
+    }
+    Vec norm2 = Splat(0.0);
+    for (int i = 0; i < n; ++i) norm2 += y[k][i] * y[k][i];
+    *degenerate |= ~(norm2 > rank_floor2);
+    const Vec inv = Splat(1.0) / Sqrt(Max(norm2, Splat(1e-300)));
+    for (int i = 0; i < n; ++i) x[k][i] = y[k][i] * inv;
+  }
+}
+
+template <int P>
+void Solve(const FastMpShape& shape, FastMpBatch* batch) {
+  const int N = shape.coefficients;
+  const int L = shape.pencil;
+  const int M = N - L;  // forward Hankel rows
+  const int n = L + 1;  // Hankel columns
+  const int m = n / 2;
+  const bool odd = (n % 2) != 0;
+  const int mp = odd ? m + 1 : m;  // first column of the sine half of Q
+  const Vec s2 = Splat(kInvSqrt2);
+
+  CVec y[kMaxN];
+  Vec y2 = Splat(0.0);
+  for (int i = 0; i < N; ++i) {
+    y[i] = {Load(batch->y_re[i]), Load(batch->y_im[i])};
+    y2 += Abs2(y[i]);
+  }
+
+  // 1. S = Re((H Q)^H (H Q)), row by row of G = H Q.
+  Vec S[kMaxN * kMaxN];
+  for (int i = 0; i < n * n; ++i) S[i] = Splat(0.0);
+  for (int r = 0; r < M; ++r) {
+    Vec gr[kMaxN];
+    Vec gi[kMaxN];
+    for (int c = 0; c < m; ++c) {
+      const CVec a = y[r + c];
+      const CVec b = y[r + n - 1 - c];
+      gr[c] = (a.re + b.re) * s2;
+      gi[c] = (a.im + b.im) * s2;
+      gr[mp + c] = (b.im - a.im) * s2;  // j (a - b) / sqrt 2
+      gi[mp + c] = (a.re - b.re) * s2;
+    }
+    if (odd) {
+      gr[m] = y[r + m].re;
+      gi[m] = y[r + m].im;
+    }
+    for (int i = 0; i < n; ++i) {
+      const Vec ri = gr[i];
+      const Vec ii = gi[i];
+      Vec* row = S + i * n;
+      for (int j = i; j < n; ++j) row[j] += ri * gr[j] + ii * gi[j];
+    }
+  }
+  Vec trace = Splat(0.0);
+  for (int i = 0; i < n; ++i) {
+    trace += S[i * n + i];
+    for (int j = 0; j < i; ++j) S[i * n + j] = S[j * n + i];
+  }
+
+  Mask degenerate = ~(trace > Splat(0.0)) | ~Finite(trace);
+  const Vec rank_floor2 = Splat(kRankFloor * kRankFloor) * trace * trace;
+
+  // 2. Subspace iteration.
+  Vec x[kMaxP][kMaxN];
+  Vec yk[kMaxP][kMaxN];
+  for (int k = 0; k < P; ++k) {
+    for (int i = 0; i < n; ++i) x[k][i] = Splat(StartEntry(i, k));
+  }
+  Mask converged = Mask{} != Mask{};  // all false
+  const Vec noise_scale =
+      Splat(kSubspaceKappa * kSubspaceKappa / ((n - P) * double(n - P)));
+  const Vec floor2 = Splat(kSubspaceFloor * kSubspaceFloor) * trace * trace;
+  int iteration = 0;
+  for (; iteration < kMaxSubspaceIterations; ++iteration) {
+    for (int k = 0; k < P; ++k) {
+      for (int i = 0; i < n; ++i) {
+        const Vec* row = S + i * n;
+        Vec acc = Splat(0.0);
+        for (int j = 0; j < n; ++j) acc += row[j] * x[k][j];
+        yk[k][i] = acc;
+      }
+    }
+    if (iteration >= 1) {
+      // Rayleigh-Ritz residual of the current orthonormal x.
+      Vec b[kMaxP][kMaxP];
+      Vec trace_b = Splat(0.0);
+      for (int j = 0; j < P; ++j) {
+        for (int k = 0; k < P; ++k) {
+          Vec acc = Splat(0.0);
+          for (int i = 0; i < n; ++i) acc += x[j][i] * yk[k][i];
+          b[j][k] = acc;
+        }
+        trace_b += b[j][j];
+      }
+      Vec residual2 = Splat(0.0);
+      for (int k = 0; k < P; ++k) {
+        for (int i = 0; i < n; ++i) {
+          Vec r = yk[k][i];
+          for (int j = 0; j < P; ++j) r -= x[j][i] * b[j][k];
+          residual2 += r * r;
+        }
+      }
+      const Vec rest = Max(trace - trace_b, Splat(0.0));
+      converged |= residual2 <= noise_scale * rest * rest + floor2;
+    }
+    Orthonormalize<P>(n, yk, rank_floor2, x, &degenerate);
+    if (All(converged | degenerate)) {
+      ++iteration;
+      break;
+    }
+  }
+  batch->subspace_iterations = iteration;
+  degenerate |= ~converged;
+
+  // 3. V = Q E (rows 0..L) and the shift-invariance matrix Phi.
+  CVec v[kMaxN][kMaxP];
+  for (int k = 0; k < P; ++k) {
+    for (int i = 0; i < m; ++i) {
+      const Vec re = x[k][i] * s2;
+      const Vec im = x[k][mp + i] * s2;
+      v[i][k] = {re, im};
+      v[n - 1 - i][k] = {re, -im};
+    }
+    if (odd) v[m][k] = Real(x[k][m]);
+  }
+  CVec a[kMaxP][kMaxP];
+  const int pairs = L / 2;
+  for (int j = 0; j < P; ++j) {
+    for (int k = j; k < P; ++k) {
+      CVec acc = Zero();
+      for (int i = 0; i < pairs; ++i) {
+        acc = Add(acc, ConjMul(v[i][j], v[i + 1][k]));
+        acc = Add(acc, ConjMul(v[i][k], v[i + 1][j]));
+      }
+      if (L % 2 != 0) acc = Add(acc, ConjMul(v[pairs][j], v[pairs + 1][k]));
+      a[j][k] = acc;
+      a[k][j] = acc;
+    }
+  }
+  // V1^H V1 = I - w w^H with w_j = V(0, j).
+  Vec ww = Splat(0.0);
+  for (int j = 0; j < P; ++j) ww += Abs2(v[0][j]);
+  const Vec den = Splat(1.0) - ww;
+  degenerate |= ~(den > Splat(kMinPencilDenominator));
+  const Vec inv_den = Splat(1.0) / Max(den, Splat(kMinPencilDenominator));
+  CVec phi[kMaxP][kMaxP];
+  for (int k = 0; k < P; ++k) {
+    CVec t = Zero();
+    for (int j = 0; j < P; ++j) t = Add(t, ConjMul(v[0][j], a[j][k]));
+    t = Scale(t, inv_den);
+    for (int j = 0; j < P; ++j) phi[j][k] = Add(a[j][k], Mul(v[0][j], t));
+  }
+
+  // 4. Eigenvalues of Phi.
+  CVec root[kMaxP];
+  if constexpr (P == 1) {
+    root[0] = phi[0][0];
+  } else if constexpr (P == 2) {
+    const CVec half_trace = Scale(Add(phi[0][0], phi[1][1]), Splat(0.5));
+    const CVec det =
+        Sub(Mul(phi[0][0], phi[1][1]), Mul(phi[0][1], phi[1][0]));
+    const CVec disc = Sqrt(Sub(Mul(half_trace, half_trace), det));
+    root[0] = Add(half_trace, disc);
+    root[1] = Sub(half_trace, disc);
+  } else {
+    // lambda^3 + c2 lambda^2 + c1 lambda + c0.
+    const CVec zero = Zero();
+    const CVec tr = Add(Add(phi[0][0], phi[1][1]), phi[2][2]);
+    const CVec m01 = Sub(Mul(phi[0][0], phi[1][1]), Mul(phi[0][1], phi[1][0]));
+    const CVec m02 = Sub(Mul(phi[0][0], phi[2][2]), Mul(phi[0][2], phi[2][0]));
+    const CVec m12 = Sub(Mul(phi[1][1], phi[2][2]), Mul(phi[1][2], phi[2][1]));
+    const CVec minors = Add(Add(m01, m02), m12);
+    const CVec cof0 = Sub(Mul(phi[1][1], phi[2][2]), Mul(phi[1][2], phi[2][1]));
+    const CVec cof1 = Sub(Mul(phi[1][0], phi[2][2]), Mul(phi[1][2], phi[2][0]));
+    const CVec cof2 = Sub(Mul(phi[1][0], phi[2][1]), Mul(phi[1][1], phi[2][0]));
+    const CVec det = Add(Sub(Mul(phi[0][0], cof0), Mul(phi[0][1], cof1)),
+                         Mul(phi[0][2], cof2));
+    const CVec p2 = Sub(zero, tr);  // -trace
+    const CVec p1 = minors;
+    const CVec p0 = Sub(zero, det);  // -det
+    // Start points on the unit circle (the roots' home when |z| = 1).
+    root[0] = {Splat(0.92106099400288508), Splat(0.38941834230865049)};
+    root[1] = {Splat(-0.79780005567219766), Splat(0.60292170562826290)};
+    root[2] = {Splat(-0.12326093833068742), Splat(-0.99237404793691339)};
+    Vec step2 = Splat(0.0);
+    for (int it = 0; it < kMaxRootIterations; ++it) {
+      step2 = Splat(0.0);
+      for (int k = 0; k < 3; ++k) {
+        const CVec z = root[k];
+        CVec p = Add(z, p2);
+        p = Add(Mul(p, z), p1);
+        p = Add(Mul(p, z), p0);
+        const CVec d = Mul(Sub(z, root[(k + 1) % 3]), Sub(z, root[(k + 2) % 3]));
+        const CVec dz = Div(p, d);
+        root[k] = Sub(z, dz);
+        step2 = Max(step2, Abs2(dz));
+      }
+      if (All((step2 <= Splat(kRootStep2)) | degenerate)) break;
+    }
+    degenerate |= ~(step2 <= Splat(kRootAccept2));
+  }
+
+  // Unit-modulus roots u_k = exp(+j s w0 t_k); z_k = conj(u_k).
+  CVec u[kMaxP];
+  for (int k = 0; k < P; ++k) {
+    const Vec mag2 = Abs2(root[k]);
+    degenerate |= ~(mag2 > Splat(kMinRootModulus2));
+    u[k] = Scale(root[k], Splat(1.0) / Sqrt(Max(mag2, Splat(kMinRootModulus2))));
+  }
+
+  // 5. Least-squares amplitudes: G a = b, G = V^H V, b = V^H y with
+  //    V(i, k) = z_k^i.
+  CVec rhs[kMaxP];
+  for (int k = 0; k < P; ++k) {
+    CVec acc = y[N - 1];
+    for (int i = N - 2; i >= 0; --i) acc = Add(Mul(acc, u[k]), y[i]);
+    rhs[k] = acc;
+  }
+  CVec gram[kMaxP][kMaxP];
+  for (int j = 0; j < P; ++j) {
+    gram[j][j] = Real(Splat(static_cast<double>(N)));
+    for (int k = j + 1; k < P; ++k) {
+      const CVec q = ConjMul(u[k], u[j]);  // u_j conj(u_k)
+      CVec power = q;
+      CVec acc = Add(Real(Splat(1.0)), q);
+      for (int i = 2; i < N; ++i) {
+        power = Mul(power, q);
+        acc = Add(acc, power);
+      }
+      gram[j][k] = acc;
+      gram[k][j] = Conj(acc);
+    }
+  }
+  // Cholesky G = C C^H (C lower, real diagonal).
+  CVec c[kMaxP][kMaxP];
+  Vec inv_diag[kMaxP];
+  const Vec pivot_floor = Splat(kMinCholeskyPivot * N);
+  for (int j = 0; j < P; ++j) {
+    Vec d = gram[j][j].re;
+    for (int k = 0; k < j; ++k) d -= Abs2(c[j][k]);
+    degenerate |= ~(d > pivot_floor);
+    const Vec diag = Sqrt(Max(d, pivot_floor));
+    inv_diag[j] = Splat(1.0) / diag;
+    for (int i = j + 1; i < P; ++i) {
+      CVec s = gram[i][j];
+      for (int k = 0; k < j; ++k) s = Sub(s, Mul(c[i][k], Conj(c[j][k])));
+      c[i][j] = Scale(s, inv_diag[j]);
+    }
+  }
+  CVec w[kMaxP];
+  for (int i = 0; i < P; ++i) {
+    CVec s = rhs[i];
+    for (int k = 0; k < i; ++k) s = Sub(s, Mul(c[i][k], w[k]));
+    w[i] = Scale(s, inv_diag[i]);
+  }
+  CVec amp[kMaxP];
+  for (int i = P - 1; i >= 0; --i) {
+    CVec s = w[i];
+    for (int k = i + 1; k < P; ++k) s = Sub(s, ConjMul(c[k][i], amp[k]));
+    amp[i] = Scale(s, inv_diag[i]);
+  }
+  // Residual of the explicit fit.
+  CVec power[kMaxP];
+  for (int k = 0; k < P; ++k) power[k] = Real(Splat(1.0));
+  Vec residual2 = Splat(0.0);
+  for (int i = 0; i < N; ++i) {
+    CVec r = y[i];
+    for (int k = 0; k < P; ++k) {
+      r = Sub(r, Mul(amp[k], power[k]));
+      power[k] = Mul(power[k], Conj(u[k]));
+    }
+    residual2 += Abs2(r);
+  }
+  const Vec residual = Sqrt(residual2 / Max(y2, Splat(1e-300)));
+  degenerate |= ~Finite(residual);
+
+  for (int k = 0; k < P; ++k) {
+    const Vec magnitude = Sqrt(Abs2(amp[k]));
+    degenerate |= ~Finite(magnitude);
+    Store(batch->root_re[k], u[k].re);
+    Store(batch->root_im[k], u[k].im);
+    Store(batch->amplitude[k], magnitude);
+  }
+  Store(batch->residual, residual);
+  Store(batch->solved, degenerate ? Splat(0.0) : Splat(1.0));
+}
+
+}  // namespace
+}  // namespace TOF_FAST_MP_NAMESPACE
+
+void TOF_FAST_MP_ENTRY(const FastMpShape& shape, FastMpBatch* batch) {
+  switch (shape.paths) {
+    case 1:
+      TOF_FAST_MP_NAMESPACE::Solve<1>(shape, batch);
+      break;
+    case 2:
+      TOF_FAST_MP_NAMESPACE::Solve<2>(shape, batch);
+      break;
+    case 3:
+      TOF_FAST_MP_NAMESPACE::Solve<3>(shape, batch);
+      break;
+    default:
+      for (int lane = 0; lane < kFastMpLanes; ++lane) batch->solved[lane] = 0;
+      break;
+  }
+}
+
+}  // namespace tof::internal
