@@ -1,1 +1,24 @@
-# Filled in by the server work.
+# tof_server: the gRPC services, sessions, calibration store, metrics,
+# options and logging; tof-server: the thin binary around it.
+add_library(tof_server STATIC
+  src/auth.cc
+  src/calibration_service.cc
+  src/calibration_store.cc
+  src/grpc_status.cc
+  src/logging.cc
+  src/metrics.cc
+  src/options.cc
+  src/reconstruction_service.cc
+  src/session.cc
+  src/tof_server.cc
+)
+target_include_directories(tof_server PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(tof_server
+  PUBLIC tof_wire tof_core tof_proto gRPC::grpc++ gRPC::grpc++_reflection
+         spdlog::spdlog prometheus-cpp::core prometheus-cpp::pull
+  PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_definitions(tof_server PRIVATE TOF_VERSION="${PROJECT_VERSION}")
+
+add_executable(tof-server src/main.cc)
+target_link_libraries(tof-server PRIVATE tof_server)

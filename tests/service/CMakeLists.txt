@@ -1,1 +1,61 @@
-# Filled in by the service work.
+# Tests of tof_wire and the server (in-process gRPC).
+
+# Client-side stubs the tests need but Debian does not ship: the standard
+# health-checking protocol and a wire-compatible subset of reflection.
+set(TEST_PROTO_DIR ${CMAKE_CURRENT_SOURCE_DIR}/protos)
+set(TEST_GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/gen)
+file(MAKE_DIRECTORY ${TEST_GEN_DIR})
+set(TEST_PROTO_SOURCES)
+foreach(proto grpc/health/v1/health.proto tof_testing/reflection_subset.proto)
+  string(REGEX REPLACE "\\.proto$" "" base ${proto})
+  set(outs
+    ${TEST_GEN_DIR}/${base}.pb.cc ${TEST_GEN_DIR}/${base}.pb.h
+    ${TEST_GEN_DIR}/${base}.grpc.pb.cc ${TEST_GEN_DIR}/${base}.grpc.pb.h)
+  add_custom_command(
+    OUTPUT ${outs}
+    COMMAND protobuf::protoc
+      --proto_path=${TEST_PROTO_DIR}
+      --cpp_out=${TEST_GEN_DIR}
+      --grpc_out=${TEST_GEN_DIR}
+      --plugin=protoc-gen-grpc=${GRPC_CPP_PLUGIN}
+      ${TEST_PROTO_DIR}/${proto}
+    DEPENDS ${TEST_PROTO_DIR}/${proto}
+    COMMENT "protoc ${proto} (tests)")
+  list(APPEND TEST_PROTO_SOURCES
+    ${TEST_GEN_DIR}/${base}.pb.cc ${TEST_GEN_DIR}/${base}.grpc.pb.cc)
+endforeach()
+add_library(tof_test_protos STATIC ${TEST_PROTO_SOURCES})
+target_compile_options(tof_test_protos PRIVATE -w)
+target_include_directories(tof_test_protos PUBLIC $<BUILD_INTERFACE:${TEST_GEN_DIR}>)
+target_link_libraries(tof_test_protos PUBLIC protobuf::libprotobuf gRPC::grpc++)
+
+tof_add_test(wire_test
+  SOURCES wire_test.cc
+  LIBS tof_wire)
+
+tof_add_test(calibration_store_test
+  SOURCES calibration_store_test.cc
+  LIBS tof_server)
+
+tof_add_test(server_test
+  SOURCES server_test.cc
+  LIBS tof_server tof_test_protos)
+
+tof_add_test(calibration_service_test
+  SOURCES calibration_service_test.cc
+  LIBS tof_server)
+
+tof_add_test(tls_test
+  SOURCES tls_test.cc
+  LIBS tof_server)
+
+tof_add_test(server_options_test
+  SOURCES options_test.cc
+  LIBS tof_server)
+
+tof_add_test(server_binary_test
+  SOURCES server_binary_test.cc
+  LIBS tof_test_protos)
+target_compile_definitions(server_binary_test PRIVATE
+  TOF_SERVER_BINARY="$<TARGET_FILE:tof-server>")
+add_dependencies(server_binary_test tof-server)

@@ -44,9 +44,14 @@ StatusOr<int> MaxSupportedPaths(const PipelineConfig& config,
     case Method::kBaseline:
       estimator = MakeBaselineEstimator(config.plan);
       break;
-    case Method::kIdft:
-      estimator = MakeIdftEstimator(config.plan, config.idft);
+    case Method::kIdft: {
+      // The path limit does not depend on the grid; a coarse grid keeps
+      // this check cheap (the pipeline builds the real one).
+      IdftOptions coarse = config.idft;
+      coarse.lambda = 1.0;
+      estimator = MakeIdftEstimator(config.plan, coarse);
       break;
+    }
     case Method::kMatrixPencil:
       estimator = MakeMatrixPencilEstimator(config.plan, config.matrix_pencil);
       break;

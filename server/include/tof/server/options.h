@@ -1,0 +1,67 @@
+#pragma once
+// Server configuration: command-line flags (CLI11) with an optional JSON
+// config file (--config) whose keys are the long flag names without the
+// leading dashes ("max-in-flight": 8); flags given on the command line
+// override the file. Unknown keys in the file are errors.
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "tof/status.h"
+
+namespace tof::server {
+
+inline constexpr std::size_t kMebibyte = 1024 * 1024;
+
+struct ServerOptions {
+  std::string listen = "127.0.0.1:50051";       // host:port; port 0 = any
+  std::string metrics_listen = "127.0.0.1:9464";  // "" disables /metrics
+  std::string calibration_dir = "./calibrations";
+  std::string token_file;  // bearer token for calibration writes
+  // Resolved token: contents of token_file (trimmed), else $TOF_SERVER_TOKEN.
+  std::string token;
+  bool allow_unauthenticated_writes = false;
+  std::string tls_cert;       // PEM server certificate chain
+  std::string tls_key;        // PEM private key
+  std::string tls_client_ca;  // PEM CA bundle; set -> clients must present a cert
+  unsigned workers = 0;       // 0 = every core
+  unsigned max_in_flight = 8;  // frames per stream read but not yet written
+  std::size_t max_message_bytes = 64 * kMebibyte;
+  double grace_period_s = 10.0;
+  std::string log_level = "info";   // trace|debug|info|warn|error
+  std::string log_format = "text";  // text|json
+  std::string config;  // the JSON file the values came from, if any
+};
+
+// What ParseServerOptions decided.
+enum class ParseOutcome {
+  kRun,       // options are valid; start the server
+  kExit,      // --help or --version printed; exit with `exit_code`
+};
+
+struct ParsedOptions {
+  ParseOutcome outcome = ParseOutcome::kRun;
+  int exit_code = 0;
+  ServerOptions options;
+};
+
+// Parses argv (CLI11); prints --help / errors itself, like CLI11's
+// CLI11_PARSE. On a usage error returns kExit with a non-zero code.
+// `version` is printed by --version.
+ParsedOptions ParseServerOptions(int argc,
+                                 const char* const* argv,
+                                 const std::string& version);
+
+// Reads the token from options.token_file (surrounding whitespace trimmed)
+// or, if no file is given, from the environment variable TOF_SERVER_TOKEN.
+// Errors: unreadable or empty file.
+Status ResolveToken(ServerOptions* options);
+
+// Checks values CLI11 cannot (TLS files come in pairs, readable files).
+Status ValidateServerOptions(const ServerOptions& options);
+
+// Reads a whole file (TLS material, token). Errors name the path.
+StatusOr<std::string> ReadTextFile(const std::string& path);
+
+}  // namespace tof::server

@@ -1,0 +1,52 @@
+// tof-server: the gRPC reconstruction service. See server/README.md.
+
+#include <csignal>
+#include <cstdio>
+#include <pthread.h>
+
+#include <spdlog/spdlog.h>
+
+#include "tof/server/logging.h"
+#include "tof/server/options.h"
+#include "tof/server/tof_server.h"
+
+int main(int argc, char** argv) {
+  using tof::server::ParseOutcome;
+  tof::server::ParsedOptions parsed =
+      tof::server::ParseServerOptions(argc, argv, tof::server::ServerVersion());
+  if (parsed.outcome == ParseOutcome::kExit) return parsed.exit_code;
+  tof::server::ServerOptions& options = parsed.options;
+
+  tof::Status logging = tof::server::SetupLogging(options.log_level, options.log_format);
+  if (!logging.ok()) {
+    std::fprintf(stderr, "tof-server: %s\n", logging.message().c_str());
+    return 2;
+  }
+  tof::Status token = tof::server::ResolveToken(&options);
+  if (!token.ok()) {
+    spdlog::critical("{}", token.message());
+    return 2;
+  }
+  if (!options.config.empty()) spdlog::info("configuration from {}", options.config);
+
+  // Block the shutdown signals in every thread (the mask is inherited) and
+  // wait for them synchronously below.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);
+
+  std::unique_ptr<tof::server::TofServer> server;
+  tof::Status started = tof::server::TofServer::Start(options, &server);
+  if (!started.ok()) {
+    spdlog::critical("cannot start: {}", started.message());
+    return 1;
+  }
+  int received = 0;
+  sigwait(&signals, &received);
+  spdlog::info("received {}", received == SIGTERM ? "SIGTERM" : "SIGINT");
+  server->Shutdown(std::chrono::duration<double>(options.grace_period_s));
+  return 0;
+}

@@ -1,0 +1,213 @@
+#include "tof/server/options.h"
+
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+namespace tof::server {
+namespace {
+
+constexpr const char* kTokenEnvironmentVariable = "TOF_SERVER_TOKEN";
+
+// CLI11 config reader for JSON: a flat object whose keys are long option
+// names; values may be strings, numbers, booleans or arrays of those.
+class JsonConfig final : public CLI::Config {
+ public:
+  std::string to_config(const CLI::App* app,
+                        bool default_also,
+                        bool,
+                        std::string) const override {
+    nlohmann::json j = nlohmann::json::object();
+    for (const CLI::Option* opt : app->get_options({})) {
+      if (opt->get_lnames().empty() || !opt->get_configurable()) continue;
+      const std::string name = opt->get_lnames()[0];
+      if (opt->count() > 0) {
+        j[name] = opt->as<std::string>();
+      } else if (default_also && !opt->get_default_str().empty()) {
+        j[name] = opt->get_default_str();
+      }
+    }
+    return j.dump(2);
+  }
+
+  std::vector<CLI::ConfigItem> from_config(std::istream& input) const override {
+    nlohmann::json j;
+    try {
+      input >> j;
+    } catch (const nlohmann::json::exception& e) {
+      throw CLI::FileError(std::string("config file is not valid JSON: ") +
+                           e.what());
+    }
+    if (!j.is_object()) {
+      throw CLI::FileError("config file must hold a JSON object");
+    }
+    std::vector<CLI::ConfigItem> items;
+    for (const auto& [key, value] : j.items()) {
+      CLI::ConfigItem item;
+      item.name = key;
+      for (char& c : item.name) {
+        if (c == '_') c = '-';
+      }
+      const auto add = [&](const nlohmann::json& v) {
+        if (v.is_string()) {
+          item.inputs.push_back(v.get<std::string>());
+        } else if (v.is_boolean()) {
+          item.inputs.push_back(v.get<bool>() ? "true" : "false");
+        } else if (v.is_number()) {
+          item.inputs.push_back(v.dump());
+        } else {
+          throw CLI::FileError("config key \"" + key +
+                               "\": expected a string, number or boolean");
+        }
+      };
+      if (value.is_array()) {
+        for (const auto& v : value) add(v);
+      } else {
+        add(value);
+      }
+      items.push_back(std::move(item));
+    }
+    return items;
+  }
+};
+
+std::string Trim(const std::string& s) {
+  const auto first = s.find_first_not_of(" \t\r\n");
+  if (first == std::string::npos) return "";
+  const auto last = s.find_last_not_of(" \t\r\n");
+  return s.substr(first, last - first + 1);
+}
+
+}  // namespace
+
+StatusOr<std::string> ReadTextFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return InvalidArgument(path + ": cannot open for reading");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) return InvalidArgument(path + ": read error");
+  return ss.str();
+}
+
+ParsedOptions ParseServerOptions(int argc,
+                                 const char* const* argv,
+                                 const std::string& version) {
+  ParsedOptions parsed;
+  ServerOptions& o = parsed.options;
+  CLI::App app{
+      "tof-server: gRPC reconstruction service for single-shot multifrequency "
+      "time-of-flight cameras.\n"
+      "Services: tof.v1.Reconstruction (Reconstruct stream, ReconstructFrame), "
+      "tof.v1.CalibrationService, grpc.health.v1.Health, server reflection.\n"
+      "Metrics in Prometheus text format at http://<metrics-listen>/metrics.",
+      "tof-server"};
+  app.option_defaults()->always_capture_default();
+  app.config_formatter(std::make_shared<JsonConfig>());
+  app.set_config("--config", "",
+                 "JSON file with the same keys as the long flags (without "
+                 "dashes), e.g. {\"listen\": \"0.0.0.0:50051\", "
+                 "\"max-in-flight\": 16}; flags given on the command line "
+                 "override it");
+  app.set_version_flag("--version", version);
+
+  app.add_option("--listen", o.listen,
+                 "gRPC listen address host:port (port 0 picks a free port)");
+  app.add_option("--metrics-listen", o.metrics_listen,
+                 "Prometheus /metrics listen address host:port; empty "
+                 "disables the endpoint");
+  app.add_option("--calibration-dir", o.calibration_dir,
+                 "calibration store directory (<dir>/<id>/v<version>.pb); "
+                 "created if missing");
+  app.add_option("--token-file", o.token_file,
+                 "file holding the bearer token that calibration writes "
+                 "(put, delete, build-from-sweep) must present as "
+                 "'authorization: Bearer <token>'; default: environment "
+                 "variable TOF_SERVER_TOKEN");
+  app.add_flag("--allow-unauthenticated-writes", o.allow_unauthenticated_writes,
+               "accept calibration writes without a token when no token is "
+               "configured (otherwise they get PERMISSION_DENIED)");
+  app.add_option("--tls-cert", o.tls_cert,
+                 "PEM server certificate chain; enables TLS (needs --tls-key)");
+  app.add_option("--tls-key", o.tls_key, "PEM private key of --tls-cert");
+  app.add_option("--tls-client-ca", o.tls_client_ca,
+                 "PEM CA bundle; when given, clients must present a "
+                 "certificate signed by it (mutual TLS)");
+  app.add_option("--workers", o.workers,
+                 "worker threads for frame reconstruction; 0 = every core")
+      ->check(CLI::Range(0u, 4096u));
+  app.add_option("--max-in-flight", o.max_in_flight,
+                 "frames per stream read but not yet answered; the server "
+                 "stops reading a stream when it is full (a stream may ask "
+                 "for fewer)")
+      ->check(CLI::Range(1u, 1024u));
+  app.add_option("--max-message-bytes", o.max_message_bytes,
+                 "largest gRPC message accepted or sent, bytes; larger "
+                 "requests get RESOURCE_EXHAUSTED (a 1024x1024 four-tap "
+                 "float32 frame is 16 MiB)")
+      ->check(CLI::Range(std::size_t{4096}, std::size_t{2047} * kMebibyte));
+  app.add_option("--grace-period-s", o.grace_period_s,
+                 "on SIGTERM/SIGINT: seconds in-flight RPCs get to finish "
+                 "before they are cancelled")
+      ->check(CLI::Range(0.0, 3600.0));
+  app.add_option("--log-level", o.log_level, "log level")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
+  app.add_option("--log-format", o.log_format,
+                 "log format: text (human) or json (one object per line)")
+      ->check(CLI::IsMember({"text", "json"}));
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    parsed.outcome = ParseOutcome::kExit;
+    parsed.exit_code = app.exit(e);
+    return parsed;
+  }
+  if (CLI::Option* config = app.get_config_ptr(); config && config->count()) {
+    o.config = config->as<std::string>();
+  }
+  return parsed;
+}
+
+Status ResolveToken(ServerOptions* options) {
+  if (!options->token_file.empty()) {
+    StatusOr<std::string> text = ReadTextFile(options->token_file);
+    if (!text.ok()) return InvalidArgument("--token-file: " + text.status().message());
+    options->token = Trim(*text);
+    if (options->token.empty()) {
+      return InvalidArgument("--token-file: " + options->token_file +
+                             " is empty");
+    }
+    return Status::Ok();
+  }
+  if (const char* env = std::getenv(kTokenEnvironmentVariable)) {
+    options->token = Trim(env);
+  }
+  return Status::Ok();
+}
+
+Status ValidateServerOptions(const ServerOptions& o) {
+  if (o.listen.empty()) return InvalidArgument("--listen: empty address");
+  if (o.tls_cert.empty() != o.tls_key.empty()) {
+    return InvalidArgument("--tls-cert and --tls-key must be given together");
+  }
+  if (!o.tls_client_ca.empty() && o.tls_cert.empty()) {
+    return InvalidArgument("--tls-client-ca needs --tls-cert and --tls-key");
+  }
+  for (const auto& [flag, path] :
+       {std::pair{"--tls-cert", &o.tls_cert}, std::pair{"--tls-key", &o.tls_key},
+        std::pair{"--tls-client-ca", &o.tls_client_ca}}) {
+    if (path->empty()) continue;
+    StatusOr<std::string> text = ReadTextFile(*path);
+    if (!text.ok()) return InvalidArgument(std::string(flag) + ": " + text.status().message());
+  }
+  if (o.calibration_dir.empty()) {
+    return InvalidArgument("--calibration-dir: empty path");
+  }
+  return Status::Ok();
+}
+
+}  // namespace tof::server

@@ -1,0 +1,334 @@
+#include "tof/server/reconstruction_service.h"
+
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+
+#include <spdlog/spdlog.h>
+
+namespace tof::server {
+namespace {
+
+constexpr std::string_view kStreamMethod = "Reconstruct";
+constexpr std::string_view kUnaryMethod = "ReconstructFrame";
+
+void UpdatePeak(std::atomic<std::int64_t>* peak, std::int64_t value) {
+  std::int64_t old = peak->load();
+  while (value > old && !peak->compare_exchange_weak(old, value)) {
+  }
+}
+
+}  // namespace
+
+// One Reconstruct stream.
+//
+// Concurrency: reactions (OnReadDone, OnWriteDone, OnCancel) may run
+// concurrently with each other and with pool threads finishing frames. All
+// state lives under mu_. Every gRPC operation (StartRead, StartWrite,
+// Finish) is issued by Pump(), which one thread at a time runs: it decides
+// under the lock and acts outside it, and loops while others changed the
+// state meanwhile. So no operation is ever started after Finish, and the
+// lock is never held across a call into gRPC.
+//
+// Lifetime: refs_ counts pool tasks and running pumps; the object deletes
+// itself once gRPC called OnDone and refs_ is 0.
+class ReconstructStream final
+    : public grpc::ServerBidiReactor<v1::ReconstructRequest, v1::DepthResult> {
+ public:
+  ReconstructStream(ReconstructionService* service,
+                    grpc::CallbackServerContext* context)
+      : service_(service), context_(context) {
+    service_->stats_.live_streams.fetch_add(1);
+    service_->metrics_->active_streams().Increment();
+    Pump();
+  }
+
+  void OnReadDone(bool ok) override {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      read_in_flight_ = false;
+      if (!ok) {
+        reads_done_ = true;  // half-close by the client, or cancellation
+      } else if (!configured_) {
+        HandleConfigLocked();
+      } else {
+        HandleFrameLocked();
+      }
+    }
+    Pump();
+  }
+
+  void OnWriteDone(bool ok) override {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      write_in_flight_ = false;
+      writing_.Clear();
+      if (!ok) {
+        broken_ = true;
+        EndLocked(grpc::Status(grpc::StatusCode::CANCELLED,
+                               "the client stopped receiving results"));
+      } else {
+        --in_flight_;
+        service_->metrics_->frames_in_flight().Decrement();
+      }
+    }
+    Pump();
+  }
+
+  void OnCancel() override {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      cancelled_.store(true);
+      EndLocked(grpc::Status(grpc::StatusCode::CANCELLED,
+                             "cancelled by the client or its deadline"));
+    }
+    Pump();
+  }
+
+  void OnDone() override {
+    bool destroy = false;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      done_ = true;
+      destroy = refs_ == 0;
+    }
+    if (destroy) delete this;
+  }
+
+ private:
+  ~ReconstructStream() override {
+    service_->metrics_->frames_in_flight().Decrement(static_cast<double>(in_flight_));
+    service_->metrics_->active_streams().Decrement();
+    service_->stats_.live_streams.fetch_sub(1);
+  }
+
+  // The stream ends with `status` once no operation is pending.
+  void EndLocked(grpc::Status status) {
+    if (!end_status_) end_status_ = std::move(status);
+  }
+
+  void HandleConfigLocked() {
+    if (!reading_.has_config()) {
+      EndLocked(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                             "config: the first request of a Reconstruct "
+                             "stream must carry the stream configuration"));
+      return;
+    }
+    Session session;
+    grpc::Status opened = OpenSession(reading_.config(), *service_->store_,
+                                      service_->limits_, &session);
+    reading_.Clear();
+    if (!opened.ok()) {
+      EndLocked(std::move(opened));
+      return;
+    }
+    session_ = std::make_shared<const Session>(std::move(session));
+    configured_ = true;
+    const auto& s = session_->settings;
+    spdlog::debug("stream {}: {}x{} subpixels, {}, max_paths {}, calibration "
+                  "\"{}\" v{}, max_in_flight {}",
+                  context_->peer(), s.geometry.rows, s.geometry.cols,
+                  MethodName(s.pipeline.method), s.pipeline.max_paths,
+                  session_->calibration ? session_->calibration->id : "",
+                  session_->calibration ? session_->calibration->version : 0,
+                  session_->max_in_flight);
+  }
+
+  void HandleFrameLocked() {
+    if (reading_.has_config()) {
+      EndLocked(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                             "config: sent again after the first request; a "
+                             "stream has one configuration"));
+      return;
+    }
+    const std::uint64_t seq = next_seq_++;
+    ++in_flight_;
+    ++refs_;
+    service_->metrics_->frames_in_flight().Increment();
+    service_->stats_.frames_read.fetch_add(1);
+    UpdatePeak(&service_->stats_.peak_stream_in_flight, in_flight_);
+    // Moving the frame out is cheap (the sample bytes are not copied).
+    auto frame = std::make_shared<v1::RawFrame>();
+    if (reading_.has_frame()) frame->Swap(reading_.mutable_frame());
+    const bool empty_request = reading_.kind_case() ==
+                               v1::ReconstructRequest::KIND_NOT_SET;
+    reading_.Clear();
+    const Clock::time_point received = Clock::now();
+    std::shared_ptr<const Session> session = session_;
+    service_->pool_->Submit([this, seq, frame, session, received, empty_request] {
+      RunFrame(seq, *frame, *session, received, empty_request);
+    });
+  }
+
+  // On a pool thread.
+  void RunFrame(std::uint64_t seq,
+                const v1::RawFrame& frame,
+                const Session& session,
+                Clock::time_point received,
+                bool empty_request) {
+    v1::DepthResult result;
+    if (!cancelled_.load()) {
+      if (empty_request) {
+        result.set_status_code(static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
+        result.set_error_message("request: carries neither config nor frame");
+        service_->metrics_->frames_error().Increment();
+      } else {
+        ProcessFrame(session, frame, service_->pool_, service_->metrics_,
+                     received, Clock::now(), &result);
+      }
+    }
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      ready_.emplace(seq, std::move(result));
+    }
+    Pump();
+    Release();
+  }
+
+  void Release() {
+    bool destroy = false;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      destroy = --refs_ == 0 && done_;
+    }
+    if (destroy) delete this;
+  }
+
+  struct Actions {
+    bool read = false;
+    const v1::DepthResult* write = nullptr;
+    std::optional<grpc::Status> finish;
+  };
+
+  Actions DecideLocked() {
+    Actions a;
+    if (finished_) return a;
+    if (end_status_) {
+      if (!read_in_flight_ && !write_in_flight_) {
+        finished_ = true;
+        a.finish = *end_status_;
+      }
+      return a;
+    }
+    if (!write_in_flight_) {
+      auto it = ready_.find(next_write_);
+      if (it != ready_.end()) {
+        writing_ = std::move(it->second);
+        ready_.erase(it);
+        ++next_write_;
+        write_in_flight_ = true;
+        a.write = &writing_;
+      }
+    }
+    const unsigned limit = configured_ ? session_->max_in_flight : 1;
+    if (!read_in_flight_ && !reads_done_ && in_flight_ < limit) {
+      read_in_flight_ = true;
+      a.read = true;
+    }
+    if (reads_done_ && in_flight_ == 0 && !read_in_flight_ && !write_in_flight_) {
+      finished_ = true;
+      a.finish = grpc::Status::OK;
+    }
+    return a;
+  }
+
+  void Pump() {
+    std::unique_lock<std::mutex> lock(mu_);
+    if (pumping_) {
+      repump_ = true;
+      return;
+    }
+    pumping_ = true;
+    ++refs_;
+    do {
+      repump_ = false;
+      Actions a = DecideLocked();
+      lock.unlock();
+      if (a.write) StartWrite(a.write);
+      if (a.read) StartRead(&reading_);
+      if (a.finish) {
+        if (!a.finish->ok()) {
+          service_->metrics_->CountRpcError(
+              kStreamMethod, GrpcCodeName(a.finish->error_code()));
+          spdlog::log(a.finish->error_code() == grpc::StatusCode::CANCELLED
+                          ? spdlog::level::debug
+                          : spdlog::level::info,
+                      "stream {} ended: {}", context_->peer(),
+                      a.finish->error_message());
+        }
+        Finish(*a.finish);
+      }
+      lock.lock();
+    } while (repump_);
+    pumping_ = false;
+    const bool destroy = --refs_ == 0 && done_;
+    lock.unlock();
+    if (destroy) delete this;
+  }
+
+  ReconstructionService* const service_;
+  grpc::CallbackServerContext* const context_;
+  std::atomic<bool> cancelled_{false};
+
+  std::mutex mu_;
+  v1::ReconstructRequest reading_;  // target of the one read in flight
+  v1::DepthResult writing_;         // source of the one write in flight
+  std::shared_ptr<const Session> session_;
+  std::map<std::uint64_t, v1::DepthResult> ready_;  // done, not yet written
+  std::uint64_t next_seq_ = 0;    // frames accepted
+  std::uint64_t next_write_ = 0;  // next frame to write
+  unsigned in_flight_ = 0;        // accepted, not yet written
+  int refs_ = 0;
+  bool configured_ = false;
+  bool read_in_flight_ = false;
+  bool write_in_flight_ = false;
+  bool reads_done_ = false;
+  bool broken_ = false;
+  bool finished_ = false;
+  bool done_ = false;
+  bool pumping_ = false;
+  bool repump_ = false;
+  std::optional<grpc::Status> end_status_;
+};
+
+ReconstructionService::ReconstructionService(const CalibrationStore* store,
+                                             WorkerPool* pool,
+                                             Metrics* metrics,
+                                             SessionLimits limits)
+    : store_(store), pool_(pool), metrics_(metrics), limits_(limits) {}
+
+grpc::ServerBidiReactor<v1::ReconstructRequest, v1::DepthResult>*
+ReconstructionService::Reconstruct(grpc::CallbackServerContext* context) {
+  return new ReconstructStream(this, context);
+}
+
+grpc::ServerUnaryReactor* ReconstructionService::ReconstructFrame(
+    grpc::CallbackServerContext* context,
+    const v1::ReconstructFrameRequest* request,
+    v1::DepthResult* response) {
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  Session session;
+  grpc::Status opened =
+      OpenSession(request->config(), *store_, limits_, &session);
+  if (!opened.ok()) {
+    metrics_->CountRpcError(kUnaryMethod, GrpcCodeName(opened.error_code()));
+    reactor->Finish(opened);
+    return reactor;
+  }
+  const Clock::time_point received = Clock::now();
+  auto shared = std::make_shared<const Session>(std::move(session));
+  pool_->Submit([this, shared, request, response, reactor, received, context] {
+    if (context->IsCancelled()) {
+      metrics_->CountRpcError(kUnaryMethod, "CANCELLED");
+      reactor->Finish(grpc::Status(grpc::StatusCode::CANCELLED, "cancelled"));
+      return;
+    }
+    ProcessFrame(*shared, request->frame(), pool_, metrics_, received,
+                 Clock::now(), response);
+    reactor->Finish(grpc::Status::OK);
+  });
+  return reactor;
+}
+
+}  // namespace tof::server

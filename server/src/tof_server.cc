@@ -1,0 +1,146 @@
+#include "tof/server/tof_server.h"
+
+#include <climits>
+#include <thread>
+
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <grpcpp/security/server_credentials.h>
+#include <grpcpp/server_builder.h>
+#include <spdlog/spdlog.h>
+
+#ifndef TOF_VERSION
+#define TOF_VERSION "unknown"
+#endif
+
+namespace tof::server {
+namespace {
+
+constexpr const char* kServiceNames[] = {"tof.v1.Reconstruction",
+                                         "tof.v1.CalibrationService"};
+
+void SetServing(grpc::Server* server, bool serving) {
+  grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();
+  if (health == nullptr) return;
+  health->SetServingStatus(serving);
+  for (const char* name : kServiceNames) health->SetServingStatus(name, serving);
+}
+
+Status MakeCredentials(const ServerOptions& o,
+                       std::shared_ptr<grpc::ServerCredentials>* creds) {
+  if (o.tls_cert.empty()) {
+    *creds = grpc::InsecureServerCredentials();
+    return Status::Ok();
+  }
+  StatusOr<std::string> cert = ReadTextFile(o.tls_cert);
+  if (!cert.ok()) return InvalidArgument("--tls-cert: " + cert.status().message());
+  StatusOr<std::string> key = ReadTextFile(o.tls_key);
+  if (!key.ok()) return InvalidArgument("--tls-key: " + key.status().message());
+  grpc::SslServerCredentialsOptions ssl(
+      o.tls_client_ca.empty()
+          ? GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE
+          : GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY);
+  if (!o.tls_client_ca.empty()) {
+    StatusOr<std::string> ca = ReadTextFile(o.tls_client_ca);
+    if (!ca.ok()) return InvalidArgument("--tls-client-ca: " + ca.status().message());
+    ssl.pem_root_certs = *ca;
+  }
+  ssl.pem_key_cert_pairs.push_back({*key, *cert});
+  *creds = grpc::SslServerCredentials(ssl);
+  return Status::Ok();
+}
+
+}  // namespace
+
+const char* ServerVersion() { return TOF_VERSION; }
+
+Status TofServer::Start(const ServerOptions& options,
+                        std::unique_ptr<TofServer>* out) {
+  TOF_RETURN_IF_ERROR(ValidateServerOptions(options));
+  std::unique_ptr<TofServer> s(new TofServer());
+  s->options_ = options;
+  s->metrics_ = std::make_unique<Metrics>(ServerVersion());
+  if (!options.metrics_listen.empty()) {
+    TOF_RETURN_IF_ERROR(s->metrics_->StartExposer(options.metrics_listen));
+  }
+  grpc::Status opened = CalibrationStore::Open(options.calibration_dir, &s->store_);
+  if (!opened.ok()) {
+    return InvalidArgument("--calibration-dir: " + opened.error_message());
+  }
+  s->authorizer_ = std::make_unique<WriteAuthorizer>(
+      options.token, options.allow_unauthenticated_writes);
+  s->pool_ = std::make_unique<WorkerPool>(options.workers);
+  s->io_pool_ = std::make_unique<WorkerPool>(1);
+  SessionLimits limits;
+  limits.max_in_flight = options.max_in_flight;
+  limits.max_message_bytes = options.max_message_bytes;
+  s->reconstruction_ = std::make_unique<ReconstructionService>(
+      s->store_.get(), s->pool_.get(), s->metrics_.get(), limits);
+  s->calibration_ = std::make_unique<CalibrationServiceImpl>(
+      s->store_.get(), s->authorizer_.get(), s->metrics_.get(),
+      s->io_pool_.get());
+
+  std::shared_ptr<grpc::ServerCredentials> creds;
+  TOF_RETURN_IF_ERROR(MakeCredentials(options, &creds));
+  s->tls_ = !options.tls_cert.empty();
+
+  static std::once_flag plugins;
+  std::call_once(plugins, [] {
+    grpc::EnableDefaultHealthCheckService(true);
+    grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  });
+  grpc::ServerBuilder builder;
+  builder.AddListeningPort(options.listen, creds, &s->port_);
+  const int max_bytes = static_cast<int>(
+      std::min<std::size_t>(options.max_message_bytes, INT_MAX));
+  builder.SetMaxReceiveMessageSize(max_bytes);
+  builder.SetMaxSendMessageSize(max_bytes);
+  builder.RegisterService(s->reconstruction_.get());
+  builder.RegisterService(s->calibration_.get());
+  s->server_ = builder.BuildAndStart();
+  if (!s->server_ || s->port_ == 0) {
+    s->server_.reset();
+    return InvalidArgument("--listen " + options.listen +
+                           ": cannot listen on this address");
+  }
+  SetServing(s->server_.get(), true);
+  spdlog::info(
+      "tof-server {} listening on {} (port {}, {}), metrics on {}, {} workers, "
+      "max {} frames in flight per stream, max message {} bytes, "
+      "calibrations in {} ({} versions), calibration writes {}",
+      ServerVersion(), options.listen, s->port_, s->tls_ ? (options.tls_client_ca.empty() ? "TLS" : "mutual TLS") : "plaintext",
+      options.metrics_listen.empty() ? "(disabled)" : options.metrics_listen,
+      s->pool_->size(), options.max_in_flight, options.max_message_bytes,
+      options.calibration_dir, s->store_->version_count(),
+      !options.token.empty()                  ? "need the bearer token"
+      : options.allow_unauthenticated_writes ? "are open (unauthenticated)"
+                                              : "are disabled (no token)");
+  *out = std::move(s);
+  return Status::Ok();
+}
+
+void TofServer::Shutdown(std::chrono::duration<double> grace) {
+  std::lock_guard<std::mutex> lock(shutdown_mu_);
+  if (shut_down_) return;
+  shut_down_ = true;
+  if (server_) {
+    spdlog::info("shutting down: health NOT_SERVING, {:.1f} s grace for "
+                 "running RPCs",
+                 grace.count());
+    SetServing(server_.get(), false);
+    const auto deadline =
+        std::chrono::system_clock::now() +
+        std::chrono::duration_cast<std::chrono::system_clock::duration>(grace);
+    server_->Shutdown(deadline);
+  }
+  // Queued frames of finished streams are dropped quickly (their streams are
+  // cancelled); the pools drain, then the services can go.
+  io_pool_.reset();
+  pool_.reset();
+  server_.reset();
+  spdlog::info("shutdown complete");
+}
+
+TofServer::~TofServer() { Shutdown(std::chrono::seconds(0)); }
+
+}  // namespace tof::server

@@ -1,0 +1,222 @@
+// Tests of the on-disk calibration store: round trips, versioning,
+// validation, durability layout and crash safety.
+
+#include "tof/server/calibration_store.h"
+
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+
+#include <gtest/gtest.h>
+
+#include "service/test_dir.h"
+#include "tof/wire/array_codec.h"
+#include "tof/wire/calibration_codec.h"
+
+namespace tof::server {
+namespace {
+
+namespace fs = std::filesystem;
+using tof::testing::TempDir;
+
+v1::Calibration MakeCalibration(const std::string& id, double gain_phase) {
+  CalibrationData data;
+  data.id = id;
+  data.irf_gains =
+      PhasorVector::Constant(16, std::polar(1.0, gain_phase));
+  v1::Calibration proto;
+  wire::CalibrationToProto(data, &proto);
+  proto.set_sensor_id("sensor-" + id);
+  (*proto.mutable_metadata())["operator"] = "lab";
+  return proto;
+}
+
+std::unique_ptr<CalibrationStore> OpenStore(const std::string& dir) {
+  std::unique_ptr<CalibrationStore> store;
+  grpc::Status s = CalibrationStore::Open(dir, &store);
+  EXPECT_TRUE(s.ok()) << s.error_message();
+  return store;
+}
+
+TEST(CalibrationStore, PutAssignsVersionsAndGetReturnsThem) {
+  TempDir dir;
+  auto store = OpenStore(dir.path());
+  CalibrationStore::Entry e1, e2;
+  ASSERT_TRUE(store->Put(MakeCalibration("cam", 0.1), &e1).ok());
+  ASSERT_TRUE(store->Put(MakeCalibration("cam", 0.2), &e2).ok());
+  EXPECT_EQ(e1.proto->version(), 1u);
+  EXPECT_EQ(e2.proto->version(), 2u);
+  EXPECT_GT(e1.proto->create_time_ns(), 0);
+  EXPECT_EQ(e2.data->version, 2);
+  EXPECT_TRUE(fs::exists(dir.Sub("cam/v1.pb")));
+  EXPECT_TRUE(fs::exists(dir.Sub("cam/v2.pb")));
+
+  CalibrationStore::Entry got;
+  ASSERT_TRUE(store->Get("cam", 0, &got).ok());
+  EXPECT_EQ(got.proto->version(), 2u);
+  EXPECT_NEAR(std::arg(got.data->irf_gains(0)), 0.2, 1e-12);
+  ASSERT_TRUE(store->Get("cam", 1, &got).ok());
+  EXPECT_NEAR(std::arg(got.data->irf_gains(0)), 0.1, 1e-12);
+  EXPECT_EQ(got.proto->sensor_id(), "sensor-cam");
+  EXPECT_EQ(got.proto->metadata().at("operator"), "lab");
+
+  EXPECT_EQ(store->Get("cam", 7, &got).error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(store->Get("nope", 0, &got).error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(store->Get("../x", 0, &got).error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(store->version_count(), 2u);
+}
+
+TEST(CalibrationStore, RejectsBadIdsAndInvalidCalibrations) {
+  TempDir dir;
+  auto store = OpenStore(dir.path());
+  for (const char* id : {"", "..", "a/b", "../../etc/passwd", "with space"}) {
+    grpc::Status s = store->Put(MakeCalibration(id, 0), nullptr);
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << id;
+    EXPECT_NE(s.error_message().find("calibration.id"), std::string::npos);
+  }
+  v1::Calibration bad = MakeCalibration("ok", 0);
+  wire::PackPhasorVector(PhasorVector::Ones(3), bad.mutable_irf_gains());
+  grpc::Status s = store->Put(bad, nullptr);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(s.error_message().find("calibration.irf_gains"), std::string::npos)
+      << s.error_message();
+  EXPECT_EQ(store->version_count(), 0u);
+  // Nothing but the root directory was created.
+  EXPECT_TRUE(fs::is_empty(dir.path()));
+}
+
+TEST(CalibrationStore, ListAndDelete) {
+  TempDir dir;
+  auto store = OpenStore(dir.path());
+  for (const char* id : {"b", "a", "b"}) {
+    ASSERT_TRUE(store->Put(MakeCalibration(id, 0.3), nullptr).ok());
+  }
+  std::vector<v1::CalibrationSummary> list;
+  ASSERT_TRUE(store->List("", &list).ok());
+  ASSERT_EQ(list.size(), 3u);
+  EXPECT_EQ(list[0].id(), "a");
+  EXPECT_EQ(list[1].id(), "b");
+  EXPECT_EQ(list[1].version(), 1u);
+  EXPECT_EQ(list[2].version(), 2u);
+  EXPECT_TRUE(list[0].has_irf_gains());
+  EXPECT_FALSE(list[0].has_compensation());
+  ASSERT_TRUE(store->List("b", &list).ok());
+  EXPECT_EQ(list.size(), 2u);
+
+  std::uint32_t deleted = 0;
+  ASSERT_TRUE(store->Delete("b", 1, &deleted).ok());
+  EXPECT_EQ(deleted, 1u);
+  EXPECT_FALSE(fs::exists(dir.Sub("b/v1.pb")));
+  EXPECT_EQ(store->Delete("b", 1, &deleted).error_code(),
+            grpc::StatusCode::NOT_FOUND);
+  ASSERT_TRUE(store->Delete("a", 0, &deleted).ok());
+  EXPECT_EQ(deleted, 1u);
+  EXPECT_FALSE(fs::exists(dir.Sub("a")));
+  // A new version never reuses a deleted number within the process.
+  CalibrationStore::Entry e;
+  ASSERT_TRUE(store->Put(MakeCalibration("b", 0), &e).ok());
+  EXPECT_EQ(e.proto->version(), 3u);
+  EXPECT_EQ(store->version_count(), 2u);
+}
+
+TEST(CalibrationStore, ReloadsEverythingAfterRestart) {
+  TempDir dir;
+  {
+    auto store = OpenStore(dir.path());
+    ASSERT_TRUE(store->Put(MakeCalibration("x", 0.5), nullptr).ok());
+    ASSERT_TRUE(store->Put(MakeCalibration("x", 0.6), nullptr).ok());
+    ASSERT_TRUE(store->Put(MakeCalibration("y", 0.7), nullptr).ok());
+  }
+  auto store = OpenStore(dir.path());
+  EXPECT_EQ(store->load_report().loaded, 3);
+  EXPECT_TRUE(store->load_report().problems.empty());
+  CalibrationStore::Entry e;
+  ASSERT_TRUE(store->Get("x", 0, &e).ok());
+  EXPECT_EQ(e.proto->version(), 2u);
+  EXPECT_NEAR(std::arg(e.data->irf_gains(5)), 0.6, 1e-12);
+  ASSERT_TRUE(store->Put(MakeCalibration("x", 0.8), &e).ok());
+  EXPECT_EQ(e.proto->version(), 3u);
+}
+
+TEST(CalibrationStore, CrashBeforeRenameKeepsTheLastGoodVersion) {
+  TempDir dir;
+  std::string temp_path;
+  {
+    auto store = OpenStore(dir.path());
+    ASSERT_TRUE(store->Put(MakeCalibration("cam", 0.1), nullptr).ok());
+    // Simulate the process dying after the temporary file is written but
+    // before the rename: truncate it to half and abort the write.
+    store->SetBeforeRenameHookForTest([&](const std::string& path) {
+      temp_path = path;
+      fs::resize_file(path, fs::file_size(path) / 2);
+      throw std::runtime_error("simulated crash");
+    });
+    EXPECT_THROW((void)store->Put(MakeCalibration("cam", 0.9), nullptr),
+                 std::runtime_error);
+  }
+  ASSERT_FALSE(temp_path.empty());
+  ASSERT_TRUE(fs::exists(temp_path));  // the crash left it behind
+  EXPECT_FALSE(fs::exists(dir.Sub("cam/v2.pb")));
+
+  auto store = OpenStore(dir.path());
+  EXPECT_EQ(store->load_report().loaded, 1);
+  EXPECT_EQ(store->load_report().removed_temp_files, 1);
+  EXPECT_FALSE(fs::exists(temp_path));
+  CalibrationStore::Entry e;
+  ASSERT_TRUE(store->Get("cam", 0, &e).ok());
+  EXPECT_EQ(e.proto->version(), 1u);
+  EXPECT_NEAR(std::arg(e.data->irf_gains(0)), 0.1, 1e-12);
+}
+
+TEST(CalibrationStore, CorruptFilesAreReportedAndSkipped) {
+  TempDir dir;
+  {
+    auto store = OpenStore(dir.path());
+    ASSERT_TRUE(store->Put(MakeCalibration("good", 0.1), nullptr).ok());
+    ASSERT_TRUE(store->Put(MakeCalibration("good", 0.2), nullptr).ok());
+  }
+  // v2 truncated in the middle (not a parseable message any more).
+  const std::string v2 = dir.Sub("good/v2.pb");
+  fs::resize_file(v2, fs::file_size(v2) - 7);
+  // Garbage bytes under a valid name.
+  fs::create_directory(dir.Sub("junk"));
+  std::ofstream(dir.Sub("junk/v1.pb"), std::ios::binary) << "\xff\xff\xff\xff garbage";
+  // A valid file whose content claims another id.
+  fs::create_directory(dir.Sub("moved"));
+  fs::copy_file(dir.Sub("good/v1.pb"), dir.Sub("moved/v1.pb"));
+  // Names the store does not own.
+  std::ofstream(dir.Sub("README")) << "hello";
+  fs::create_directory(dir.Sub("bad id"));
+  std::ofstream(dir.Sub("good/notes.txt")) << "x";
+
+  auto store = OpenStore(dir.path());
+  EXPECT_EQ(store->load_report().loaded, 1);
+  EXPECT_EQ(store->load_report().problems.size(), 6u);
+  CalibrationStore::Entry e;
+  ASSERT_TRUE(store->Get("good", 0, &e).ok());
+  EXPECT_EQ(e.proto->version(), 1u);
+  EXPECT_EQ(store->Get("junk", 0, &e).error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(store->Get("moved", 0, &e).error_code(), grpc::StatusCode::NOT_FOUND);
+  // The next write skips past the corrupt version rather than overwrite a
+  // file still on disk.
+  ASSERT_TRUE(store->Put(MakeCalibration("good", 0.3), &e).ok());
+  EXPECT_EQ(e.proto->version(), 3u);
+  EXPECT_TRUE(fs::exists(v2));
+}
+
+TEST(CalibrationStore, SnapshotsSurviveNewVersionsAndDeletes) {
+  TempDir dir;
+  auto store = OpenStore(dir.path());
+  CalibrationStore::Entry held;
+  ASSERT_TRUE(store->Put(MakeCalibration("cam", 0.1), &held).ok());
+  ASSERT_TRUE(store->Put(MakeCalibration("cam", 0.2), nullptr).ok());
+  std::uint32_t deleted = 0;
+  ASSERT_TRUE(store->Delete("cam", 0, &deleted).ok());
+  EXPECT_EQ(deleted, 2u);
+  EXPECT_NEAR(std::arg(held.data->irf_gains(0)), 0.1, 1e-12);
+  EXPECT_EQ(held.proto->version(), 1u);
+}
+
+}  // namespace
+}  // namespace tof::server

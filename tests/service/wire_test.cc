@@ -1,0 +1,497 @@
+// Unit tests for tof_wire: array packing, stream configuration, raw frames,
+// depth results and calibrations (round trips and every validation error).
+
+#include <cmath>
+#include <complex>
+#include <limits>
+#include <cstring>
+#include <functional>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "service/bad_stream_configs.h"
+#include "service/synthetic_frame.h"
+#include "tof/wire/array_codec.h"
+#include "tof/wire/calibration_codec.h"
+#include "tof/wire/depth_result_codec.h"
+#include "tof/wire/enums.h"
+#include "tof/wire/raw_frame_codec.h"
+#include "tof/wire/stream_config.h"
+
+namespace tof::wire {
+namespace {
+
+#define EXPECT_ERROR_HAS(expr, text)                                   \
+  do {                                                                 \
+    const ::tof::Status s_ = (expr);                                   \
+    EXPECT_EQ(s_.code(), ::tof::StatusCode::kInvalidArgument)          \
+        << s_.ToString();                                              \
+    EXPECT_NE(s_.message().find(text), std::string::npos)              \
+        << "message: " << s_.message() << "\nexpected to contain: " << text; \
+  } while (0)
+
+// ---------------------------------------------------------------- arrays
+
+TEST(ArrayCodec, Float32RoundTripKeepsShapeAndLittleEndianBytes) {
+  const std::vector<float> values = {1.0f, -2.5f, 3.25f, 0.0f, 1e-7f, 8.0f};
+  v1::Array a;
+  ASSERT_TRUE(PackFloat32(values, {2, 3}, &a).ok());
+  EXPECT_EQ(a.dtype(), v1::DTYPE_FLOAT32);
+  ASSERT_EQ(a.shape_size(), 2);
+  EXPECT_EQ(a.shape(0), 2u);
+  EXPECT_EQ(a.shape(1), 3u);
+  ASSERT_EQ(a.data().size(), 24u);
+  // 1.0f is 0x3f800000, little-endian on the wire.
+  EXPECT_EQ(static_cast<unsigned char>(a.data()[3]), 0x3f);
+  EXPECT_EQ(static_cast<unsigned char>(a.data()[2]), 0x80);
+  StatusOr<TypedArray<float>> back = UnpackFloat32(a, "x", 2);
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_EQ(back->values, values);
+  EXPECT_EQ(back->shape, (Shape{2, 3}));
+}
+
+TEST(ArrayCodec, Float64AndUint8RoundTrip) {
+  const std::vector<double> d = {1.0 / 3.0, -1e300, 42.0};
+  v1::Array a;
+  ASSERT_TRUE(PackFloat64(d, {3}, &a).ok());
+  StatusOr<TypedArray<double>> back = UnpackFloat64(a, "d", 1);
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(back->values, d);
+
+  const std::vector<std::uint8_t> u = {0, 1, 255, 7};
+  ASSERT_TRUE(PackUint8(u, {2, 2}, &a).ok());
+  StatusOr<TypedArray<std::uint8_t>> ub = UnpackUint8(a, "u", 2);
+  ASSERT_TRUE(ub.ok());
+  EXPECT_EQ(ub->values, u);
+}
+
+TEST(ArrayCodec, PhasorVectorAndMatrixRoundTripRowMajor) {
+  PhasorVector v(3);
+  v << Complex(1, 2), Complex(-3, 0.5), Complex(0, -1);
+  v1::Array a;
+  PackPhasorVector(v, &a);
+  EXPECT_EQ(a.dtype(), v1::DTYPE_COMPLEX128);
+  EXPECT_EQ(a.data().size(), 48u);
+  StatusOr<PhasorVector> vb = UnpackPhasorVector(a, "v", 3);
+  ASSERT_TRUE(vb.ok());
+  EXPECT_EQ(*vb, v);
+
+  PhasorMatrix m(2, 3);
+  m << Complex(1, 0), Complex(2, 0), Complex(3, 0), Complex(4, 0),
+      Complex(5, 0), Complex(6, 1);
+  PackPhasorMatrix(m, &a);
+  // Row-major: the second element on the wire is m(0, 1) = 2.
+  double second_real = 0;
+  std::memcpy(&second_real, a.data().data() + 16, 8);
+  EXPECT_EQ(second_real, 2.0);
+  StatusOr<PhasorMatrix> mb = UnpackPhasorMatrix(a, "m", 2, 3);
+  ASSERT_TRUE(mb.ok());
+  EXPECT_EQ(*mb, m);
+}
+
+TEST(ArrayCodec, WrongDtypeIsNamed) {
+  v1::Array a;
+  ASSERT_TRUE(PackUint8(std::vector<std::uint8_t>{1, 2}, {2}, &a).ok());
+  EXPECT_ERROR_HAS(UnpackFloat32(a, "frame.samples").status(),
+                   "frame.samples: expected dtype FLOAT32, got UINT8");
+  a.set_dtype(static_cast<v1::DType>(99));
+  EXPECT_ERROR_HAS(UnpackFloat32(a, "f").status(), "got DType(99)");
+}
+
+TEST(ArrayCodec, WrongRankIsNamed) {
+  v1::Array a;
+  ASSERT_TRUE(PackFloat32(std::vector<float>(6), {6}, &a).ok());
+  EXPECT_ERROR_HAS(UnpackFloat32(a, "q", 2).status(),
+                   "q: expected rank 2, got rank 1");
+}
+
+TEST(ArrayCodec, ByteSizeMustMatchShapeExactly) {
+  v1::Array a;
+  ASSERT_TRUE(PackFloat32(std::vector<float>(6), {2, 3}, &a).ok());
+  a.mutable_data()->pop_back();
+  EXPECT_ERROR_HAS(UnpackFloat32(a, "z").status(),
+                   "z: shape [2, 3] of FLOAT32 needs 24 bytes, got 23");
+  a.mutable_data()->append(5, '\0');
+  EXPECT_ERROR_HAS(UnpackFloat32(a, "z").status(), "got 28");
+}
+
+TEST(ArrayCodec, ShapeProductOverflowIsRejected) {
+  v1::Array a;
+  a.set_dtype(v1::DTYPE_FLOAT32);
+  for (int i = 0; i < 3; ++i) a.add_shape(2'000'000'000ull);
+  EXPECT_ERROR_HAS(UnpackFloat32(a, "big").status(), "big: shape");
+  EXPECT_ERROR_HAS(UnpackFloat32(a, "big").status(), "overflows");
+  // A dimension beyond int range is rejected even when the product is 0.
+  v1::Array b;
+  b.set_dtype(v1::DTYPE_FLOAT32);
+  b.add_shape(0);
+  b.add_shape(1ull << 40);
+  EXPECT_ERROR_HAS(UnpackFloat32(b, "b").status(), "dimension 1");
+}
+
+TEST(ArrayCodec, PhasorShapeErrorsNameTheField) {
+  PhasorVector v = PhasorVector::Zero(4);
+  v1::Array a;
+  PackPhasorVector(v, &a);
+  EXPECT_ERROR_HAS(UnpackPhasorVector(a, "g", 16).status(),
+                   "g: expected 16 entries, got 4");
+  EXPECT_ERROR_HAS(UnpackPhasorMatrix(a, "m").status(),
+                   "m: expected rank 2, got rank 1");
+  PackPhasorMatrix(PhasorMatrix::Zero(2, 3), &a);
+  EXPECT_ERROR_HAS(UnpackPhasorMatrix(a, "m", 3, 3).status(),
+                   "m: expected shape [3, 3], got [2, 3]");
+}
+
+TEST(ArrayCodec, PackRejectsAShapeThatDoesNotDescribeTheValues) {
+  v1::Array a;
+  a.set_dtype(v1::DTYPE_UINT16);
+  EXPECT_ERROR_HAS(PackFloat32(std::vector<float>(5), {2, 3}, &a),
+                   "does not describe 5 elements");
+  EXPECT_EQ(a.dtype(), v1::DTYPE_UINT16);  // untouched
+}
+
+TEST(ArrayCodec, AbsentArray) {
+  v1::Array a;
+  EXPECT_TRUE(IsAbsent(a));
+  a.add_shape(0);
+  EXPECT_FALSE(IsAbsent(a));
+}
+
+// ---------------------------------------------------------- stream config
+
+using tof::testing::ValidConfig;
+
+TEST(StreamConfig, MinimalConfigGetsTheDocumentedDefaults) {
+  StatusOr<StreamSettings> s = StreamSettingsFromProto(ValidConfig());
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  EXPECT_EQ(s->pipeline.plan, FrequencyPlan::Default());
+  EXPECT_EQ(s->pipeline.tile, MosaicTile::Default());
+  EXPECT_EQ(s->pipeline.method, Method::kMatrixPencil);
+  EXPECT_EQ(s->pipeline.max_paths, 2);
+  EXPECT_EQ(s->pipeline.idft.lambda, 1000.0);
+  EXPECT_EQ(s->pipeline.idft.min_separation_m, 1.0);
+  EXPECT_EQ(s->pipeline.cadzow_iterations, 15);
+  EXPECT_EQ(s->pipeline.matrix_pencil.path_count_threshold,
+            kDefaultPathCountThreshold);
+  EXPECT_EQ(s->geometry.rows, 8);
+  EXPECT_EQ(s->geometry.cols, 12);
+  EXPECT_EQ(s->macro_rows(), 2);
+  EXPECT_EQ(s->macro_cols(), 3);
+  EXPECT_FALSE(s->needs_calibration());
+}
+
+TEST(StreamConfig, RoundTripThroughProtoPreservesEverything) {
+  StreamSettings s;
+  s.pipeline.plan = *FrequencyPlan::FirstHarmonics(8, 5e6);
+  s.pipeline.tile = *MosaicTile::Create(2, 4, {8, 7, 6, 5, 4, 3, 2, 1});
+  s.pipeline.method = Method::kIdft;
+  s.pipeline.max_paths = 3;
+  s.pipeline.refinements = {Refinement::kIrf, Refinement::kCadzow};
+  s.pipeline.idft.lambda = 250;
+  s.pipeline.idft.min_separation_m = 0.5;
+  s.pipeline.cadzow_iterations = 7;
+  s.pipeline.matrix_pencil.path_count_threshold = 0.1;
+  s.geometry = {4, 8, SampleLayout::kDifferential, "cam-7"};
+  s.calibration_id = "cam-7.lab_1";
+  s.calibration_version = 4;
+  s.max_in_flight = 3;
+  const v1::StreamConfig proto = StreamSettingsToProto(s);
+  StatusOr<StreamSettings> back = StreamSettingsFromProto(proto);
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_EQ(back->pipeline.plan, s.pipeline.plan);
+  EXPECT_EQ(back->pipeline.tile, s.pipeline.tile);
+  EXPECT_EQ(back->pipeline.method, s.pipeline.method);
+  EXPECT_EQ(back->pipeline.max_paths, 3);
+  EXPECT_EQ(back->pipeline.refinements, s.pipeline.refinements);
+  EXPECT_EQ(back->pipeline.idft.lambda, 250);
+  EXPECT_EQ(back->pipeline.idft.min_separation_m, 0.5);
+  EXPECT_EQ(back->pipeline.cadzow_iterations, 7);
+  EXPECT_EQ(back->pipeline.matrix_pencil.path_count_threshold, 0.1);
+  EXPECT_EQ(back->geometry.rows, 4);
+  EXPECT_EQ(back->geometry.cols, 8);
+  EXPECT_EQ(back->geometry.layout, SampleLayout::kDifferential);
+  EXPECT_EQ(back->geometry.sensor_id, "cam-7");
+  EXPECT_EQ(back->calibration_id, "cam-7.lab_1");
+  EXPECT_EQ(back->calibration_version, 4u);
+  EXPECT_EQ(back->max_in_flight, 3u);
+  EXPECT_TRUE(back->needs_calibration());
+}
+
+class StreamConfigErrors
+    : public ::testing::TestWithParam<tof::testing::BadStreamConfig> {};
+
+TEST_P(StreamConfigErrors, NamesTheField) {
+  v1::StreamConfig c = ValidConfig();
+  GetParam().mutate(&c);
+  StatusOr<StreamSettings> s = StreamSettingsFromProto(c);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(s.status().message().find(GetParam().message), std::string::npos)
+      << "message: " << s.status().message()
+      << "\nexpected to contain: " << GetParam().message;
+}
+
+INSTANTIATE_TEST_SUITE_P(AllFields,
+                         StreamConfigErrors,
+                         ::testing::ValuesIn(tof::testing::kBadStreamConfigs),
+                         [](const auto& info) { return info.param.name; });
+
+TEST(StreamConfig, EnumConversionsRoundTrip) {
+  for (Method m : {Method::kBaseline, Method::kIdft, Method::kMatrixPencil}) {
+    EXPECT_EQ(*MethodFromProto(MethodToProto(m), "m"), m);
+  }
+  for (Refinement r : {Refinement::kIrf, Refinement::kSelfCompensation,
+                       Refinement::kPdfSelfCompensation, Refinement::kCadzow}) {
+    EXPECT_EQ(*RefinementFromProto(RefinementToProto(r), "r"), r);
+  }
+  for (SampleLayout l : {SampleLayout::kFourTap, SampleLayout::kDifferential}) {
+    EXPECT_EQ(*SampleLayoutFromProto(SampleLayoutToProto(l), "l"), l);
+  }
+}
+
+// ------------------------------------------------------------- raw frames
+
+TEST(RawFrameCodec, RoundTripIsZeroCopyAndExact) {
+  const FrameGeometry g{8, 4, SampleLayout::kFourTap, ""};
+  const std::vector<float> samples = testing::SyntheticSamples(
+      8, 4, SampleLayout::kFourTap,
+      [](int r, int c) { return std::vector<testing::ScenePath>{{1.0 + r + c, 10}}; });
+  RawFrameView view{8, 4, SampleLayout::kFourTap, samples};
+  v1::RawFrame frame;
+  ASSERT_TRUE(RawFrameToProto(view, 17, 123456789, &frame).ok());
+  EXPECT_EQ(frame.frame_id(), 17u);
+  EXPECT_EQ(frame.capture_time_ns(), 123456789);
+  StatusOr<DecodedRawFrame> decoded = RawFrameFromProto(frame, g);
+  ASSERT_TRUE(decoded.ok()) << decoded.status().ToString();
+  EXPECT_TRUE(decoded->zero_copy());
+  EXPECT_EQ(static_cast<const void*>(decoded->view().samples.data()),
+            static_cast<const void*>(frame.samples().data().data()));
+  EXPECT_EQ(decoded->view().rows, 8);
+  EXPECT_EQ(decoded->view().cols, 4);
+  EXPECT_EQ(decoded->frame_id(), 17u);
+  ASSERT_EQ(decoded->view().samples.size(), samples.size());
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    ASSERT_EQ(decoded->view().samples[i], samples[i]) << i;
+  }
+  // Moving the decoded frame keeps the view valid.
+  DecodedRawFrame moved = std::move(decoded).value();
+  EXPECT_EQ(moved.view().samples[5], samples[5]);
+}
+
+TEST(RawFrameCodec, MisalignedBytesAreCopied) {
+  const FrameGeometry g{4, 4, SampleLayout::kDifferential, ""};
+  std::vector<float> samples(32);
+  for (std::size_t i = 0; i < samples.size(); ++i) samples[i] = 0.5f * i;
+  v1::RawFrame frame;
+  ASSERT_TRUE(RawFrameToProto({4, 4, SampleLayout::kDifferential, samples}, 1, 0,
+                              &frame)
+                  .ok());
+  // Rebuild the bytes at an odd address inside a larger buffer.
+  std::string backing(frame.samples().data().size() + 1, '\0');
+  std::memcpy(backing.data() + 1, frame.samples().data().data(),
+              frame.samples().data().size());
+  v1::RawFrame odd = frame;
+  odd.mutable_samples()->set_data(backing.substr(1));
+  StatusOr<DecodedRawFrame> decoded = RawFrameFromProto(odd, g);
+  ASSERT_TRUE(decoded.ok());
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    ASSERT_EQ(decoded->view().samples[i], samples[i]);
+  }
+}
+
+TEST(RawFrameCodec, ErrorsNameFrameSamples) {
+  const FrameGeometry g{8, 8, SampleLayout::kFourTap, ""};
+  v1::RawFrame frame;
+  ASSERT_TRUE(PackUint8(std::vector<std::uint8_t>(8 * 8 * 4), {8, 8, 4},
+                        frame.mutable_samples())
+                  .ok());
+  EXPECT_ERROR_HAS(RawFrameFromProto(frame, g).status(),
+                   "frame.samples: expected dtype FLOAT32, got UINT8");
+  ASSERT_TRUE(PackFloat32(std::vector<float>(8 * 8 * 2), {8, 8, 2},
+                          frame.mutable_samples())
+                  .ok());
+  EXPECT_ERROR_HAS(RawFrameFromProto(frame, g).status(),
+                   "frame.samples: shape [8, 8, 2] != expected [8, 8, 4]");
+  ASSERT_TRUE(PackFloat32(std::vector<float>(256), {256},
+                          frame.mutable_samples())
+                  .ok());
+  EXPECT_ERROR_HAS(RawFrameFromProto(frame, g).status(),
+                   "frame.samples: expected rank 3, got rank 1");
+  frame.clear_samples();
+  EXPECT_ERROR_HAS(RawFrameFromProto(frame, g).status(),
+                   "frame.samples: expected dtype FLOAT32, got UNSPECIFIED");
+  EXPECT_ERROR_HAS(RawFrameToProto({8, 8, SampleLayout::kFourTap,
+                                    std::span<const float>()},
+                                   0, 0, &frame),
+                   "frame.samples");
+}
+
+// ---------------------------------------------------------- depth results
+
+DepthMaps SampleMaps() {
+  DepthMaps m;
+  m.Resize(2, 3, 2);
+  for (std::size_t i = 0; i < m.depth_m.size(); ++i) {
+    m.depth_m[i] = i % 5 == 0 ? std::numeric_limits<float>::quiet_NaN()
+                              : 0.25f * static_cast<float>(i);
+    m.amplitude[i] = 1.0f + static_cast<float>(i);
+  }
+  for (std::size_t i = 0; i < m.path_count.size(); ++i) {
+    m.path_count[i] = static_cast<std::uint8_t>(i % 3);
+    m.residual[i] = 0.01f * static_cast<float>(i);
+  }
+  return m;
+}
+
+TEST(DepthResultCodec, RoundTrip) {
+  const DepthMaps m = SampleMaps();
+  v1::DepthResult r;
+  r.set_frame_id(9);
+  ASSERT_TRUE(DepthMapsToProto(m, &r).ok());
+  EXPECT_EQ(r.frame_id(), 9u);
+  EXPECT_EQ(r.depth_m().shape_size(), 3);
+  EXPECT_EQ(r.depth_m().shape(0), 2u);
+  EXPECT_EQ(r.path_count().dtype(), v1::DTYPE_UINT8);
+  StatusOr<DepthMaps> back = DepthMapsFromProto(r);
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_EQ(back->rows, 2);
+  EXPECT_EQ(back->cols, 3);
+  EXPECT_EQ(back->max_paths, 2);
+  ASSERT_EQ(back->depth_m.size(), m.depth_m.size());
+  for (std::size_t i = 0; i < m.depth_m.size(); ++i) {
+    if (std::isnan(m.depth_m[i])) {
+      EXPECT_TRUE(std::isnan(back->depth_m[i]));
+    } else {
+      EXPECT_EQ(back->depth_m[i], m.depth_m[i]);
+    }
+  }
+  EXPECT_EQ(back->amplitude, m.amplitude);
+  EXPECT_EQ(back->path_count, m.path_count);
+  EXPECT_EQ(back->residual, m.residual);
+}
+
+TEST(DepthResultCodec, InconsistentArraysAreRejected) {
+  v1::DepthResult r;
+  ASSERT_TRUE(DepthMapsToProto(SampleMaps(), &r).ok());
+  v1::DepthResult bad = r;
+  // Same element count, different shape.
+  ASSERT_TRUE(PackFloat32(std::vector<float>(2 * 2 * 3), {2, 3, 2},
+                          bad.mutable_amplitude())
+                  .ok());
+  EXPECT_ERROR_HAS(DepthMapsFromProto(bad).status(),
+                   "result.amplitude: shape [2, 3, 2] != expected [2, 2, 3]");
+  bad = r;
+  ASSERT_TRUE(PackUint8(std::vector<std::uint8_t>(6), {3, 2},
+                        bad.mutable_path_count())
+                  .ok());
+  EXPECT_ERROR_HAS(DepthMapsFromProto(bad).status(),
+                   "result.path_count: shape [3, 2] != expected [2, 3]");
+  bad = r;
+  bad.clear_quality();
+  EXPECT_ERROR_HAS(DepthMapsFromProto(bad).status(), "result.quality");
+  DepthMaps broken = SampleMaps();
+  broken.residual.pop_back();
+  EXPECT_ERROR_HAS(DepthMapsToProto(broken, &r), "residual");
+}
+
+// ------------------------------------------------------------ calibration
+
+CalibrationData SampleCalibration() {
+  CalibrationData c;
+  c.id = "cam-1";
+  c.version = 3;
+  c.plan = FrequencyPlan::Default();
+  const int n = c.plan.size();
+  c.irf_gains = PhasorVector::Constant(n, Complex(0.9, -0.1));
+  c.compensation = PhasorMatrix::Identity(n, n);
+  c.compensation(0, 1) = Complex(0.01, 0.02);
+  c.pdf_compensation = PhasorMatrix::Identity(n, n) * Complex(1, 0.5);
+  c.depth_pdf_m = {1.0, 2.0, 3.0};
+  c.depth_pdf = {0.2, 0.5, 0.3};
+  return c;
+}
+
+TEST(CalibrationCodec, RoundTrip) {
+  const CalibrationData c = SampleCalibration();
+  v1::Calibration proto;
+  proto.set_sensor_id("sensor-x");
+  CalibrationToProto(c, &proto);
+  EXPECT_EQ(proto.sensor_id(), "sensor-x");  // untouched
+  EXPECT_EQ(proto.version(), 3u);
+  StatusOr<CalibrationData> back = CalibrationFromProto(proto);
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_EQ(back->id, "cam-1");
+  EXPECT_EQ(back->version, 3);
+  EXPECT_EQ(back->plan, c.plan);
+  EXPECT_EQ(back->irf_gains, c.irf_gains);
+  EXPECT_EQ(back->compensation, c.compensation);
+  EXPECT_EQ(back->pdf_compensation, c.pdf_compensation);
+  EXPECT_EQ(back->depth_pdf_m, c.depth_pdf_m);
+  EXPECT_EQ(back->depth_pdf, c.depth_pdf);
+}
+
+TEST(CalibrationCodec, EmptyArraysStayAbsent) {
+  CalibrationData c;
+  c.id = "bare";
+  v1::Calibration proto;
+  CalibrationToProto(c, &proto);
+  EXPECT_TRUE(IsAbsent(proto.irf_gains()));
+  EXPECT_TRUE(IsAbsent(proto.compensation()));
+  StatusOr<CalibrationData> back = CalibrationFromProto(proto);
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(back->irf_gains.size(), 0);
+  EXPECT_EQ(back->compensation.size(), 0);
+}
+
+TEST(CalibrationCodec, ErrorsNameTheField) {
+  v1::Calibration proto;
+  CalibrationToProto(SampleCalibration(), &proto);
+  v1::Calibration bad = proto;
+  PackPhasorVector(PhasorVector::Ones(8), bad.mutable_irf_gains());
+  EXPECT_ERROR_HAS(CalibrationFromProto(bad).status(),
+                   "calibration.irf_gains: expected 16 entries, got 8");
+  bad = proto;
+  PackPhasorMatrix(PhasorMatrix::Identity(16, 15), bad.mutable_compensation());
+  EXPECT_ERROR_HAS(CalibrationFromProto(bad).status(),
+                   "calibration.compensation: expected shape [16, 16]");
+  bad = proto;
+  bad.mutable_pdf_compensation()->set_dtype(v1::DTYPE_FLOAT64);
+  EXPECT_ERROR_HAS(CalibrationFromProto(bad).status(),
+                   "calibration.pdf_compensation: expected dtype COMPLEX128");
+  bad = proto;
+  (void)PackFloat64(std::vector<double>{1, 2}, {2}, bad.mutable_depth_pdf());
+  EXPECT_ERROR_HAS(CalibrationFromProto(bad).status(),
+                   "calibration.depth_pdf: expected 3 entries, got 2");
+  bad = proto;
+  bad.clear_depth_pdf();
+  EXPECT_ERROR_HAS(CalibrationFromProto(bad).status(),
+                   "calibration.depth_pdf: absent");
+  bad = proto;
+  bad.mutable_frequency_plan()->set_base_frequency_hz(-1);
+  EXPECT_ERROR_HAS(CalibrationFromProto(bad).status(),
+                   "calibration.frequency_plan.base_frequency_hz");
+  bad = proto;
+  PhasorVector zero_gain = PhasorVector::Ones(16);
+  zero_gain(3) = 0;
+  PackPhasorVector(zero_gain, bad.mutable_irf_gains());
+  EXPECT_EQ(CalibrationFromProto(bad).status().code(),
+            StatusCode::kInvalidArgument);
+}
+
+TEST(CalibrationId, OnlySafePathComponents) {
+  for (const char* ok : {"a", "cam-1", "Lab_3.v2", "0123456789"}) {
+    EXPECT_TRUE(IsValidCalibrationId(ok)) << ok;
+  }
+  for (const char* bad : {"", ".", "..", "a/b", "../x", "a b", "caf\xc3\xa9",
+                          "x\n"}) {
+    EXPECT_FALSE(IsValidCalibrationId(bad)) << bad;
+  }
+  EXPECT_TRUE(IsValidCalibrationId(std::string(64, 'x')));
+  EXPECT_FALSE(IsValidCalibrationId(std::string(65, 'x')));
+  EXPECT_ERROR_HAS(ValidateCalibrationId("a/b", "calibration.id"),
+                   "calibration.id: \"a?b\" is not a valid calibration id");
+}
+
+}  // namespace
+}  // namespace tof::wire
