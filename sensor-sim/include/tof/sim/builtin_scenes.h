@@ -13,8 +13,9 @@
 //   three-bounce background plus, over one rectangle, layers at
 //                layer_depths_m[0..1] (1 m, 4 m): inside, amplitudes
 //                1, ratios[0], ratios[1] (1, 1/4, 1/16) for the 1 m layer,
-//                the 4 m layer and the background (which sweeps 5..15 m
-//                across the rectangle), as in Fig. 14.
+//                the 4 m layer and the background; inside the rectangle the
+//                background sweeps background_min_m..max_m (5..15 m) across
+//                the rectangle's columns, as the third bounce of Fig. 14.
 //   corner       a room corner: two vertical Lambertian walls at +-45 degrees
 //                meeting corner_depth_m straight ahead; direct path per pixel
 //                (radial distance, amplitude ~ albedo cos(theta) / r^2,

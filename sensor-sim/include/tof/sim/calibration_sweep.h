@@ -4,13 +4,13 @@
 // over a grid of delays; at every delay frames are rendered through the full
 // sensor model (correlation, noise, ADC), decoded with tof::Decode and
 // averaged over a region of macro-pixels and over frames. Column k of
-// `measured` is the mean phasor at delays_s[k], in the frame's output units.
+// `measured` is the mean phasor at delays_s[k] divided by the target's
+// amplitude: output units (electrons or ADC codes) per unit amplitude.
 //
 // The result feeds tof::BuildSelfCompensation(plan, measured, delays_s), so
 // self-compensation is built from (simulated) measurements, not from the
 // correlation model itself. With C from such a sweep, C * X of a frame is in
-// units of scene amplitude (the target's amplitude is divided out: C maps
-// `measured / target_amplitude` to the ideal partial DFT).
+// units of scene amplitude (C maps `measured` to the ideal partial DFT).
 
 #include <cstdint>
 #include <vector>

@@ -27,8 +27,8 @@
 // parts that land on measured frequencies +h l <= l_max; see README.
 //
 // Finite pulse: a rectangular pulse of width T_p centred on t = 0 multiplies
-// C_{l,h} by sinc(pi h l f0 T_p) = sin(x)/x (real: attenuation only; 0.974 for
-// l = 16 with the defaults).
+// C_{l,h} by sinc(pi h l f0 T_p) = sin(x)/x (real: attenuation only; 0.840 for
+// l = 16 with the default 5 ns pulse, 0.999 for l = 1).
 
 #include <complex>
 #include <string>
@@ -83,6 +83,19 @@ class CorrelationModel final {
   static std::vector<HarmonicTerm> DefaultHarmonicTerms(
       const FrequencyPlan& plan);
 
+  // A realistic instrument response: DefaultDistorted, then every component
+  // C_{l,h} (h >= 1) filtered by the demodulation driver, a first-order
+  // low-pass H(f) = 1 / (1 + j f / driver_cutoff_hz) at f = h l f0, and
+  // delayed by a fixed per-subpixel routing skew delta_l (uniform, rms
+  // skew_rms_s, deterministic): C_{l,h} *= H(h l f0) exp(-j h w_l delta_l).
+  // This is the frequency-dependent scaling and phase shift of the IRF (paper
+  // sec. III-A) that IRF calibration or self-compensation remove. Errors: as
+  // FinitePulse, cut-off not positive, skew negative or non-finite.
+  static StatusOr<CorrelationModel> Realistic(const FrequencyPlan& plan,
+                                              double pulse_width_s,
+                                              double driver_cutoff_hz = 200e6,
+                                              double skew_rms_s = 100e-12);
+
   // Loads terms from a CSV file with header line
   //   harmonic,order,amplitude,phase_rad
   // (one term per line, '#' comments and blank lines ignored) and builds
@@ -118,7 +131,7 @@ class CorrelationModel final {
                                             const std::string& path);
 
   const FrequencyPlan& plan() const { return plan_; }
-  // "ideal", "finite-pulse", "harmonics", "table".
+  // "ideal", "finite-pulse", "harmonics", "realistic", "table".
   const std::string& kind() const { return kind_; }
   // Fourier coefficients C_{l,h}, h = 0..order(), of plan entry i.
   const std::vector<Complex>& coefficients(int entry) const {
