@@ -7,6 +7,7 @@
 
 #include "tof/baseline_estimator.h"
 #include "tof/decode.h"
+#include "tof/fast_matrix_pencil.h"
 #include "tof/irf_calibration.h"
 #include "tof/self_compensation.h"
 
@@ -41,6 +42,30 @@ Status ForEachPixel(int pixels,
   } else {
     const std::size_t grain = std::max<std::size_t>(
         16, static_cast<std::size_t>(pixels) / (8 * std::max(1u, pool->size())));
+    pool->ParallelFor(static_cast<std::size_t>(pixels), grain, run);
+  }
+  return first_error;
+}
+
+// Runs body(begin, end) over [0, pixels) in blocks, on the pool when there
+// is one. Returns the first error a block reported.
+Status ForEachPixelBlock(int pixels,
+                         WorkerPool* pool,
+                         const std::function<Status(int, int)>& body) {
+  std::mutex mutex;
+  Status first_error;
+  auto run = [&](std::size_t begin, std::size_t end) {
+    Status s = body(static_cast<int>(begin), static_cast<int>(end));
+    if (!s.ok()) {
+      std::lock_guard<std::mutex> lock(mutex);
+      if (first_error.ok()) first_error = std::move(s);
+    }
+  };
+  if (pool == nullptr) {
+    run(0, static_cast<std::size_t>(pixels));
+  } else {
+    const std::size_t grain = std::max<std::size_t>(
+        64, static_cast<std::size_t>(pixels) / (8 * std::max(1u, pool->size())));
     pool->ParallelFor(static_cast<std::size_t>(pixels), grain, run);
   }
   return first_error;
@@ -92,9 +117,17 @@ StatusOr<std::unique_ptr<Pipeline>> Pipeline::Create(
     case Method::kIdft:
       estimator = MakeIdftEstimator(config.plan, config.idft);
       break;
-    case Method::kMatrixPencil:
-      estimator = MakeMatrixPencilEstimator(config.plan, config.matrix_pencil);
+    case Method::kMatrixPencil: {
+      // The batch implementation of the same estimator (fast_matrix_pencil.h);
+      // MakeMatrixPencilEstimator stays the reference it is tested against.
+      auto fast = MakeFastMatrixPencilEstimator(config.plan, config.matrix_pencil);
+      if (fast.ok()) {
+        estimator = std::unique_ptr<Estimator>(std::move(*fast));
+      } else {
+        estimator = fast.status();
+      }
       break;
+    }
   }
   if (!estimator.ok()) return estimator.status();
   const int supported = (*estimator)->max_supported_paths();
@@ -196,18 +229,39 @@ Status Pipeline::RunOnCube(PhasorCube cube,
   DepthMaps maps;
   maps.Resize(cube.rows, cube.cols, config_.max_paths);
   const std::size_t plane = maps.plane_size();
-  TOF_RETURN_IF_ERROR(ForEachPixel(cube.pixel_count(), pool, [&](int i) {
-    PixelPaths paths;
-    TOF_RETURN_IF_ERROR(
-        estimator_->Estimate(cube.data.col(i), config_.max_paths, &paths));
+  auto store = [&](int i, const PixelPaths& paths) {
     for (int k = 0; k < paths.count; ++k) {
       maps.depth_m[k * plane + i] = static_cast<float>(paths.depth_m[k]);
       maps.amplitude[k * plane + i] = static_cast<float>(paths.amplitude[k]);
     }
     maps.path_count[i] = static_cast<std::uint8_t>(paths.count);
     maps.residual[i] = static_cast<float>(paths.residual);
-    return Status::Ok();
-  }));
+  };
+  const auto* batch_estimator =
+      dynamic_cast<const FastMatrixPencilEstimator*>(estimator_.get());
+  if (batch_estimator != nullptr) {
+    TOF_RETURN_IF_ERROR(ForEachPixelBlock(
+        cube.pixel_count(), pool, [&](int begin, int end) -> Status {
+          constexpr int kBlock = 64;
+          PixelPaths paths[kBlock];
+          for (int b = begin; b < end; b += kBlock) {
+            const int count = std::min(kBlock, end - b);
+            TOF_RETURN_IF_ERROR(batch_estimator->EstimateBatch(
+                cube.data.middleCols(b, count), config_.max_paths,
+                std::span<PixelPaths>(paths, count)));
+            for (int i = 0; i < count; ++i) store(b + i, paths[i]);
+          }
+          return Status::Ok();
+        }));
+  } else {
+    TOF_RETURN_IF_ERROR(ForEachPixel(cube.pixel_count(), pool, [&](int i) {
+      PixelPaths paths;
+      TOF_RETURN_IF_ERROR(
+          estimator_->Estimate(cube.data.col(i), config_.max_paths, &paths));
+      store(i, paths);
+      return Status::Ok();
+    }));
+  }
   if (timings != nullptr) timings->estimate_s = SecondsSince(start);
   *out = std::move(maps);
   return Status::Ok();
