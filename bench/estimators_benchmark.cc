@@ -8,6 +8,7 @@
 //   BM_MatrixPencilReference<P, N>     reference SVD matrix pencil
 //   BM_MatrixPencil<P, N>              fast matrix pencil, batch entry point
 //   BM_MatrixPencilPerPixel<P, N>      fast matrix pencil, Estimate() per pixel
+//   BM_MatrixPencilOnePathData<P, N>   fast, P asked for on one-path data
 //
 // Run: build-*/bench/tof-bench-estimators [--benchmark_filter=...]
 // The fast kernel's instruction set is printed in the context
@@ -26,6 +27,8 @@
 
 namespace tof::bench {
 namespace {
+
+constexpr int kFastMpBatchLanes = 8;  // pixels per kernel batch
 
 FrequencyPlan Plan(int n) { return *FrequencyPlan::FirstHarmonics(n); }
 
@@ -94,8 +97,9 @@ void BM_MatrixPencilPerPixel(benchmark::State& state) {
   RunPerPixel(state, **estimator, plan, P, 4096);
 }
 
+// Fast batch estimator asked for P paths on data with `true_paths` paths.
 template <int P, int N>
-void BM_MatrixPencil(benchmark::State& state) {
+void RunFastBatch(benchmark::State& state, int true_paths) {
   const FrequencyPlan plan = Plan(N);
   auto estimator = MakeFastMatrixPencilEstimator(plan);
   if ((*estimator)->max_supported_paths() < P) {
@@ -104,7 +108,7 @@ void BM_MatrixPencil(benchmark::State& state) {
   }
   state.SetLabel(std::string((*estimator)->kernel_isa()));
   constexpr int kPixels = 4096;
-  const PhasorMatrix x = NoisyPhasors(plan, P, kPixels);
+  const PhasorMatrix x = NoisyPhasors(plan, true_paths, kPixels);
   std::vector<PixelPaths> out(kPixels);
   for (auto _ : state) {
     if (!(*estimator)->EstimateBatch(x, P, out).ok()) {
@@ -115,6 +119,43 @@ void BM_MatrixPencil(benchmark::State& state) {
     benchmark::ClobberMemory();
   }
   state.SetItemsProcessed(state.iterations() * kPixels);
+  const FastMatrixPencilStats stats = (*estimator)->stats();
+  state.counters["reference_fraction"] =
+      static_cast<double>(stats.reference_pixels) / stats.pixels;
+  state.counters["jacobi_fraction"] =
+      static_cast<double>(stats.exact_eigensolver_batches) * kFastMpBatchLanes /
+      stats.pixels;
+}
+
+template <int P, int N>
+void BM_MatrixPencil(benchmark::State& state) {
+  RunFastBatch<P, N>(state, P);
+}
+
+// The common case in real scenes: one path, P asked for (the P - 1 extra
+// dimensions are noise, so the subspace iteration sees clustered
+// eigenvalues and the exact Jacobi solver runs).
+template <int P, int N>
+void BM_MatrixPencilOnePathData(benchmark::State& state) {
+  RunFastBatch<P, N>(state, 1);
+}
+
+template <int P, int N>
+void BM_MatrixPencilReferenceOnePathData(benchmark::State& state) {
+  const FrequencyPlan plan = Plan(N);
+  auto estimator = MakeMatrixPencilEstimator(plan);
+  const PhasorMatrix x = NoisyPhasors(plan, 1, 512);
+  PixelPaths out;
+  for (auto _ : state) {
+    for (int p = 0; p < x.cols(); ++p) {
+      if (!(*estimator)->Estimate(x.col(p), P, &out).ok()) {
+        state.SkipWithError("Estimate failed");
+        return;
+      }
+      benchmark::DoNotOptimize(out);
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * x.cols());
 }
 
 #define TOF_BENCH_SIZES(bm)   \
@@ -148,6 +189,9 @@ TOF_BENCH_IDFT(1000);
 TOF_BENCH_SIZES(BM_MatrixPencilReference);
 TOF_BENCH_SIZES(BM_MatrixPencil);
 TOF_BENCH_SIZES(BM_MatrixPencilPerPixel);
+BENCHMARK_TEMPLATE(BM_MatrixPencilOnePathData, 2, 16);
+BENCHMARK_TEMPLATE(BM_MatrixPencilOnePathData, 3, 16);
+BENCHMARK_TEMPLATE(BM_MatrixPencilReferenceOnePathData, 3, 16);
 
 }  // namespace
 }  // namespace tof::bench

@@ -29,6 +29,19 @@ namespace {
 
 constexpr int kTile = 4;
 
+// An SC matrix as calibration yields it for a sensor close to the model:
+// the identity plus a small perturbation (1e-3), so compensated data still
+// follow the multipath model. Fixed seed.
+PhasorMatrix NearIdentityCompensation(int n) {
+  std::mt19937_64 rng(98);
+  std::normal_distribution<double> g(0.0, 1e-3);
+  PhasorMatrix c = PhasorMatrix::Identity(n, n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) c(i, j) += Complex(g(rng), g(rng));
+  }
+  return c;
+}
+
 // A unitary N x N compensation (norm preserving, so repeated in-place
 // application stays bounded), fixed seed.
 PhasorMatrix UnitaryCompensation(int n) {
@@ -122,7 +135,8 @@ void BM_PipelineRun(benchmark::State& state) {
   auto calibration = std::make_shared<CalibrationData>();
   calibration->id = "bench";
   calibration->version = 1;
-  calibration->compensation = UnitaryCompensation(calibration->plan.size());
+  calibration->compensation =
+      NearIdentityCompensation(calibration->plan.size());
   PipelineConfig config;
   config.method = Method::kMatrixPencil;
   config.max_paths = paths;
@@ -167,6 +181,7 @@ BENCHMARK(BM_PipelineRun)
     ->Args({1024, 0, 3})
     ->Args({1024, 1, 3})
     ->Args({1024, 1, 1})
+    ->Args({1024, 1, 2})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

@@ -1,6 +1,7 @@
 #include "tof/fast_matrix_pencil.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -76,14 +77,23 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
     return reference_->max_supported_paths();
   }
   std::string_view kernel_isa() const override { return isa_; }
+  FastMatrixPencilStats stats() const override {
+    FastMatrixPencilStats s;
+    s.pixels = pixels_.load(std::memory_order_relaxed);
+    s.reference_pixels = reference_pixels_.load(std::memory_order_relaxed);
+    s.exact_eigensolver_batches = jacobi_batches_.load(std::memory_order_relaxed);
+    return s;
+  }
 
   Status Estimate(const Eigen::Ref<const PhasorVector>& x,
                   int max_paths,
                   PixelPaths* out) const override {
     TOF_RETURN_IF_ERROR(internal::CheckEstimateInput(
         name(), x, plan_.size(), max_paths, max_supported_paths()));
+    pixels_.fetch_add(1, std::memory_order_relaxed);
     FastMpShape shape;
     if (!KernelShape(max_paths, &shape)) {
+      reference_pixels_.fetch_add(1, std::memory_order_relaxed);
       return reference_->Estimate(x, max_paths, out);
     }
     // One pixel in every lane (a batch costs the same as one lane).
@@ -95,7 +105,11 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
       }
     }
     kernel_(shape, &batch);
-    if (batch.solved[0] == 0) return reference_->Estimate(x, max_paths, out);
+    jacobi_batches_.fetch_add(batch.jacobi_batches, std::memory_order_relaxed);
+    if (batch.solved[0] == 0) {
+      reference_pixels_.fetch_add(1, std::memory_order_relaxed);
+      return reference_->Estimate(x, max_paths, out);
+    }
     Unpack(batch, 0, shape.paths, out);
     return Status::Ok();
   }
@@ -121,8 +135,10 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
                              std::to_string(max_supported_paths()) + "]");
     }
     const int count = static_cast<int>(x.cols());
+    pixels_.fetch_add(count, std::memory_order_relaxed);
     FastMpShape shape;
     if (!KernelShape(max_paths, &shape)) {
+      reference_pixels_.fetch_add(count, std::memory_order_relaxed);
       for (int p = 0; p < count; ++p) {
         Status s = reference_->Estimate(x.col(p), max_paths, &out[p]);
         if (!s.ok()) return PixelError(p, s);
@@ -130,6 +146,17 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
       return Status::Ok();
     }
     FastMpBatch batch;
+    std::uint64_t jacobi_batches = 0;
+    std::uint64_t reference_pixels = 0;
+    struct Flush {  // counters are added however the loop exits
+      const FastMatrixPencil* self;
+      const std::uint64_t* jacobi;
+      const std::uint64_t* reference;
+      ~Flush() {
+        self->jacobi_batches_.fetch_add(*jacobi, std::memory_order_relaxed);
+        self->reference_pixels_.fetch_add(*reference, std::memory_order_relaxed);
+      }
+    } flush{this, &jacobi_batches, &reference_pixels};
     for (int begin = 0; begin < count; begin += kFastMpLanes) {
       const int used = std::min(kFastMpLanes, count - begin);
       // Gather to lane-minor layout; unused lanes repeat the last pixel.
@@ -150,11 +177,13 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
         }
       }
       kernel_(shape, &batch);
+      jacobi_batches += batch.jacobi_batches;
       for (int lane = 0; lane < used; ++lane) {
         PixelPaths* paths = &out[begin + lane];
         if (batch.solved[lane] != 0) {
           Unpack(batch, lane, shape.paths, paths);
         } else {
+          ++reference_pixels;
           Status s =
               reference_->Estimate(x.col(begin + lane), max_paths, paths);
           if (!s.ok()) return PixelError(begin + lane, s);
@@ -213,6 +242,9 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
   int step_ = 1;
   double shift_period_s_ = 0;
   double step_angular_ = 0;
+  mutable std::atomic<std::uint64_t> pixels_{0};
+  mutable std::atomic<std::uint64_t> reference_pixels_{0};
+  mutable std::atomic<std::uint64_t> jacobi_batches_{0};
 };
 
 }  // namespace

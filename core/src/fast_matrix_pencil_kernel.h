@@ -39,8 +39,10 @@ struct alignas(64) FastMpBatch {
   // rank-deficient subspace, subspace iteration or root finder not converged,
   // coinciding roots) and must be solved by the reference implementation.
   double solved[kFastMpLanes];
-  // Diagnostics: subspace iterations the batch needed.
+  // Diagnostics: subspace iterations the batch ran, and 1 when some lane
+  // did not converge and the batch ran the exact Jacobi eigensolver.
   int subspace_iterations;
+  int jacobi_batches;
 };
 
 using FastMpKernel = void (*)(const FastMpShape& shape, FastMpBatch* batch);

@@ -45,7 +45,9 @@ typedef long long Mask __attribute__((vector_size(W * sizeof(long long))));
 // Convergence and degeneracy thresholds (dimensionless, see the header).
 constexpr double kSubspaceKappa = 1e-3;      // residual vs noise eigenvalue
 constexpr double kSubspaceFloor = 1e-13;     // residual vs trace S
-constexpr int kMaxSubspaceIterations = 24;
+constexpr int kMaxSubspaceIterations = 10;  // then exact Jacobi
+constexpr int kMaxJacobiSweeps = 12;
+constexpr double kJacobiTolerance = 1e-13;   // off-diagonal vs ||S||
 constexpr double kRankFloor = 1e-9;          // basis norm vs trace S
 constexpr double kMinPencilDenominator = 1e-10;  // 1 - ||w||^2
 constexpr int kMaxRootIterations = 60;
@@ -136,6 +138,115 @@ TOF_FMP_INLINE void Orthonormalize(int n,
     *degenerate |= ~(norm2 > rank_floor2);
     const Vec inv = Splat(1.0) / Sqrt(Max(norm2, Splat(1e-300)));
     for (int i = 0; i < n; ++i) x[k][i] = y[k][i] * inv;
+  }
+}
+
+// Cyclic Jacobi on the symmetric n x n `a` (destroyed): writes the
+// eigenvectors of the P largest eigenvalues, in decreasing order, into `top`.
+template <int P>
+void JacobiTopEigenvectors(int n, Vec* a, Vec (&top)[kMaxP][kMaxN]) {
+  Vec v[kMaxN * kMaxN];
+  for (int i = 0; i < n * n; ++i) v[i] = Splat(0.0);
+  Vec scale = Splat(0.0);
+  for (int i = 0; i < n; ++i) {
+    v[i * n + i] = Splat(1.0);
+    for (int j = 0; j < n; ++j) scale += a[i * n + j] * a[i * n + j];
+  }
+  const Vec tolerance2 = Splat(kJacobiTolerance * kJacobiTolerance) * scale;
+  const Vec tiny = Splat(1e-300);
+  const int even = n + (n % 2);
+  const int rounds = even - 1;
+  for (int sweep = 0; sweep < kMaxJacobiSweeps; ++sweep) {
+    Vec off = Splat(0.0);
+    for (int p = 0; p < n; ++p) {
+      for (int q = p + 1; q < n; ++q) off += a[p * n + q] * a[p * n + q];
+    }
+    if (All(off <= tolerance2)) break;
+    // Round-robin (parallel) ordering: each round rotates disjoint pairs,
+    // whose rotation parameters are independent, so their divide/sqrt
+    // chains overlap instead of running back to back.
+    for (int round = 0; round < rounds; ++round) {
+      int pair_p[kMaxN];
+      int pair_q[kMaxN];
+      int pairs = 0;
+      for (int i = 0; i < even / 2; ++i) {
+        // Circle method: slot 0 fixed, the others rotate.
+        const int a_slot = i;
+        const int b_slot = even - 1 - i;
+        const int pa = a_slot == 0 ? 0 : 1 + (a_slot - 1 + round) % (even - 1);
+        const int pb = b_slot == 0 ? 0 : 1 + (b_slot - 1 + round) % (even - 1);
+        if (pa >= n || pb >= n) continue;  // the dummy index of an odd n
+        pair_p[pairs] = pa < pb ? pa : pb;
+        pair_q[pairs] = pa < pb ? pb : pa;
+        ++pairs;
+      }
+      Vec rot_t[kMaxN];
+      Vec rot_s[kMaxN];
+      Vec rot_tau[kMaxN];
+      for (int k = 0; k < pairs; ++k) {
+        const int p = pair_p[k];
+        const int q = pair_q[k];
+        const Vec apq = a[p * n + q];
+        const Mask rotate = (apq * apq) > tiny;
+        const Vec safe_apq = rotate ? apq : Splat(1.0);
+        const Vec theta = (a[q * n + q] - a[p * n + p]) / (Splat(2.0) * safe_apq);
+        const Vec abs_theta = theta < Splat(0.0) ? -theta : theta;
+        Vec t = Splat(1.0) / (abs_theta + Sqrt(theta * theta + Splat(1.0)));
+        t = theta < Splat(0.0) ? -t : t;
+        t = rotate ? t : Splat(0.0);
+        const Vec c = Splat(1.0) / Sqrt(t * t + Splat(1.0));
+        rot_t[k] = t;
+        rot_s[k] = t * c;
+        rot_tau[k] = rot_s[k] / (Splat(1.0) + c);
+      }
+      for (int k = 0; k < pairs; ++k) {
+        const int p = pair_p[k];
+        const int q = pair_q[k];
+        const Vec t = rot_t[k];
+        const Vec s = rot_s[k];
+        const Vec tau = rot_tau[k];
+        const Vec apq = a[p * n + q];
+        a[p * n + p] -= t * apq;
+        a[q * n + q] += t * apq;
+        a[p * n + q] = Splat(0.0);
+        a[q * n + p] = Splat(0.0);
+        for (int r = 0; r < n; ++r) {
+          if (r == p || r == q) continue;
+          const Vec g = a[r * n + p];
+          const Vec h = a[r * n + q];
+          const Vec gp = g - s * (h + g * tau);
+          const Vec hq = h + s * (g - h * tau);
+          a[r * n + p] = gp;
+          a[p * n + r] = gp;
+          a[r * n + q] = hq;
+          a[q * n + r] = hq;
+        }
+        for (int r = 0; r < n; ++r) {
+          const Vec g = v[r * n + p];
+          const Vec h = v[r * n + q];
+          v[r * n + p] = g - s * (h + g * tau);
+          v[r * n + q] = h + s * (g - h * tau);
+        }
+      }
+    }
+  }
+  // Select the P largest eigenvalues lane by lane.
+  Mask taken[kMaxN];
+  for (int j = 0; j < n; ++j) taken[j] = Mask{} != Mask{};
+  for (int k = 0; k < P; ++k) {
+    Vec best = Splat(-1e308);
+    Vec best_index = Splat(-1.0);
+    for (int j = 0; j < n; ++j) {
+      const Mask better = (a[j * n + j] > best) & ~taken[j];
+      best = better ? a[j * n + j] : best;
+      best_index = better ? Splat(static_cast<double>(j)) : best_index;
+    }
+    for (int i = 0; i < n; ++i) top[k][i] = Splat(0.0);
+    for (int j = 0; j < n; ++j) {
+      const Mask pick = best_index == Splat(static_cast<double>(j));
+      taken[j] |= pick;
+      for (int i = 0; i < n; ++i) top[k][i] = pick ? v[i * n + j] : top[k][i];
+    }
   }
 }
 
@@ -241,7 +352,20 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
     }
   }
   batch->subspace_iterations = iteration;
-  degenerate |= ~converged;
+  batch->jacobi_batches = 0;
+  const Mask unconverged = ~converged & ~degenerate;
+  if (!All(~unconverged)) {
+    // Clustered eigenvalues (fewer paths in the scene than P, or model
+    // mismatch): the exact top-P eigenvectors by cyclic Jacobi.
+    Vec exact[kMaxP][kMaxN];
+    JacobiTopEigenvectors<P>(n, S, exact);
+    for (int k = 0; k < P; ++k) {
+      for (int i = 0; i < n; ++i) {
+        x[k][i] = unconverged ? exact[k][i] : x[k][i];
+      }
+    }
+    batch->jacobi_batches = 1;
+  }
 
   // 3. V = Q E (rows 0..L) and the shift-invariance matrix Phi.
   CVec v[kMaxN][kMaxP];

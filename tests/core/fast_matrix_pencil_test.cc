@@ -150,7 +150,12 @@ TEST_P(FastMatrixPencilTest, NoisyDepthRmseWithinFivePercentOfReference) {
       batch.col(trial) = x;
     }
     std::vector<PixelPaths> fast_out(kTrials);
+    const FastMatrixPencilStats before = fast->stats();
     ASSERT_TRUE(fast->EstimateBatch(batch, p, fast_out).ok());
+    // The kernel itself solved (almost) every pixel.
+    EXPECT_LT(fast->stats().reference_pixels - before.reference_pixels,
+              kTrials / 100u)
+        << "P=" << p;
     for (int trial = 0; trial < kTrials; ++trial) {
       PixelPaths r;
       ASSERT_TRUE(ref->Estimate(batch.col(trial), p, &r).ok());
@@ -171,6 +176,66 @@ TEST_P(FastMatrixPencilTest, NoisyDepthRmseWithinFivePercentOfReference) {
     // Same estimator: pixel by pixel the two agree far inside the noise.
     EXPECT_LT(fast_ref_max, 0.05 * ref_rmse + 1e-6) << "P=" << p;
   }
+}
+
+// More paths asked for than the scene has (the common case): the extra
+// dimensions are noise with clustered eigenvalues, where the subspace
+// iteration does not converge in its budget and the kernel hands over to an
+// exact Jacobi eigensolver, i.e. the same subspace as the reference's SVD.
+// Where two noise eigenvalues nearly coincide the noise directions are ill
+// defined for both, so: the real (strongest) path within 1e-6 m and the
+// residual within 1e-6 in every pixel, all three paths in >= 95 % of pixels,
+// and the real path's depth RMSE within 5 % of the reference's.
+TEST_P(FastMatrixPencilTest, OnePathSceneAskedForThreeMatchesReference) {
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  auto fast = MakeFast(plan);
+  if (!KernelAvailable(*fast)) GTEST_SKIP() << GetParam() << " not on this CPU";
+  auto ref = MakeReference(plan);
+  const double range = plan.unambiguous_range_m();
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.02 / std::sqrt(2.0));
+  constexpr int kPixels = 400;
+  PhasorMatrix x(plan.size(), kPixels);
+  std::vector<double> truth(kPixels);
+  for (int i = 0; i < kPixels; ++i) {
+    const Scene scene = RandomScene(rng, 1, range, 1.0);
+    truth[i] = scene.depth_m[0];
+    PhasorVector v = Synthesize(plan, scene);
+    for (int l = 0; l < plan.size(); ++l) v[l] += Complex(noise(rng), noise(rng));
+    x.col(i) = v;
+  }
+  std::vector<PixelPaths> out(kPixels);
+  ASSERT_TRUE(fast->EstimateBatch(x, 3, out).ok());
+  double fast_se = 0;
+  double ref_se = 0;
+  int all_paths_agree = 0;
+  for (int i = 0; i < kPixels; ++i) {
+    PixelPaths r;
+    ASSERT_TRUE(ref->Estimate(x.col(i), 3, &r).ok());
+    ASSERT_EQ(out[i].count, 3);
+    // The strongest path (the real one) always agrees.
+    const int fs = static_cast<int>(
+        std::max_element(out[i].amplitude.begin(), out[i].amplitude.begin() + 3) -
+        out[i].amplitude.begin());
+    const int rs = static_cast<int>(
+        std::max_element(r.amplitude.begin(), r.amplitude.begin() + 3) -
+        r.amplitude.begin());
+    EXPECT_LT(CircularError(out[i].depth_m[fs], r.depth_m[rs], range), 1e-6);
+    EXPECT_NEAR(out[i].residual, r.residual, 1e-6);
+    bool agree = true;
+    for (int k = 0; k < 3; ++k) {
+      agree = agree && CircularError(out[i].depth_m[k], r.depth_m[k], range) < 1e-6;
+    }
+    all_paths_agree += agree;
+    fast_se += std::pow(CircularError(out[i].depth_m[fs], truth[i], range), 2);
+    ref_se += std::pow(CircularError(r.depth_m[rs], truth[i], range), 2);
+  }
+  EXPECT_NEAR(std::sqrt(fast_se / ref_se), 1.0, 0.05);
+  EXPECT_GE(all_paths_agree, kPixels * 95 / 100);
+  const FastMatrixPencilStats stats = fast->stats();
+  EXPECT_EQ(stats.pixels, static_cast<std::uint64_t>(kPixels));
+  EXPECT_GT(stats.exact_eigensolver_batches, 0u);
+  EXPECT_LT(stats.reference_pixels, kPixels / 20u);
 }
 
 TEST_P(FastMatrixPencilTest, BatchEqualsSinglePixelCalls) {

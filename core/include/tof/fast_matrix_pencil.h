@@ -22,6 +22,7 @@
 // noise-free depths within 1e-6 m, amplitudes and residuals within 1e-6
 // relative; on noisy data the depth RMSE within 5 % of the reference's.
 
+#include <cstdint>
 #include <memory>
 #include <span>
 #include <string_view>
@@ -30,6 +31,15 @@
 #include "tof/matrix_pencil.h"
 
 namespace tof {
+
+// Counters since construction (all calls, all threads).
+struct FastMatrixPencilStats {
+  std::uint64_t pixels = 0;            // pixels estimated
+  std::uint64_t reference_pixels = 0;  // of those, solved by the reference
+  // 8-pixel batches in which some pixel's subspace iteration did not
+  // converge (clustered eigenvalues) and the exact Jacobi solver ran.
+  std::uint64_t exact_eigensolver_batches = 0;
+};
 
 class FastMatrixPencilEstimator : public Estimator {
  public:
@@ -43,6 +53,7 @@ class FastMatrixPencilEstimator : public Estimator {
   // The instruction set the batch kernel runs with: "avx512", "avx2" or
   // "generic" (chosen at start-up; TOF_FAST_MP_ISA=generic|avx2 caps it).
   virtual std::string_view kernel_isa() const = 0;
+  virtual FastMatrixPencilStats stats() const = 0;
 };
 
 // Same preconditions and errors as MakeMatrixPencilEstimator. name() is
