@@ -27,3 +27,8 @@ target_link_libraries(tof_sim PUBLIC tof_core tof_io)
 # tof-sim: command-line front end.
 add_executable(tof-sim tools/tof_sim_main.cc)
 target_link_libraries(tof-sim PRIVATE tof_sim tof_io CLI11::CLI11)
+
+if(TOF_BUILD_BENCHMARKS)
+  add_executable(sim_benchmark bench/sim_benchmark.cc)
+  target_link_libraries(sim_benchmark PRIVATE tof_sim benchmark::benchmark)
+endif()

@@ -415,6 +415,21 @@ Status RunRender(SensorFlags sensor_flags, const RenderFlags& f,
           dir + "preview_truth_path" + std::to_string(k) + "_depth.png",
           truth.rows, truth.cols, d, lo, hi, io::Colormap::kTurbo));
     }
+    // All path planes side by side (path 0 left), 2 black columns apart.
+    constexpr int kGap = 2;
+    const int wide = truth.max_paths * truth.cols + (truth.max_paths - 1) * kGap;
+    std::vector<float> strip(static_cast<std::size_t>(truth.rows) * wide, NAN);
+    for (int k = 0; k < truth.max_paths; ++k) {
+      for (int r = 0; r < truth.rows; ++r) {
+        for (int c = 0; c < truth.cols; ++c) {
+          strip[static_cast<std::size_t>(r) * wide + k * (truth.cols + kGap) + c] =
+              truth.depth_m[k * plane + static_cast<std::size_t>(r) * truth.cols + c];
+        }
+      }
+    }
+    TOF_RETURN_IF_ERROR(io::WriteColormappedPng(dir + "preview_truth.png",
+                                                truth.rows, wide, strip, lo, hi,
+                                                io::Colormap::kTurbo));
     // Frame 0: the tap sum (four-tap) or |differential| per subpixel.
     std::vector<float> intensity(static_cast<std::size_t>(cfg.rows) * cfg.cols);
     const int per = cfg.samples_per_subpixel();

@@ -81,6 +81,9 @@ TEST_P(CliSceneTest, RendersFramesTruthAndPreviews) {
   ASSERT_TRUE(png.ok());
   EXPECT_EQ(png->width, 12);
   EXPECT_TRUE(fs::exists(dir + "/preview_frame0.png"));
+  auto strip = tof::io::ReadPng(dir + "/preview_truth.png");
+  ASSERT_TRUE(strip.ok());
+  EXPECT_EQ(strip->width, depth->shape[0] * 12 + (depth->shape[0] - 1) * 2);
   EXPECT_TRUE(fs::exists(dir + "/sim.json"));
   fs::remove_all(dir);
 }

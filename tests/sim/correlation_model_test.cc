@@ -153,14 +153,18 @@ TEST(CorrelationModelTest, TableFitRecoversAHarmonicModel) {
 TEST(CorrelationModelTest, CsvTableLoadsAndBadTablesAreNamed) {
   // A valid table: header + 64 delays of ideal cosines.
   std::string csv = "delay_s";
-  for (int l = 1; l <= 16; ++l) csv += ",c_" + std::to_string(l);
+  for (int l = 1; l <= 16; ++l) {
+    csv += ",c_";
+    csv += std::to_string(l);
+  }
   csv += "\n";
   const int k = 400;
   for (int s = 0; s < k; ++s) {
     const double t = s * (1.0 / kF0) / k;
     csv += Num(t);
     for (int l = 1; l <= 16; ++l) {
-      csv += "," + Num(0.5 * std::cos(kTwoPi * l * kF0 * t));
+      csv += ',';
+      csv += Num(0.5 * std::cos(kTwoPi * l * kF0 * t));
     }
     csv += "\n";
   }

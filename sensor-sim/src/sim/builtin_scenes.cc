@@ -27,8 +27,8 @@ constexpr std::array<Rect, 2> kTwoBounceRects = {
 constexpr Rect kThreeBounceRect = {0.25, 0.10, 0.75, 0.90};
 
 // Corner scene discretisation.
-constexpr int kCornerPatchesAlong = 32;  // per wall, horizontally
-constexpr int kCornerPatchesUp = 24;     // per wall, vertically
+constexpr int kCornerPatchesAlong = 48;  // per wall, horizontally
+constexpr int kCornerPatchesUp = 64;     // per wall, vertically
 constexpr double kCornerBinWidthS = 50e-12;  // 7.5 mm of depth
 
 Status CheckDepth(const char* what, double depth_m, double range_m) {
@@ -64,7 +64,9 @@ struct Vec3 {
 // meets the corner.
 // One-bounce diffuse inter-reflection: light reaching patch q of the other
 // wall re-radiates to p; relative to p's direct return it adds
-//   rho (E_q / E_p) cos(theta_q) cos(theta_p) A_q / (pi |p - q|^2)
+//   rho (E_q / E_p) cos(theta_q) cos(theta_p) A_q / (pi |p - q|^2 + A_q)
+// (the disc approximation of the point-to-patch form factor, which stays
+// finite next to the corner line)
 // at path length |q| + |q - p| + |p| (patches of the illuminated cone only;
 // the two walls always see each other; higher orders are neglected - they
 // are ~rho times weaker again).
@@ -167,8 +169,11 @@ Status MakeCorner(const SceneOptions& o, Scene* scene) {
         const double cos_p = pq.Dot(n) / len;
         const double cos_q = -(pq.Dot(qn)) / len;
         if (cos_p <= 0.0 || cos_q <= 0.0) continue;
+        // Differential-area-to-disc form factor (Wallace et al. 1989):
+        // bounded where the walls meet, unlike cos cos A / (pi r^2).
         const double relative = o.corner_albedo * (q.irradiance / e_p) * cos_q *
-                                cos_p * q.area / (std::numbers::pi * len * len);
+                                cos_p * q.area /
+                                (std::numbers::pi * len * len + q.area);
         const double delay =
             (q.centre.Norm() + len + dist) / kSpeedOfLightMps;
         const int bin = static_cast<int>(

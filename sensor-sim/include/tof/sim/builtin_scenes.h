@@ -22,7 +22,7 @@
 //                normalised to 1 at the corner) plus diffuse one-bounce
 //                inter-reflections between the walls as a transient profile
 //                (radiosity between wall patches: form factor
-//                cos cos / (pi r^2) times albedo; bins of 50 ps). See
+//                cos cos A / (pi r^2 + A) times albedo; bins of 50 ps). See
 //                builtin_scenes.cc for the geometry.
 //
 // Rectangles are placed at fixed fractions of the image so any size works.
