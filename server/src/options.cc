@@ -113,6 +113,7 @@ ParsedOptions ParseServerOptions(int argc,
                  "\"max-in-flight\": 16}; flags given on the command line "
                  "override it");
   app.set_version_flag("--version", version);
+  app.allow_config_extras(CLI::config_extras_mode::error);
 
   app.add_option("--listen", o.listen,
                  "gRPC listen address host:port (port 0 picks a free port)");

@@ -145,7 +145,7 @@ inline const BadStreamConfig kBadStreamConfigs[] = {
      "config.calibration_id: required by refinement sc"},
     {"calibration_id_traversal",
      [](v1::StreamConfig* c) { c->set_calibration_id("../etc"); },
-     "config.calibration_id: \"../etc\" is not a valid calibration id"},
+     "config.calibration_id: \"..?etc\" is not a valid calibration id"},
     {"calibration_version_without_id",
      [](v1::StreamConfig* c) { c->set_calibration_version(3); },
      "config.calibration_version: 3 given without a calibration_id"},

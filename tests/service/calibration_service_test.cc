@@ -2,6 +2,7 @@
 // delete / build-from-sweep round trips, authorization of writes, and
 // streams keeping their calibration snapshot while new versions are written.
 
+#include <Eigen/LU>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 

@@ -44,7 +44,7 @@ TEST(ServerOptions, DefaultsAreTheDocumentedOnes) {
 
 TEST(ServerOptions, FlagsAreParsed) {
   const ParsedOptions p = Parse(
-      {"--listen", "0.0.0.0:6000", "--metrics-listen=", "--calibration-dir", "/x",
+      {"--listen", "0.0.0.0:6000", "--metrics-listen", "", "--calibration-dir", "/x",
        "--token-file", "/t", "--allow-unauthenticated-writes", "--tls-cert", "c",
        "--tls-key", "k", "--tls-client-ca", "ca", "--workers", "3",
        "--max-in-flight", "2", "--max-message-bytes", "1048576",

@@ -365,6 +365,8 @@ TEST_F(ServerTest, BackpressureBoundsFramesInFlightWithASlowReader) {
       },
       std::chrono::seconds(15)));
   const std::int64_t read_while_stalled = server_->stats().frames_read.load();
+  RecordProperty("frames_read_while_stalled", static_cast<int>(read_while_stalled));
+  RecordProperty("frames_written_while_stalled", written.load());
   // max_in_flight unanswered frames, plus the few results the transport
   // holds (each 86 kB against a 64 kB window).
   EXPECT_LE(read_while_stalled, o.max_in_flight + 4);

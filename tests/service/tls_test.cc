@@ -23,7 +23,7 @@ std::string ReadFile(const std::string& path) {
 }
 
 // Runs a shell command; true on exit status 0.
-bool Run(const std::string& command) {
+bool RunShell(const std::string& command) {
   return std::system((command + " >/dev/null 2>&1").c_str()) == 0;
 }
 
@@ -33,21 +33,21 @@ class TlsTest : public ::testing::Test {
     certs_ = new TempDir();
     const std::string d = certs_->path();
     const std::string ec = "-newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes";
-    ok_ = Run("cd " + d + " && openssl req -x509 " + ec +
+    ok_ = RunShell("cd " + d + " && openssl req -x509 " + ec +
               " -keyout ca.key -out ca.pem -days 2 -subj /CN=tof-test-ca") &&
-          Run("cd " + d + " && openssl req " + ec +
+          RunShell("cd " + d + " && openssl req " + ec +
               " -keyout server.key -out server.csr -subj /CN=localhost") &&
-          Run("cd " + d +
+          RunShell("cd " + d +
               " && printf 'subjectAltName=DNS:localhost,IP:127.0.0.1\\n"
               "extendedKeyUsage=serverAuth\\n' > server.ext") &&
-          Run("cd " + d +
+          RunShell("cd " + d +
               " && openssl x509 -req -in server.csr -CA ca.pem -CAkey ca.key "
               "-CAcreateserial -out server.pem -days 2 -extfile server.ext") &&
-          Run("cd " + d + " && openssl req " + ec +
+          RunShell("cd " + d + " && openssl req " + ec +
               " -keyout client.key -out client.csr -subj /CN=tof-test-client") &&
-          Run("cd " + d +
+          RunShell("cd " + d +
               " && printf 'extendedKeyUsage=clientAuth\\n' > client.ext") &&
-          Run("cd " + d +
+          RunShell("cd " + d +
               " && openssl x509 -req -in client.csr -CA ca.pem -CAkey ca.key "
               "-CAcreateserial -out client.pem -days 2 -extfile client.ext");
   }

@@ -12,6 +12,7 @@
 
 #include "service/bad_stream_configs.h"
 #include "service/synthetic_frame.h"
+#include "tof/path_count.h"
 #include "tof/wire/array_codec.h"
 #include "tof/wire/calibration_codec.h"
 #include "tof/wire/depth_result_codec.h"
