@@ -149,7 +149,7 @@ fi
 
 step "stream $FRAMES frames (scene two-bounce)"
 t0=$SECONDS
-client stream --target "$TARGET" --scene two-bounce --frames "$FRAMES"
+client stream --target "$TARGET" --scene two-bounce --frames "$FRAMES" --save none
 echo "streamed in $((SECONDS - t0)) s"
 
 step "scrape http://127.0.0.1:$METRICS_PORT/metrics"

@@ -732,11 +732,15 @@ def main():
         check_compose(c, d, parsed, a.require_tools, schema=not a.skip_compose_schema)
         check_prometheus(c, d, a.require_tools)
         check_k8s(c, d, parsed, docker)
-    exprs = check_dashboard(c, parsed) + alert_exprs(parsed)
+    panel_exprs = check_dashboard(c, parsed)
+    rule_exprs = alert_exprs(parsed)
     if a.server_src:
-        check_server_defines(c, a.server_src, exprs)
+        check_server_defines(c, a.server_src, panel_exprs + rule_exprs)
     if a.prometheus:
-        check_live(c, a.prometheus.rstrip("/"), exprs, a.expect_data)
+        url = a.prometheus.rstrip("/")
+        check_live(c, url, panel_exprs, a.expect_data)
+        # Alert expressions end in a threshold: empty results are normal.
+        check_live(c, url, rule_exprs, expect_data=False)
     total = c.passed + len(c.failed)
     if c.failed:
         print(f"validate: {len(c.failed)} of {total} checks FAILED")

@@ -36,6 +36,7 @@ done
 fail() { echo "FAIL: $*" >&2; exit 1; }
 [[ -x "$SERVER" ]] || fail "--server '$SERVER' is not an executable tof-server"
 [[ -x "$CLIENT" ]] || fail "--client '$CLIENT' is not an executable tof-client"
+SERVER=$(realpath "$SERVER") CLIENT=$(realpath "$CLIENT")
 command -v "$PROMETHEUS" >/dev/null ||
   fail "'$PROMETHEUS' not found: install the Debian package prometheus (scripts/setup.sh)"
 command -v curl >/dev/null || fail "curl not found"
@@ -143,8 +144,11 @@ echo "prometheus: target up"
 before=$(value 'sum(tof_frames_total{job="tof-server",status="ok"})')
 [[ -z "$before" || "$before" == 0 ]] || fail "frames counted before any stream: $before"
 
-env -u TOF_TOKEN "$CLIENT" stream --target "$TARGET" --scene two-bounce \
-  --frames "$FRAMES" > "$WORK/stream.out" 2>&1 ||
+# 64 x 64 subpixels = 16 x 16 macro-pixels of 4 x 4 per frame.
+ROWS=64 COLS=64
+MACROPIXELS_PER_FRAME=$(((ROWS / 4) * (COLS / 4)))
+(cd "$WORK" && env -u TOF_TOKEN "$CLIENT" stream --target "$TARGET" --scene two-bounce \
+  --rows "$ROWS" --cols "$COLS" --frames "$FRAMES" --save none) > "$WORK/stream.out" 2>&1 ||
   fail "tof-client stream failed: $(tail -n 20 "$WORK/stream.out")"
 echo "stream: $(tail -n 3 "$WORK/stream.out" | tr '\n' ' ')"
 
@@ -157,11 +161,8 @@ for stage in decode refine estimate total; do
 done
 echo "prometheus: tof_stage_duration_seconds_count = $FRAMES for decode, refine, estimate, total"
 wait_for 'sum(tof_queue_wait_seconds_count{job="tof-server"})' "$FRAMES" 5
-mp=$(value 'sum(tof_macropixels_total{job="tof-server",status="ok"})')
-if [[ -z "$mp" ]] || ! "$PYTHON" -c "import sys; v=float('$mp'); n=$FRAMES; sys.exit(0 if v > 0 and v % n == 0 else 1)"; then
-  fail "tof_macropixels_total{status=ok} = '$mp' is not a positive multiple of $FRAMES frames"
-fi
-echo "prometheus: tof_macropixels_total{status=\"ok\"} = $mp ($("$PYTHON" -c "print(int(float('$mp'))//$FRAMES)") per frame)"
+wait_for 'sum(tof_macropixels_total{job="tof-server",status="ok"})' $((FRAMES * MACROPIXELS_PER_FRAME)) 5
+echo "prometheus: tof_macropixels_total{status=\"ok\"} = $((FRAMES * MACROPIXELS_PER_FRAME)) ($MACROPIXELS_PER_FRAME per frame)"
 wait_for 'sum(tof_active_streams{job="tof-server"})' 0 5
 wait_for 'sum(tof_frames_in_flight{job="tof-server"})' 0 5
 wait_for 'count(tof_build_info{job="tof-server"})' 1 5
