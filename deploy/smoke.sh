@@ -7,21 +7,25 @@
 # the frames sent, then stops it with SIGTERM and requires a clean exit.
 #
 # Not part of ctest: it needs root, podman and a few minutes. Run as root:
-#   deploy/smoke.sh [--build-dir build] [--frames 20] [--keep-image]
-# The host build (for tof-client) comes from --build-dir (default ./build);
-# without one, the image's own tof-client streams the frames.
+#   deploy/smoke.sh [--build-dir build] [--frames 20] [--keep-image] [--worktree]
+# The image is built from the committed tree (git archive HEAD), or with
+# --worktree from the working tree as it is. The host build (for tof-client)
+# comes from --build-dir (default ./build); without one, the image's own
+# tof-client streams the frames.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 BUILD_DIR=${TOF_BUILD_DIR:-build}
 FRAMES=20
 KEEP_IMAGE=0
+WORKTREE=0
 while (($#)); do
   case "$1" in
     --build-dir) BUILD_DIR=$2; shift 2 ;;
     --frames) FRAMES=$2; shift 2 ;;
     --keep-image) KEEP_IMAGE=1; shift ;;
-    -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
+    --worktree) WORKTREE=1; shift ;;
+    -h|--help) sed -n '2,15p' "$0"; exit 0 ;;
     *) echo "smoke: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
@@ -50,8 +54,10 @@ step "tools"
 runc --version | head -n1
 
 # ------------------------------------------------------------ cleanup ----
+CONTEXT=""
 cleanup() {
   local rc=$?
+  [[ -n "$CONTEXT" ]] && rm -rf "$CONTEXT"
   "${P[@]}" rm -f -t 0 "$NAME" >/dev/null 2>&1 || true
   "${P[@]}" volume rm -f "$VOLUME" >/dev/null 2>&1 || true
   ((KEEP_IMAGE)) || "${P[@]}" rmi -f "$IMAGE" >/dev/null 2>&1 || true
@@ -87,11 +93,20 @@ fi
 "${P[@]}" image ls "$BASE_IMAGE"
 
 # -------------------------------------------------------------- build ----
+if ((WORKTREE)); then
+  SRC=.
+  echo "build context: the working tree"
+else
+  CONTEXT=$(mktemp -d /tmp/tof-smoke-context.XXXXXX)
+  git archive --format=tar HEAD | tar -x -C "$CONTEXT"
+  SRC=$CONTEXT
+  echo "build context: git archive of $(git rev-parse --short HEAD)"
+fi
 step "podman build -f deploy/Dockerfile (BASE=$BASE_IMAGE)"
 t0=$SECONDS
 # --format docker keeps HEALTHCHECK (the OCI format has no field for it).
 "${P[@]}" build --format docker "${LIM[@]}" \
-  --build-arg BASE="$BASE_IMAGE" -t "$IMAGE" -f deploy/Dockerfile . > /tmp/tof-smoke-build.log 2>&1 ||
+  --build-arg BASE="$BASE_IMAGE" -t "$IMAGE" -f "$SRC/deploy/Dockerfile" "$SRC" > /tmp/tof-smoke-build.log 2>&1 ||
   { tail -n 40 /tmp/tof-smoke-build.log; fail "image build failed (full log /tmp/tof-smoke-build.log)"; }
 echo "built in $((SECONDS - t0)) s (log: /tmp/tof-smoke-build.log)"
 "${P[@]}" image ls "$IMAGE"
