@@ -42,4 +42,12 @@ if(TARGET tof-server AND TARGET tof-client)
             --validate ${PROJECT_SOURCE_DIR}/deploy/validate.py)
   set_tests_properties(deploy.prometheus_e2e PROPERTIES
     LABELS "deploy;e2e" TIMEOUT 180 RUN_SERIAL TRUE)
+
+  add_test(NAME deploy.mtls_probe
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mtls_probe.sh
+            --server $<TARGET_FILE:tof-server>
+            --client $<TARGET_FILE:tof-client>
+            --python ${TOF_DEPLOY_PYTHON3}
+            --overlay ${PROJECT_SOURCE_DIR}/deploy/k8s/overlays/mtls/deployment-mtls.yaml)
+  set_tests_properties(deploy.mtls_probe PROPERTIES LABELS "deploy;e2e" TIMEOUT 120)
 endif()
