@@ -117,6 +117,32 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
   Status EstimateBatch(const Eigen::Ref<const PhasorMatrix>& x,
                        int max_paths,
                        std::span<PixelPaths> out) const override {
+    return Batch(nullptr, x, max_paths, out);
+  }
+
+  Status EstimateBatchTransformed(const PhasorMatrix& transform,
+                                  const Eigen::Ref<const PhasorMatrix>& x,
+                                  int max_paths,
+                                  std::span<PixelPaths> out) const override {
+    const int n = plan_.size();
+    if (transform.rows() != n || transform.cols() != n) {
+      return InvalidArgument(std::string(name()) + ": transform is " +
+                             std::to_string(transform.rows()) + " x " +
+                             std::to_string(transform.cols()) + ", expected " +
+                             std::to_string(n) + " x " + std::to_string(n));
+    }
+    if (!transform.allFinite()) {
+      return InvalidArgument(std::string(name()) +
+                             ": transform has a non-finite entry");
+    }
+    return Batch(&transform, x, max_paths, out);
+  }
+
+ private:
+  Status Batch(const PhasorMatrix* transform,
+               const Eigen::Ref<const PhasorMatrix>& x,
+               int max_paths,
+               std::span<PixelPaths> out) const {
     const int n = plan_.size();
     if (x.rows() != n) {
       return InvalidArgument(std::string(name()) + ": expected " +
@@ -140,10 +166,25 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
     if (!KernelShape(max_paths, &shape)) {
       reference_pixels_.fetch_add(count, std::memory_order_relaxed);
       for (int p = 0; p < count; ++p) {
-        Status s = reference_->Estimate(x.col(p), max_paths, &out[p]);
+        Status s = ReferenceEstimate(transform, x.col(p), max_paths, &out[p]);
         if (!s.ok()) return PixelError(p, s);
       }
       return Status::Ok();
+    }
+    // The transform, split into real and imaginary planes (row-major).
+    double transform_re[internal::kFastMpMaxCoefficients *
+                        internal::kFastMpMaxCoefficients];
+    double transform_im[internal::kFastMpMaxCoefficients *
+                        internal::kFastMpMaxCoefficients];
+    if (transform != nullptr) {
+      for (int i = 0; i < n; ++i) {
+        for (int j = 0; j < n; ++j) {
+          transform_re[i * n + j] = (*transform)(i, j).real();
+          transform_im[i * n + j] = (*transform)(i, j).imag();
+        }
+      }
+      shape.transform_re = transform_re;
+      shape.transform_im = transform_im;
     }
     FastMpBatch batch;
     std::uint64_t jacobi_batches = 0;
@@ -184,8 +225,8 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
           Unpack(batch, lane, shape.paths, paths);
         } else {
           ++reference_pixels;
-          Status s =
-              reference_->Estimate(x.col(begin + lane), max_paths, paths);
+          Status s = ReferenceEstimate(transform, x.col(begin + lane),
+                                       max_paths, paths);
           if (!s.ok()) return PixelError(begin + lane, s);
         }
       }
@@ -193,7 +234,15 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
     return Status::Ok();
   }
 
- private:
+  Status ReferenceEstimate(const PhasorMatrix* transform,
+                           const Eigen::Ref<const PhasorVector>& x,
+                           int max_paths,
+                           PixelPaths* out) const {
+    if (transform == nullptr) return reference_->Estimate(x, max_paths, out);
+    const PhasorVector y = (*transform) * x;
+    return reference_->Estimate(y, max_paths, out);
+  }
+
   // The kernel's scope; false -> the reference solves.
   bool KernelShape(int max_paths, FastMpShape* shape) const {
     const int n = plan_.size();

@@ -20,6 +20,10 @@ struct FastMpShape {
   int coefficients = 0;  // N (uniform plan), 2 <= N <= kFastMpMaxCoefficients
   int pencil = 0;        // L, P <= L <= N - 1, 2 (N - L) >= P
   int paths = 0;         // P, 1..kFastMpMaxPaths
+  // Optional N x N transform T (row-major real and imaginary planes): the
+  // kernel then solves for T y instead of y. Null: identity.
+  const double* transform_re = nullptr;
+  const double* transform_im = nullptr;
 };
 
 // Per-batch input and output, lane-minor: value[i][lane].

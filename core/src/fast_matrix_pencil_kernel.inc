@@ -262,11 +262,25 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
   const Vec s2 = Splat(kInvSqrt2);
 
   CVec y[kMaxN];
-  Vec y2 = Splat(0.0);
   for (int i = 0; i < N; ++i) {
     y[i] = {Load(batch->y_re[i]), Load(batch->y_im[i])};
-    y2 += Abs2(y[i]);
   }
+  if (shape.transform_re != nullptr) {
+    // y <- T y (e.g. self-compensation), N^2 complex multiply-adds per lane.
+    CVec t[kMaxN];
+    for (int i = 0; i < N; ++i) {
+      CVec acc = Zero();
+      for (int j = 0; j < N; ++j) {
+        const CVec c = {Splat(shape.transform_re[i * N + j]),
+                        Splat(shape.transform_im[i * N + j])};
+        acc = Add(acc, Mul(c, y[j]));
+      }
+      t[i] = acc;
+    }
+    for (int i = 0; i < N; ++i) y[i] = t[i];
+  }
+  Vec y2 = Splat(0.0);
+  for (int i = 0; i < N; ++i) y2 += Abs2(y[i]);
 
   // 1. S = Re((H Q)^H (H Q)), row by row of G = H Q.
   Vec S[kMaxN * kMaxN];

@@ -1,11 +1,13 @@
 #include "tof/pipeline.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <mutex>
 #include <string>
 
 #include "tof/baseline_estimator.h"
+#include "tof/cadzow.h"
 #include "tof/decode.h"
 #include "tof/fast_matrix_pencil.h"
 #include "tof/irf_calibration.h"
@@ -200,8 +202,14 @@ Status Pipeline::RunOnCube(PhasorCube cube,
                            " frequencies, plan has " +
                            std::to_string(config_.plan.size()));
   }
+  // With the batch estimator the refinements (all per-pixel operations) run
+  // fused with it, block by block, below.
+  const auto* batch_estimator =
+      dynamic_cast<const FastMatrixPencilEstimator*>(estimator_.get());
   auto start = Clock::now();
-  for (Refinement r : config_.refinements) {
+  for (Refinement r : batch_estimator != nullptr
+                          ? std::vector<Refinement>{}
+                          : config_.refinements) {
     switch (r) {
       case Refinement::kIrf:
         TOF_RETURN_IF_ERROR(ApplyIrfGains(calibration_->irf_gains, &cube));
@@ -237,22 +245,101 @@ Status Pipeline::RunOnCube(PhasorCube cube,
     maps.path_count[i] = static_cast<std::uint8_t>(paths.count);
     maps.residual[i] = static_cast<float>(paths.residual);
   };
-  const auto* batch_estimator =
-      dynamic_cast<const FastMatrixPencilEstimator*>(estimator_.get());
   if (batch_estimator != nullptr) {
+    // Refinements + estimation fused per block of pixels on the pool: no
+    // full-frame pass per refinement, every stage on every core, each block
+    // hot in cache. Stage times are the fused wall time split by the CPU
+    // time each stage took.
+    std::atomic<std::int64_t> refine_ns{0};
+    std::atomic<std::int64_t> estimate_ns{0};
+    const CadzowOptions cadzow{config_.cadzow_iterations, config_.max_paths};
+    const int n = config_.plan.size();
+    // A chain of linear refinements (IRF, SC, PDF-SC) is one N x N matrix,
+    // which the batch kernel applies in registers.
+    bool linear = true;
+    for (Refinement r : config_.refinements) linear = linear && r != Refinement::kCadzow;
+    PhasorMatrix transform;
+    if (linear && !config_.refinements.empty()) {
+      transform = PhasorMatrix::Identity(n, n);
+      for (Refinement r : config_.refinements) {
+        if (r == Refinement::kIrf) {
+          transform.array().colwise() /= calibration_->irf_gains.array();
+        } else if (r == Refinement::kSelfCompensation) {
+          transform = calibration_->compensation * transform;
+        } else if (r == Refinement::kPdfSelfCompensation) {
+          transform = calibration_->pdf_compensation * transform;
+        }
+      }
+    }
     TOF_RETURN_IF_ERROR(ForEachPixelBlock(
         cube.pixel_count(), pool, [&](int begin, int end) -> Status {
           constexpr int kBlock = 64;
           PixelPaths paths[kBlock];
+          PhasorMatrix work(n, kBlock);
+          PhasorMatrix product(n, kBlock);
           for (int b = begin; b < end; b += kBlock) {
             const int count = std::min(kBlock, end - b);
+            if (linear) {
+              const auto t0 = Clock::now();
+              const auto input = cube.data.middleCols(b, count);
+              const std::span<PixelPaths> results(paths, count);
+              TOF_RETURN_IF_ERROR(
+                  transform.size() > 0
+                      ? batch_estimator->EstimateBatchTransformed(
+                            transform, input, config_.max_paths, results)
+                      : batch_estimator->EstimateBatch(
+                            input, config_.max_paths, results));
+              for (int i = 0; i < count; ++i) store(b + i, paths[i]);
+              estimate_ns += std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                 Clock::now() - t0).count();
+              continue;
+            }
+            const auto t0 = Clock::now();
+            auto block = work.leftCols(count);
+            block = cube.data.middleCols(b, count);
+            for (Refinement r : config_.refinements) {
+              switch (r) {
+                case Refinement::kIrf:
+                  block.array().colwise() /= calibration_->irf_gains.array();
+                  break;
+                case Refinement::kSelfCompensation:
+                  product.leftCols(count).noalias() =
+                      calibration_->compensation * block;
+                  block = product.leftCols(count);
+                  break;
+                case Refinement::kPdfSelfCompensation:
+                  product.leftCols(count).noalias() =
+                      calibration_->pdf_compensation * block;
+                  block = product.leftCols(count);
+                  break;
+                case Refinement::kCadzow:
+                  for (int i = 0; i < count; ++i) {
+                    CadzowDenoise(cadzow, block.col(i));
+                  }
+                  break;
+              }
+            }
+            const auto t1 = Clock::now();
             TOF_RETURN_IF_ERROR(batch_estimator->EstimateBatch(
-                cube.data.middleCols(b, count), config_.max_paths,
-                std::span<PixelPaths>(paths, count)));
+                block, config_.max_paths, std::span<PixelPaths>(paths, count)));
             for (int i = 0; i < count; ++i) store(b + i, paths[i]);
+            const auto t2 = Clock::now();
+            refine_ns += std::chrono::duration_cast<std::chrono::nanoseconds>(
+                             t1 - t0).count();
+            estimate_ns += std::chrono::duration_cast<std::chrono::nanoseconds>(
+                               t2 - t1).count();
           }
           return Status::Ok();
         }));
+    if (timings != nullptr) {
+      const double wall = SecondsSince(start);
+      const double total = static_cast<double>(refine_ns + estimate_ns);
+      const double refine_share = total > 0 ? refine_ns / total : 0.0;
+      timings->refine_s = wall * refine_share;
+      timings->estimate_s = wall - timings->refine_s;
+    }
+    *out = std::move(maps);
+    return Status::Ok();
   } else {
     TOF_RETURN_IF_ERROR(ForEachPixel(cube.pixel_count(), pool, [&](int i) {
       PixelPaths paths;

@@ -265,6 +265,39 @@ TEST_P(FastMatrixPencilTest, BatchEqualsSinglePixelCalls) {
   }
 }
 
+TEST_P(FastMatrixPencilTest, TransformedBatchEqualsBatchOfProduct) {
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  auto fast = MakeFast(plan);
+  if (!KernelAvailable(*fast)) GTEST_SKIP() << GetParam() << " not on this CPU";
+  std::mt19937_64 rng(17);
+  std::normal_distribution<double> g(0.0, 1.0);
+  // A compensation-like matrix: identity plus a 5 % perturbation.
+  PhasorMatrix c = PhasorMatrix::Identity(16, 16);
+  for (int i = 0; i < 16; ++i) {
+    for (int j = 0; j < 16; ++j) c(i, j) += 0.05 * Complex(g(rng), g(rng));
+  }
+  PhasorMatrix x(16, 37);
+  for (int i = 0; i < x.cols(); ++i) {
+    x.col(i) = Synthesize(plan, RandomScene(rng, 2, 37.0, 4.0));
+  }
+  const PhasorMatrix cx = c * x;
+  std::vector<PixelPaths> direct(x.cols());
+  std::vector<PixelPaths> fused(x.cols());
+  ASSERT_TRUE(fast->EstimateBatch(cx, 2, direct).ok());
+  ASSERT_TRUE(fast->EstimateBatchTransformed(c, x, 2, fused).ok());
+  for (int i = 0; i < x.cols(); ++i) {
+    ASSERT_EQ(direct[i].count, fused[i].count);
+    for (int k = 0; k < direct[i].count; ++k) {
+      EXPECT_NEAR(direct[i].depth_m[k], fused[i].depth_m[k], 1e-9);
+      EXPECT_NEAR(direct[i].amplitude[k], fused[i].amplitude[k], 1e-9);
+    }
+    EXPECT_NEAR(direct[i].residual, fused[i].residual, 1e-9);
+  }
+  EXPECT_FALSE(fast->EstimateBatchTransformed(PhasorMatrix::Identity(8, 8), x,
+                                              2, fused)
+                   .ok());
+}
+
 TEST_P(FastMatrixPencilTest, DegeneratePixelsGetTheReferenceAnswer) {
   const FrequencyPlan plan = FrequencyPlan::Default();
   auto fast = MakeFast(plan);

@@ -50,6 +50,15 @@ class FastMatrixPencilEstimator : public Estimator {
   virtual Status EstimateBatch(const Eigen::Ref<const PhasorMatrix>& x,
                                int max_paths,
                                std::span<PixelPaths> out) const = 0;
+  // EstimateBatch on (transform * x) without forming the product: the N x N
+  // transform (the self-compensation C of eq. 19/21, composed with the IRF
+  // gains) is applied inside the kernel, in registers. Errors as
+  // EstimateBatch, plus a transform that is not N x N or not finite.
+  virtual Status EstimateBatchTransformed(
+      const PhasorMatrix& transform,
+      const Eigen::Ref<const PhasorMatrix>& x,
+      int max_paths,
+      std::span<PixelPaths> out) const = 0;
   // The instruction set the batch kernel runs with: "avx512", "avx2" or
   // "generic" (chosen at start-up; TOF_FAST_MP_ISA=generic|avx2 caps it).
   virtual std::string_view kernel_isa() const = 0;
