@@ -6,7 +6,6 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 
 #include "tof/phasor_cube.h"
 #include "tof/units.h"
@@ -97,17 +96,21 @@ StatusOr<std::vector<double>> DepthCramerRaoBound(
   const Eigen::MatrixXd fisher =
       (2.0 / noise_variance) * (d.adjoint() * d).real();
 
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(fisher);
-  const Eigen::VectorXd& ev = eig.eigenvalues();
-  if (eig.info() != Eigen::Success || !(ev(0) > 0.0) ||
-      ev(0) < kMinFisherReciprocalCondition * ev(params - 1)) {
+  // Fisher matrices are symmetric positive semi-definite. Pivoted LDLT's
+  // diagonal spans the same dynamic range as the eigenvalues (to within a
+  // modest factor), so its smallest-to-largest pivot ratio tells
+  // identifiable from singular.
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(fisher);
+  const Eigen::VectorXd pivots = ldlt.vectorD();
+  if (ldlt.info() != Eigen::Success ||
+      !(pivots.minCoeff() >
+        kMinFisherReciprocalCondition * pivots.cwiseAbs().maxCoeff())) {
     return InvalidArgument(
         "the Fisher information is singular: the paths are not identifiable "
         "(coincident depths or a zero amplitude)");
   }
-  const Eigen::MatrixXd inverse = eig.eigenvectors() *
-                                  ev.cwiseInverse().asDiagonal() *
-                                  eig.eigenvectors().transpose();
+  const Eigen::MatrixXd inverse =
+      ldlt.solve(Eigen::MatrixXd::Identity(params, params));
   std::vector<double> bound(paths);
   for (int k = 0; k < paths; ++k) bound[k] = std::sqrt(inverse(k, k));
   return bound;

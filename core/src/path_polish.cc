@@ -64,8 +64,13 @@ class VarProKernel {
   double Fit(const VecP& depths) {
     BuildA(depths);
     gram_.compute(A_.transpose() * A_);
-    if (gram_.info() != Eigen::Success ||
-        !(gram_.rcond() > kMinGramReciprocalCondition)) {
+    // Cholesky: the squared diagonal of L tracks the Gram matrix's
+    // conditioning (a dependent column leaves a vanishing pivot).
+    if (gram_.info() != Eigen::Success) {
+      return std::numeric_limits<double>::infinity();
+    }
+    const auto pivots = gram_.matrixLLT().diagonal().array().square().eval();
+    if (!(pivots.minCoeff() > kMinGramReciprocalCondition * pivots.maxCoeff())) {
       return std::numeric_limits<double>::infinity();
     }
     a_ = gram_.solve(A_.transpose() * b_);
@@ -131,7 +136,7 @@ class VarProKernel {
   MatA A_;
   VecM a_;
   VecR r_;
-  Eigen::LDLT<MatM> gram_;
+  Eigen::LLT<MatM> gram_;
 };
 
 double WrapDepth(double depth_m, double range_m) {
@@ -172,7 +177,9 @@ void Polish(const FrequencyPlan& plan,
     while (!accepted && damping <= kMaxDamping * (1.0 + jtj.trace())) {
       typename Kernel::MatP lhs = jtj;
       lhs.diagonal().array() += damping;
-      const typename Kernel::VecP step = -lhs.ldlt().solve(jtr);
+      const Eigen::LLT<typename Kernel::MatP> llt(lhs);
+      if (llt.info() != Eigen::Success) break;
+      const typename Kernel::VecP step = -llt.solve(jtr);
       if (!step.allFinite()) break;
       const typename Kernel::VecP trial = best + step;
       const double trial_cost = kernel.Fit(trial);

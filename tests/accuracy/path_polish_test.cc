@@ -1,0 +1,220 @@
+// Nonlinear least-squares polishing: exact recovery without noise, the
+// keep-if-not-better contract, wrapping, amplitude models, input errors.
+
+#include "tof/path_polish.h"
+
+#include <cmath>
+#include <complex>
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "tof/units.h"
+
+namespace tof {
+namespace {
+
+PhasorVector Model(const FrequencyPlan& plan,
+                   const std::vector<double>& depths,
+                   const std::vector<Complex>& amps) {
+  PhasorVector x = PhasorVector::Zero(plan.size());
+  for (int l = 0; l < plan.size(); ++l) {
+    for (std::size_t k = 0; k < depths.size(); ++k) {
+      x(l) += amps[k] * std::polar(1.0, -plan.angular_frequency(l) *
+                                            DepthToDelay(depths[k]));
+    }
+  }
+  return x;
+}
+
+PixelPaths Start(const std::vector<double>& depths) {
+  PixelPaths p;
+  p.count = static_cast<int>(depths.size());
+  for (int k = 0; k < p.count; ++k) {
+    p.depth_m[k] = depths[k];
+    p.amplitude[k] = -1.0;  // sentinel: polishing must overwrite it
+  }
+  p.residual = -1.0;
+  return p;
+}
+
+TEST(PathPolishTest, RecoversNoiseFreePathsFromPerturbedStart) {
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  const std::vector<std::vector<double>> depth_sets{
+      {6.2}, {1.0, 4.0}, {1.0, 4.0, 7.0}, {2.5, 9.0, 21.0}};
+  const std::vector<double> amp_values{1.0, 0.25, 1.0 / 16};
+  for (const auto& depths : depth_sets) {
+    std::vector<Complex> amps(amp_values.begin(),
+                              amp_values.begin() + depths.size());
+    const PhasorVector x = Model(plan, depths, amps);
+    std::vector<double> start = depths;
+    for (std::size_t k = 0; k < start.size(); ++k) {
+      start[k] += (k % 2 ? -0.04 : 0.05);  // a few cm, as a pencil would be
+    }
+    PixelPaths paths = Start(start);
+    ASSERT_TRUE(PolishPaths(plan, x, {}, &paths).ok());
+    ASSERT_EQ(paths.count, static_cast<int>(depths.size()));
+    for (std::size_t k = 0; k < depths.size(); ++k) {
+      EXPECT_NEAR(paths.depth_m[k], depths[k], 1e-6) << "path " << k;
+      EXPECT_NEAR(paths.amplitude[k], amp_values[k], 1e-6) << "path " << k;
+    }
+    EXPECT_LT(paths.residual, 1e-6);
+    EXPECT_GE(paths.residual, 0.0);
+  }
+}
+
+TEST(PathPolishTest, KeepsTheStartWhenTheFitCannotImprove) {
+  // Two coincident starting depths: the amplitudes are not separable, the
+  // start has no finite cost, so the estimator's answer must come back
+  // untouched (bit for bit, amplitudes and residual included).
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  const PhasorVector x = Model(plan, {1.0, 4.0}, {1.0, 0.25});
+  PixelPaths paths = Start({2.5, 2.5});
+  ASSERT_TRUE(PolishPaths(plan, x, {}, &paths).ok());
+  EXPECT_EQ(paths.depth_m[0], 2.5);
+  EXPECT_EQ(paths.depth_m[1], 2.5);
+  EXPECT_EQ(paths.amplitude[0], -1.0);
+  EXPECT_EQ(paths.residual, -1.0);
+}
+
+TEST(PathPolishTest, ExactStartStaysPut) {
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  const std::vector<double> depths{1.0, 4.0};
+  const PhasorVector x = Model(plan, depths, {1.0, 0.25});
+  PixelPaths paths = Start(depths);
+  ASSERT_TRUE(PolishPaths(plan, x, {}, &paths).ok());
+  EXPECT_NEAR(paths.depth_m[0], 1.0, 1e-9);
+  EXPECT_NEAR(paths.depth_m[1], 4.0, 1e-9);
+}
+
+TEST(PathPolishTest, WrapsDepthsIntoTheUnambiguousRange) {
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  const double range = plan.unambiguous_range_m();
+  // A target at 3 cm seen by a start on the other side of the wrap.
+  const PhasorVector x = Model(plan, {0.03}, {1.0});
+  PixelPaths paths = Start({range - 0.02});
+  ASSERT_TRUE(PolishPaths(plan, x, {}, &paths).ok());
+  EXPECT_NEAR(paths.depth_m[0], 0.03, 1e-6);
+  // And one just below the top of the range, started past it.
+  const PhasorVector y = Model(plan, {range - 0.01}, {1.0});
+  paths = Start({range + 0.03});
+  ASSERT_TRUE(PolishPaths(plan, y, {}, &paths).ok());
+  EXPECT_NEAR(paths.depth_m[0], range - 0.01, 1e-6);
+  EXPECT_LT(paths.depth_m[0], range);
+}
+
+TEST(PathPolishTest, ResultIsSortedByDepth) {
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  const PhasorVector x = Model(plan, {3.0, 8.0}, {0.3, 1.0});
+  PixelPaths paths = Start({3.05, 7.9});
+  ASSERT_TRUE(PolishPaths(plan, x, {}, &paths).ok());
+  EXPECT_NEAR(paths.depth_m[0], 3.0, 1e-6);
+  EXPECT_NEAR(paths.amplitude[0], 0.3, 1e-6);
+  EXPECT_NEAR(paths.depth_m[1], 8.0, 1e-6);
+  EXPECT_NEAR(paths.amplitude[1], 1.0, 1e-6);
+}
+
+TEST(PathPolishTest, ComplexModelFitsUncalibratedPhases) {
+  // Each path carries its own phase (an uncalibrated IRF): the real model
+  // cannot fit it, the complex one recovers the depths exactly.
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  const std::vector<double> depths{2.0, 6.5};
+  const PhasorVector x =
+      Model(plan, depths, {std::polar(1.0, 0.7), std::polar(0.4, -2.0)});
+  PolishOptions complex_options;
+  complex_options.amplitude_model = AmplitudeModel::kComplex;
+  PixelPaths paths = Start({2.04, 6.45});
+  ASSERT_TRUE(PolishPaths(plan, x, complex_options, &paths).ok());
+  EXPECT_NEAR(paths.depth_m[0], 2.0, 1e-6);
+  EXPECT_NEAR(paths.depth_m[1], 6.5, 1e-6);
+  EXPECT_NEAR(paths.amplitude[0], 1.0, 1e-6);
+  EXPECT_NEAR(paths.amplitude[1], 0.4, 1e-6);
+  EXPECT_LT(paths.residual, 1e-6);
+
+  PixelPaths real_paths = Start({2.04, 6.45});
+  ASSERT_TRUE(PolishPaths(plan, x, {}, &real_paths).ok());
+  EXPECT_GT(real_paths.residual == -1.0 ? 1.0 : real_paths.residual, 0.05);
+}
+
+TEST(PathPolishTest, WorksOnOtherPlansIncludingTheDynamicKernel) {
+  // Eight harmonics with step 2 (range 18.7 m), and five paths (dynamic size).
+  auto plan = FrequencyPlan::Create(4e6, {2, 4, 6, 8, 10, 12, 14, 16});
+  ASSERT_TRUE(plan.ok());
+  const PhasorVector x = Model(*plan, {1.5, 7.0}, {1.0, 0.5});
+  PixelPaths paths = Start({1.53, 6.97});
+  ASSERT_TRUE(PolishPaths(*plan, x, {}, &paths).ok());
+  EXPECT_NEAR(paths.depth_m[0], 1.5, 1e-6);
+  EXPECT_NEAR(paths.depth_m[1], 7.0, 1e-6);
+
+  const FrequencyPlan full = FrequencyPlan::Default();
+  const std::vector<double> five{1.0, 5.0, 10.0, 16.0, 25.0};
+  const PhasorVector y = Model(full, five, {1.0, 0.8, 0.6, 0.5, 0.4});
+  std::vector<double> start = five;
+  for (double& d : start) d += 0.02;
+  PixelPaths many = Start(start);
+  ASSERT_TRUE(PolishPaths(full, y, {}, &many).ok());
+  for (int k = 0; k < 5; ++k) EXPECT_NEAR(many.depth_m[k], five[k], 1e-6);
+}
+
+TEST(PathPolishTest, ReducesErrorUnderNoiseOnAverage) {
+  // Started from the truth plus 3 cm, noisy data (SNR 30 dB): the polished
+  // depth is the ML estimate, within a few CRLB of the truth.
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  const double sigma2 = 1e-3;
+  const double bound = SinglePathDepthBound(plan, 1.0, sigma2);
+  double se = 0.0;
+  const int trials = 200;
+  for (int t = 0; t < trials; ++t) {
+    PhasorVector x = Model(plan, {9.0}, {1.0});
+    for (int l = 0; l < plan.size(); ++l) {
+      x(l) += std::sqrt(sigma2 / 2) * Complex(gauss(rng), gauss(rng));
+    }
+    PixelPaths paths = Start({9.03});
+    ASSERT_TRUE(PolishPaths(plan, x, {}, &paths).ok());
+    se += std::pow(paths.depth_m[0] - 9.0, 2);
+  }
+  const double rmse = std::sqrt(se / trials);
+  EXPECT_LT(rmse, 1.3 * bound);
+  EXPECT_GT(rmse, 0.7 * bound);
+}
+
+TEST(PathPolishTest, RejectsMalformedInput) {
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  const PhasorVector x = Model(plan, {4.0}, {1.0});
+  PixelPaths paths = Start({4.0});
+  EXPECT_FALSE(PolishPaths(plan, x, {}, nullptr).ok());
+  EXPECT_FALSE(PolishPaths(plan, x.head(8), {}, &paths).ok());
+  PhasorVector bad = x;
+  bad(3) = Complex(NAN, 0.0);
+  EXPECT_FALSE(PolishPaths(plan, bad, {}, &paths).ok());
+  PolishOptions options;
+  options.max_iterations = 0;
+  EXPECT_FALSE(PolishPaths(plan, x, options, &paths).ok());
+  options = {};
+  options.depth_tolerance_m = -1.0;
+  EXPECT_FALSE(PolishPaths(plan, x, options, &paths).ok());
+  options = {};
+  options.initial_damping = NAN;
+  EXPECT_FALSE(ValidatePolishOptions(options).ok());
+  PixelPaths nan_start = Start({NAN});
+  EXPECT_FALSE(PolishPaths(plan, x, {}, &nan_start).ok());
+  PixelPaths negative = Start({1.0});
+  negative.count = -1;
+  EXPECT_FALSE(PolishPaths(plan, x, {}, &negative).ok());
+  // Two frequencies identify at most two real-amplitude paths.
+  auto small = FrequencyPlan::FirstHarmonics(2);
+  ASSERT_TRUE(small.ok());
+  PixelPaths three = Start({1.0, 5.0, 9.0});
+  auto status = PolishPaths(*small, Model(*small, {1.0}, {1.0}), {}, &three);
+  EXPECT_EQ(status.code(), StatusCode::kOutOfRange);
+  // No paths: nothing to do, not an error.
+  PixelPaths none;
+  EXPECT_TRUE(PolishPaths(plan, x, {}, &none).ok());
+  EXPECT_EQ(none.count, 0);
+}
+
+}  // namespace
+}  // namespace tof
