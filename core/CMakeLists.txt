@@ -27,7 +27,10 @@ add_executable(tof-demo tools/demo_main.cc)
 target_link_libraries(tof-demo PRIVATE tof_core CLI11::CLI11)
 
 # Accuracy work: Cramer-Rao bound and nonlinear least-squares polishing.
-# (sources added here)
+target_sources(tof_core PRIVATE
+  src/crlb.cc
+  src/path_polish.cc
+)
 
 # Performance work: fast estimator kernels.
 # The batch kernel is compiled once per instruction set and dispatched at run
