@@ -1,0 +1,67 @@
+#pragma once
+// The outcome of a tof-loadgen run, aggregated over its streams, as text
+// and as JSON.
+//
+//   throughput   frames_per_s = OK results / wall time, macro_pixels_per_s =
+//                frames_per_s * macro-pixels per frame; wall time runs from
+//                the first frame sent to the last result received (frame
+//                pre-rendering and connection set-up are outside it)
+//   latency      per frame, send -> result, nearest-rank percentiles over
+//                every frame of every stream (latency_stats.h)
+//   errors       per-frame error results by status name, plus failed
+//                streams as "stream:<CODE>"
+//   frames_lost  frames sent minus results received (any status); a
+//                healthy server gives 0
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "tof/client/latency_stats.h"
+#include "tof/client/stream_runner.h"
+
+namespace tof::client {
+
+struct LoadRunInfo {
+  std::string target;
+  int streams = 0;
+  double rate_hz = 0;  // per stream, 0 = unthrottled
+  std::uint32_t max_in_flight = 0;
+  std::uint64_t frames_per_stream = 0;  // 0 = until the duration ends
+  double duration_s = 0;                // 0 = until the frames are sent
+  std::string scene;
+  int rows = 0;  // subpixels
+  int cols = 0;
+  std::int64_t macro_pixels_per_frame = 0;
+  std::string method;
+  std::string refine;
+};
+
+struct LoadReport {
+  LoadRunInfo info;
+  double wall_s = 0;
+  std::uint64_t sent = 0;
+  std::uint64_t received = 0;
+  std::uint64_t ok = 0;
+  std::uint64_t lost = 0;
+  std::uint64_t out_of_order = 0;
+  int failed_streams = 0;
+  std::map<std::string, std::uint64_t> errors_by_status;
+  double frames_per_s = 0;
+  double macro_pixels_per_s = 0;
+  LatencySummary latency;
+  std::vector<std::string> stream_errors;  // final statuses that were not OK
+};
+
+LoadReport AggregateLoad(const LoadRunInfo& info,
+                         const std::vector<StreamRunReport>& streams,
+                         std::vector<double> latencies_s,
+                         double wall_s);
+
+// One JSON object (indented), keys as in LoadReport; latencies in seconds.
+std::string LoadReportToJson(const LoadReport& report);
+// Human-readable summary; the last line is "loadgen frames_lost=<n>".
+std::string LoadReportToText(const LoadReport& report);
+
+}  // namespace tof::client

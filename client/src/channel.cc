@@ -1,0 +1,140 @@
+#include "tof/client/channel.h"
+
+#include <cerrno>
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+namespace tof::client {
+namespace {
+
+const char* GrpcCodeName(grpc::StatusCode code) {
+  switch (code) {
+    case grpc::StatusCode::OK: return "OK";
+    case grpc::StatusCode::CANCELLED: return "CANCELLED";
+    case grpc::StatusCode::UNKNOWN: return "UNKNOWN";
+    case grpc::StatusCode::INVALID_ARGUMENT: return "INVALID_ARGUMENT";
+    case grpc::StatusCode::DEADLINE_EXCEEDED: return "DEADLINE_EXCEEDED";
+    case grpc::StatusCode::NOT_FOUND: return "NOT_FOUND";
+    case grpc::StatusCode::ALREADY_EXISTS: return "ALREADY_EXISTS";
+    case grpc::StatusCode::PERMISSION_DENIED: return "PERMISSION_DENIED";
+    case grpc::StatusCode::RESOURCE_EXHAUSTED: return "RESOURCE_EXHAUSTED";
+    case grpc::StatusCode::FAILED_PRECONDITION: return "FAILED_PRECONDITION";
+    case grpc::StatusCode::ABORTED: return "ABORTED";
+    case grpc::StatusCode::OUT_OF_RANGE: return "OUT_OF_RANGE";
+    case grpc::StatusCode::UNIMPLEMENTED: return "UNIMPLEMENTED";
+    case grpc::StatusCode::INTERNAL: return "INTERNAL";
+    case grpc::StatusCode::UNAVAILABLE: return "UNAVAILABLE";
+    case grpc::StatusCode::DATA_LOSS: return "DATA_LOSS";
+    case grpc::StatusCode::UNAUTHENTICATED: return "UNAUTHENTICATED";
+    default: return "UNKNOWN_CODE";
+  }
+}
+
+std::string Trim(std::string s) {
+  const char* kSpace = " \t\r\n";
+  const auto begin = s.find_first_not_of(kSpace);
+  if (begin == std::string::npos) return "";
+  const auto end = s.find_last_not_of(kSpace);
+  return s.substr(begin, end - begin + 1);
+}
+
+}  // namespace
+
+StatusOr<std::string> ReadFileToString(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    return InvalidArgument("cannot read '" + path +
+                           "': " + std::strerror(errno));
+  }
+  std::ostringstream contents;
+  contents << in.rdbuf();
+  if (in.bad()) return InvalidArgument("error reading '" + path + "'");
+  return contents.str();
+}
+
+StatusOr<std::shared_ptr<grpc::Channel>> MakeChannel(
+    const ChannelOptions& options) {
+  if (options.target.empty()) return InvalidArgument("--target is empty");
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(kMaxClientMessageBytes);
+  args.SetMaxSendMessageSize(kMaxClientMessageBytes);
+  const bool tls = !options.tls_ca_file.empty();
+  const bool has_cert = !options.tls_cert_file.empty();
+  const bool has_key = !options.tls_key_file.empty();
+  if (has_cert != has_key) {
+    return InvalidArgument(
+        "--tls-cert and --tls-key go together (client certificate for mTLS)");
+  }
+  if (has_cert && !tls) {
+    return InvalidArgument(
+        "--tls-cert/--tls-key need --tls-ca (the CA that signed the server)");
+  }
+  if (!tls) {
+    return grpc::CreateCustomChannel(options.target,
+                                     grpc::InsecureChannelCredentials(), args);
+  }
+  grpc::SslCredentialsOptions ssl;
+  StatusOr<std::string> ca = ReadFileToString(options.tls_ca_file);
+  if (!ca.ok()) return ca.status();
+  ssl.pem_root_certs = std::move(*ca);
+  if (has_cert) {
+    StatusOr<std::string> cert = ReadFileToString(options.tls_cert_file);
+    if (!cert.ok()) return cert.status();
+    StatusOr<std::string> key = ReadFileToString(options.tls_key_file);
+    if (!key.ok()) return key.status();
+    ssl.pem_cert_chain = std::move(*cert);
+    ssl.pem_private_key = std::move(*key);
+  }
+  if (!options.tls_server_name.empty()) {
+    args.SetSslTargetNameOverride(options.tls_server_name);
+  }
+  return grpc::CreateCustomChannel(options.target, grpc::SslCredentials(ssl),
+                                   args);
+}
+
+StatusOr<std::string> LoadBearerToken(const std::string& token_file) {
+  std::string token;
+  std::string source;
+  if (!token_file.empty()) {
+    StatusOr<std::string> contents = ReadFileToString(token_file);
+    if (!contents.ok()) return contents.status();
+    token = Trim(std::move(*contents));
+    source = "token file '" + token_file + "'";
+    if (token.empty()) return InvalidArgument(source + " is empty");
+  } else if (const char* env = std::getenv("TOF_TOKEN")) {
+    token = Trim(env);
+    source = "TOF_TOKEN";
+  }
+  for (char ch : token) {
+    if (static_cast<unsigned char>(ch) <= 0x20 || ch == 0x7f) {
+      return InvalidArgument(source +
+                             " holds whitespace or control characters inside "
+                             "the token");
+    }
+  }
+  return token;
+}
+
+void AddBearerToken(const std::string& token, grpc::ClientContext* context) {
+  if (!token.empty()) context->AddMetadata("authorization", "Bearer " + token);
+}
+
+void SetDeadline(double seconds, grpc::ClientContext* context) {
+  if (seconds > 0) {
+    context->set_deadline(
+        std::chrono::system_clock::now() +
+        std::chrono::duration_cast<std::chrono::system_clock::duration>(
+            std::chrono::duration<double>(seconds)));
+  }
+}
+
+std::string GrpcStatusToString(const grpc::Status& status) {
+  std::string out = GrpcCodeName(status.error_code());
+  if (!status.error_message().empty()) out += ": " + status.error_message();
+  return out;
+}
+
+}  // namespace tof::client

@@ -1,0 +1,257 @@
+// tof-loadgen: N concurrent Reconstruct streams against one server, bounded
+// in time and frame count, loopback (or an opted-in private/test host) only.
+// Frames are rendered before the clock starts, so the simulator does not
+// bound the measured throughput.
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "cli_common.h"
+#include "sim_flags.h"
+#include "tof/client/load_options.h"
+#include "tof/client/load_report.h"
+#include "tof/client/progress.h"
+#include "tof/client/simulated_camera.h"
+#include "tof/client/stream_options.h"
+#include "tof/client/stream_runner.h"
+
+namespace tof::client::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct LoadgenFlags {
+  ConnectionFlags connection;
+  LoadOptions load;
+  SimulationOptions simulation;
+  ReconstructionOptions reconstruction;
+  std::string json;               // "" = none, "-" = stdout
+  std::string progress = "auto";  // auto | always | never
+};
+
+int Run(LoadgenFlags& f) {
+  f.load.target = f.connection.channel.target;
+  Status valid = ValidateLoadOptions(f.load);
+  if (!valid.ok()) {
+    PrintError(valid);
+    return kExitBadInput;
+  }
+  StatusOr<SimulatedCamera> camera = SimulatedCamera::Create(f.simulation);
+  if (!camera.ok()) {
+    PrintError(camera.status());
+    return kExitBadInput;
+  }
+  StatusOr<tof::v1::StreamConfig> config = MakeStreamConfig(
+      f.reconstruction, camera->sensor().config(), f.simulation.sensor_id);
+  if (!config.ok()) {
+    PrintError(config.status());
+    return kExitBadInput;
+  }
+  auto channel = ConnectOrPrint(f.connection);
+  if (!channel) return kExitBadInput;
+
+  // Pre-render: `prerender` distinct noise realisations per stream.
+  const int streams = f.load.streams;
+  std::vector<std::vector<tof::v1::RawFrame>> frames(streams);
+  for (int s = 0; s < streams; ++s) {
+    frames[s].resize(f.load.prerender);
+    for (int k = 0; k < f.load.prerender; ++k) {
+      Status rendered = camera->RenderFrame(
+          static_cast<std::uint64_t>(s) * f.load.prerender + k, 0.0,
+          &frames[s][k]);
+      if (!rendered.ok()) {
+        PrintError(rendered);
+        return kExitFailure;
+      }
+    }
+  }
+  const auto& sensor = camera->sensor().config();
+  LoadRunInfo info;
+  info.target = f.load.target;
+  info.streams = streams;
+  info.rate_hz = f.load.rate_hz;
+  info.max_in_flight = f.load.max_in_flight;
+  info.frames_per_stream = f.load.frames_per_stream;
+  info.duration_s = f.load.duration_s;
+  info.scene = f.simulation.scene;
+  info.rows = sensor.rows;
+  info.cols = sensor.cols;
+  info.macro_pixels_per_frame =
+      static_cast<std::int64_t>(sensor.macro_rows()) * sensor.macro_cols();
+  info.method = f.reconstruction.method;
+  info.refine = f.reconstruction.refine;
+
+  std::atomic<bool> stop{false};
+  std::atomic<std::uint64_t> total_sent{0};
+  std::atomic<std::uint64_t> total_received{0};
+  std::atomic<std::uint64_t> total_errors{0};
+  std::vector<StreamRunReport> reports(streams);
+  std::vector<std::vector<double>> latencies(streams);
+  StreamRunOptions run;
+  run.rate_hz = f.load.rate_hz;
+  run.max_in_flight = f.load.max_in_flight;
+  run.stop = &stop;
+  // Hard bound: sending stops at duration_s; results get a grace period.
+  run.deadline_s = f.load.duration_s + 60.0;
+
+  const Clock::time_point start = Clock::now();
+  std::vector<std::thread> threads;
+  for (int s = 0; s < streams; ++s) {
+    threads.emplace_back([&, s] {
+      auto stub = tof::v1::Reconstruction::NewStub(channel);
+      const std::uint64_t limit = f.load.frames_per_stream;
+      FrameSource source = [&, s, limit](std::uint64_t index,
+                                         tof::v1::RawFrame* frame)
+          -> StatusOr<bool> {
+        if (limit > 0 && index >= limit) return false;
+        if (total_sent.fetch_add(1) >= kMaxLoadFrames) return false;
+        *frame = frames[s][index % frames[s].size()];
+        frame->set_frame_id(index);
+        frame->set_capture_time_ns(
+            std::chrono::duration_cast<std::chrono::nanoseconds>(
+                Clock::now() - start)
+                .count());
+        return true;
+      };
+      ResultSink sink = [&, s](std::uint64_t, const tof::v1::DepthResult& r,
+                               double latency_s) {
+        latencies[s].push_back(latency_s);
+        total_received.fetch_add(1);
+        if (r.status_code() != 0) total_errors.fetch_add(1);
+      };
+      reports[s] = RunReconstructStream(*stub, *config, source, sink, run);
+    });
+  }
+
+  // Progress and the duration bound.
+  ProgressLine::Mode mode = f.progress == "always" ? ProgressLine::Mode::kAlways
+                            : f.progress == "never" ? ProgressLine::Mode::kNever
+                                                    : ProgressLine::Mode::kAuto;
+  ProgressLine progress(mode, stderr, 2.0);
+  std::atomic<int> finished{0};
+  std::thread watcher([&] {
+    std::uint64_t last_received = 0;
+    Clock::time_point last = start;
+    while (finished.load() < streams) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      const Clock::time_point now = Clock::now();
+      const double elapsed = std::chrono::duration<double>(now - start).count();
+      if (elapsed >= f.load.duration_s) stop.store(true);
+      const double window = std::chrono::duration<double>(now - last).count();
+      if (window >= 1.0) {
+        const std::uint64_t received = total_received.load();
+        char line[256];
+        std::snprintf(line, sizeof(line),
+                      "loadgen %.0f/%.0f s  sent=%llu received=%llu  "
+                      "%.1f frames/s  errors=%llu",
+                      elapsed, f.load.duration_s,
+                      static_cast<unsigned long long>(
+                          std::min<std::uint64_t>(total_sent.load(),
+                                                  kMaxLoadFrames)),
+                      static_cast<unsigned long long>(received),
+                      (received - last_received) / window,
+                      static_cast<unsigned long long>(total_errors.load()));
+        progress.Update(line, true);
+        last_received = received;
+        last = now;
+      }
+    }
+  });
+  for (auto& t : threads) {
+    t.join();
+    finished.fetch_add(1);
+  }
+  watcher.join();
+  progress.Finish();
+
+  // Wall time: first send to last result over all streams.
+  double wall_s = 0;
+  for (const StreamRunReport& r : reports) wall_s = std::max(wall_s, r.elapsed_s);
+  std::vector<double> all;
+  for (auto& l : latencies) all.insert(all.end(), l.begin(), l.end());
+  const LoadReport report = AggregateLoad(info, reports, std::move(all), wall_s);
+
+  if (f.json != "-") std::cout << LoadReportToText(report);
+  if (!f.json.empty()) {
+    const std::string json = LoadReportToJson(report);
+    if (f.json == "-") {
+      std::cout << json;
+    } else {
+      std::ofstream out(f.json, std::ios::trunc);
+      out << json;
+      if (!out) {
+        PrintError("cannot write --json '" + f.json + "'");
+        return kExitFailure;
+      }
+    }
+  }
+  const bool clean = report.lost == 0 && report.errors_by_status.empty() &&
+                     report.out_of_order == 0 && report.sent > 0;
+  return clean ? kExitOk : kExitFailure;
+}
+
+}  // namespace
+}  // namespace tof::client::cli
+
+int main(int argc, char** argv) {
+  using namespace tof::client;
+  using namespace tof::client::cli;
+  SetProgramName("tof-loadgen");
+  CLI::App app{
+      "tof-loadgen: concurrent Reconstruct streams against a tof-server; "
+      "reports throughput, latency percentiles, errors by status and frames "
+      "lost. Bounded to <= 600 s and 1e6 frames; loopback targets only unless "
+      "--allow-remote-test-host (private/test address ranges only)"};
+  LoadgenFlags f;
+  f.reconstruction.max_paths = 2;
+  AddConnectionFlags(&app, &f.connection);
+  app.add_option("--streams", f.load.streams, "Concurrent streams")
+      ->capture_default_str();
+  app.add_option("--rate-hz", f.load.rate_hz,
+                 "Target frames/s per stream on a fixed schedule (0 = "
+                 "unthrottled: as fast as each stream accepts)")
+      ->capture_default_str();
+  app.add_option("--window", f.load.max_in_flight,
+                 "At most this many unanswered frames per stream (0 = no "
+                 "client limit; gRPC flow control still applies)")
+      ->capture_default_str();
+  app.add_option("--frames", f.load.frames_per_stream,
+                 "Frames per stream (0 = until --duration-s)")
+      ->capture_default_str();
+  app.add_option("--duration-s", f.load.duration_s,
+                 "Stop sending after this many seconds (<= 600)")
+      ->capture_default_str();
+  app.add_option("--prerender", f.load.prerender,
+                 "Distinct frames rendered per stream before the clock "
+                 "starts (cycled)")
+      ->capture_default_str();
+  app.add_flag("--allow-remote-test-host", f.load.allow_remote_test_host,
+               "Allow a non-loopback target if it resolves only to private "
+               "or test ranges (10/8, 172.16/12, 192.168/16, 100.64/10, "
+               "198.18/15, TEST-NETs, fc00::/7, 2001:db8::/32)");
+  app.add_option("--json", f.json,
+                 "Write the report as JSON to this file ('-' = stdout "
+                 "instead of text)");
+  app.add_option("--progress", f.progress,
+                 "Progress line on stderr: auto, always, never")
+      ->check(CLI::IsMember({"auto", "always", "never"}))
+      ->capture_default_str();
+  AddSimulationFlags(&app, &f.simulation);
+  AddReconstructionFlags(&app, &f.reconstruction);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : kExitBadInput;
+  }
+  return Run(f);
+}
