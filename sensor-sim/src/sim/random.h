@@ -43,17 +43,23 @@ class Rng final {
   // Uniform in (0, 1): never exactly 0 (safe for log).
   double Uniform() { return ((Next() >> 11) + 0.5) * 0x1.0p-53; }
 
-  // Standard normal (Box-Muller, the second value of each pair is kept).
+  // Standard normal (Marsaglia's polar method: one log and one sqrt per
+  // pair; the second value of each pair is kept for the next call).
   double Normal() {
     if (has_spare_) {
       has_spare_ = false;
       return spare_;
     }
-    const double r = std::sqrt(-2.0 * std::log(Uniform()));
-    const double phi = 2.0 * std::numbers::pi * Uniform();
-    spare_ = r * std::sin(phi);
+    double u, v, s;
+    do {
+      u = 2.0 * Uniform() - 1.0;
+      v = 2.0 * Uniform() - 1.0;
+      s = u * u + v * v;
+    } while (s >= 1.0 || s == 0.0);
+    const double f = std::sqrt(-2.0 * std::log(s) / s);
+    spare_ = v * f;
     has_spare_ = true;
-    return r * std::cos(phi);
+    return u * f;
   }
 
   // Poisson(mean): exact (Knuth's product method) below kExactPoissonMean,

@@ -293,11 +293,33 @@ Status SensorModel::Finish(const CleanFrame& clean,
       float* out = samples->data() + r * cfg.cols * per;
       for (int c = 0; c < cfg.cols; ++c, in += 4, out += per) {
         double e[4];
-        for (int k = 0; k < 4; ++k) {
-          double v = in[k];
-          if (!snr_mode && nz.shot_noise) v = rng.Poisson(v);
-          if (full_well > 0.0) v = std::clamp(v, 0.0, full_well);
-          e[k] = v;
+        bool read_noise_added = false;
+        if (!snr_mode && nz.shot_noise && !differential) {
+          // Fast path: where Poisson is in its normal regime and clipping
+          // is out of reach (6 sigma), shot and read noise are one Gaussian
+          // of variance mu + read^2 (the same distribution up to the 1/12 e-^2
+          // of rounding to whole electrons).
+          bool fast = true;
+          for (int k = 0; k < 4; ++k) {
+            const double mu = in[k];
+            fast &= mu >= internal::Rng::kExactPoissonMean &&
+                    (full_well <= 0.0 || mu + 6.0 * std::sqrt(mu) < full_well);
+          }
+          if (fast) {
+            for (int k = 0; k < 4; ++k) {
+              const double mu = in[k];
+              e[k] = mu + std::sqrt(mu + read_sigma * read_sigma) * rng.Normal();
+            }
+            read_noise_added = true;
+          }
+        }
+        if (!read_noise_added) {
+          for (int k = 0; k < 4; ++k) {
+            double v = in[k];
+            if (!snr_mode && nz.shot_noise) v = rng.Poisson(v);
+            if (full_well > 0.0) v = std::clamp(v, 0.0, full_well);
+            e[k] = v;
+          }
         }
         const double sigma =
             snr_mode ? clean.noise_sigma[(r / th) * cfg.macro_cols() + c / tw]
@@ -308,7 +330,9 @@ Status SensorModel::Finish(const CleanFrame& clean,
             if (snr_mode) {
               v = e[k] / gain + (sigma > 0 ? sigma * rng.Normal() : 0.0);
             } else {
-              v = (read_sigma > 0 ? e[k] + read_sigma * rng.Normal() : e[k]) /
+              v = (read_sigma > 0 && !read_noise_added
+                       ? e[k] + read_sigma * rng.Normal()
+                       : e[k]) /
                   gain;
             }
             if (adc) v = std::clamp(std::nearbyint(v), 0.0, top_code);

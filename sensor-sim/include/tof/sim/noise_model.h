@@ -10,6 +10,10 @@
 //      approximation N(mu, mu) above, which matches mean and variance)
 //   4. full-well saturation: clip to [0, full_well_electrons]
 //   5. read noise: + read_noise_electrons * N(0,1) per read sample
+//      (four-tap output: where all four taps of a subpixel are >= 64 e- and
+//      6 sigma below full well, steps 3-5 are drawn as one Gaussian of
+//      variance mu + read^2 - the same distribution except for the rounding
+//      to whole electrons, a 1/12 e-^2 difference)
 //   6. output: electrons as is (OutputUnits::kElectrons), or ADC codes
 //      round(e / adc_gain_e_per_code) clipped to [0, 2^adc_bits - 1]
 //      (kAdcCodes). adc_gain_e_per_code = 0 means full_well / (2^bits - 1),
