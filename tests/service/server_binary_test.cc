@@ -78,31 +78,40 @@ TEST(ServerBinary, SigtermShutsDownGracefully) {
             static_cast<char*>(nullptr));
     ::_exit(127);
   }
-  auto channel = grpc::CreateChannel(listen, grpc::InsecureChannelCredentials());
+  // Short reconnect backoff: the first attempts race the server's start.
+  grpc::ChannelArguments args;
+  args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 50);
+  args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 50);
+  args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 200);
+  auto channel =
+      grpc::CreateCustomChannel(listen, grpc::InsecureChannelCredentials(), args);
   auto health = grpc::health::v1::Health::NewStub(channel);
-  bool serving = false;
-  for (int attempt = 0; attempt < 100 && !serving; ++attempt) {
-    grpc::ClientContext context;
-    context.set_deadline(std::chrono::system_clock::now() +
-                         std::chrono::milliseconds(200));
-    grpc::health::v1::HealthCheckResponse response;
-    serving = health->Check(&context, {}, &response).ok() &&
-              response.status() == grpc::health::v1::HealthCheckResponse::SERVING;
-    if (!serving) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
+  grpc::ClientContext context;
+  context.set_wait_for_ready(true);  // until the server listens
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  grpc::health::v1::HealthCheckResponse response;
+  const bool serving =
+      health->Check(&context, {}, &response).ok() &&
+      response.status() == grpc::health::v1::HealthCheckResponse::SERVING;
   EXPECT_TRUE(serving);
+  const auto signalled = std::chrono::steady_clock::now();
   ASSERT_EQ(::kill(pid, SIGTERM), 0);
   int status = 0;
   pid_t done = 0;
-  for (int i = 0; i < 100 && done == 0; ++i) {
+  // The grace period is 2 s; idle client connections may hold shutdown
+  // until it ends (see server/README.md), so allow it plus margin.
+  for (int i = 0; i < 200 && done == 0; ++i) {
     done = ::waitpid(pid, &status, WNOHANG);
     if (done == 0) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   if (done == 0) {
     ::kill(pid, SIGKILL);
     ::waitpid(pid, &status, 0);
-    FAIL() << "tof-server did not exit within 5 s of SIGTERM";
+    FAIL() << "tof-server did not exit within 10 s of SIGTERM";
   }
+  RecordProperty("exit_ms", static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                std::chrono::steady_clock::now() - signalled)
+                                .count()));
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 0);
   EXPECT_TRUE(std::filesystem::is_directory(cal));

@@ -513,6 +513,28 @@ TEST_F(ServerTest, ShutdownLetsInFlightFramesFinish) {
   EXPECT_FALSE(stub_->ReconstructFrame(&late, request, &ignored).ok());
 }
 
+TEST_F(ServerTest, ShutdownOfAnIdleServerDoesNotWaitForTheGracePeriod) {
+  // Clients that only health-checked or made unary calls keep their
+  // connections open; shutdown must not wait for them.
+  auto health = grpc::health::v1::Health::NewStub(channel_);
+  grpc::ClientContext context;
+  grpc::health::v1::HealthCheckResponse response;
+  ASSERT_TRUE(health->Check(&context, {}, &response).ok());
+  v1::ReconstructFrameRequest request;
+  *request.mutable_config() = MakeConfig(kRows, kCols);
+  *request.mutable_frame() = MakeFrame(1, kRows, kCols);
+  grpc::ClientContext unary;
+  v1::DepthResult r;
+  ASSERT_TRUE(stub_->ReconstructFrame(&unary, request, &r).ok());
+  const auto start = std::chrono::steady_clock::now();
+  server_->Shutdown(std::chrono::seconds(20));
+  const double waited = std::chrono::duration<double>(
+                            std::chrono::steady_clock::now() - start)
+                            .count();
+  RecordProperty("idle_shutdown_ms", static_cast<int>(waited * 1000));
+  EXPECT_LT(waited, 10.0);
+}
+
 TEST_F(ServerTest, ShutdownCancelsStreamsThatOutliveTheGracePeriod) {
   grpc::ClientContext context;
   std::unique_ptr<Stream> stream = stub_->Reconstruct(&context);
