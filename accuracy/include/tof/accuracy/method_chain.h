@@ -1,0 +1,51 @@
+#pragma once
+// A depth-retrieval configuration under test: refinements on the cube, an
+// estimator, and optionally the polishing stage - the harness's own copy of
+// the pipeline's stages, so that each stage can be timed and the polished
+// result compared with the unpolished one on the same data.
+
+#include <string>
+#include <vector>
+
+#include "tof/calibration.h"
+#include "tof/estimator.h"
+#include "tof/frequency_plan.h"
+#include "tof/phasor_cube.h"
+#include "tof/pipeline.h"
+#include "tof/pixel_paths.h"
+#include "tof/status.h"
+
+namespace tof::accuracy {
+
+struct MethodSpec {
+  std::string label;  // as shown in tables, e.g. "MP SC+Cadzow"
+  Method method = Method::kMatrixPencil;
+  std::vector<Refinement> refinements;  // kIrf, kSelfCompensation, ...
+  bool polish = false;                  // PolishPaths after estimation
+  double idft_lambda = 1000.0;
+};
+
+struct MethodRun {
+  std::vector<PixelPaths> paths;  // one per pixel of the cube
+  double refine_s = 0.0;          // wall time of the refinements
+  double estimate_s = 0.0;        // estimator
+  double polish_s = 0.0;          // polishing
+};
+
+// Runs `spec` on (a copy of) `cube` for up to max_paths paths per pixel,
+// single-threaded (for reproducible timings). `calibration` must hold the
+// fields the refinements use, sized for `plan` (the cube's plan).
+StatusOr<MethodRun> RunMethod(const MethodSpec& spec,
+                              const FrequencyPlan& plan,
+                              const CalibrationData& calibration,
+                              const PhasorCube& cube,
+                              int max_paths);
+
+// The calibration restricted to the first `count` frequencies of `plan`
+// (IRF gains only; compensation matrices are dropped).
+CalibrationData FirstFrequencies(const CalibrationData& calibration,
+                                 int count);
+// The first `count` rows of a cube.
+PhasorCube FirstFrequencies(const PhasorCube& cube, int count);
+
+}  // namespace tof::accuracy

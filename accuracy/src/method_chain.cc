@@ -1,0 +1,125 @@
+#include "tof/accuracy/method_chain.h"
+
+#include <chrono>
+#include <string>
+
+#include "tof/baseline_estimator.h"
+#include "tof/cadzow.h"
+#include "tof/idft_estimator.h"
+#include "tof/irf_calibration.h"
+#include "tof/matrix_pencil.h"
+#include "tof/path_polish.h"
+#include "tof/self_compensation.h"
+
+namespace tof::accuracy {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+}  // namespace
+
+StatusOr<MethodRun> RunMethod(const MethodSpec& spec,
+                              const FrequencyPlan& plan,
+                              const CalibrationData& calibration,
+                              const PhasorCube& input,
+                              int max_paths) {
+  if (input.frequency_count() != plan.size()) {
+    return InvalidArgument("method '" + spec.label + "': cube has " +
+                           std::to_string(input.frequency_count()) +
+                           " frequencies, plan " + std::to_string(plan.size()));
+  }
+  StatusOr<std::unique_ptr<Estimator>> estimator =
+      InvalidArgument("unknown method");
+  switch (spec.method) {
+    case Method::kBaseline:
+      estimator = MakeBaselineEstimator(plan);
+      break;
+    case Method::kIdft: {
+      IdftOptions options;
+      options.lambda = spec.idft_lambda;
+      estimator = MakeIdftEstimator(plan, options);
+      break;
+    }
+    case Method::kMatrixPencil:
+      estimator = MakeMatrixPencilEstimator(plan);
+      break;
+  }
+  if (!estimator.ok()) return estimator.status();
+  const int paths = std::min(max_paths, (*estimator)->max_supported_paths());
+
+  MethodRun run;
+  PhasorCube cube = input;
+  auto start = Clock::now();
+  for (Refinement r : spec.refinements) {
+    switch (r) {
+      case Refinement::kIrf:
+        TOF_RETURN_IF_ERROR(ApplyIrfGains(calibration.irf_gains, &cube));
+        break;
+      case Refinement::kSelfCompensation:
+        TOF_RETURN_IF_ERROR(ApplyCompensation(calibration.compensation, &cube));
+        break;
+      case Refinement::kPdfSelfCompensation:
+        TOF_RETURN_IF_ERROR(
+            ApplyCompensation(calibration.pdf_compensation, &cube));
+        break;
+      case Refinement::kCadzow: {
+        const CadzowOptions options{15, paths};
+        TOF_RETURN_IF_ERROR(ValidateCadzow(plan, options));
+        for (int i = 0; i < cube.pixel_count(); ++i) {
+          CadzowDenoise(options, cube.data.col(i));
+        }
+        break;
+      }
+      default:
+        return InvalidArgument("method '" + spec.label +
+                               "': refinement '" +
+                               std::string(RefinementName(r)) +
+                               "' is not a cube refinement");
+    }
+  }
+  run.refine_s = Since(start);
+
+  run.paths.resize(cube.pixel_count());
+  start = Clock::now();
+  for (int i = 0; i < cube.pixel_count(); ++i) {
+    TOF_RETURN_IF_ERROR(
+        (*estimator)->Estimate(cube.data.col(i), paths, &run.paths[i]));
+  }
+  run.estimate_s = Since(start);
+  if (spec.polish) {
+    start = Clock::now();
+    for (int i = 0; i < cube.pixel_count(); ++i) {
+      TOF_RETURN_IF_ERROR(
+          PolishPaths(plan, cube.data.col(i), PolishOptions{}, &run.paths[i]));
+    }
+    run.polish_s = Since(start);
+  }
+  return run;
+}
+
+CalibrationData FirstFrequencies(const CalibrationData& calibration,
+                                 int count) {
+  CalibrationData out;
+  out.id = calibration.id;
+  out.version = calibration.version;
+  out.plan = *FrequencyPlan::FirstHarmonics(
+      count, calibration.plan.base_frequency_hz());
+  if (calibration.irf_gains.size() >= count) {
+    out.irf_gains = calibration.irf_gains.head(count);
+  }
+  return out;
+}
+
+PhasorCube FirstFrequencies(const PhasorCube& cube, int count) {
+  PhasorCube out;
+  out.rows = cube.rows;
+  out.cols = cube.cols;
+  out.data = cube.data.topRows(count);
+  return out;
+}
+
+}  // namespace tof::accuracy
