@@ -15,28 +15,25 @@ namespace tof {
 namespace internal {
 
 FastMpKernel SelectFastMpKernel(const char** isa_name) {
-  // Optional cap for measurements: TOF_FAST_MP_ISA=generic|avx2|avx512.
-  const char* cap = std::getenv("TOF_FAST_MP_ISA");
-  const auto allowed = [cap](const char* isa) {
-    if (cap == nullptr) return true;
-    if (std::strcmp(cap, "generic") == 0) return false;
-    if (std::strcmp(cap, "avx2") == 0) return std::strcmp(isa, "avx2") == 0;
-    return true;
-  };
+  // TOF_FAST_MP_ISA=generic|avx2|avx512 selects a variant (for measurements
+  // and tests); unset: AVX-512 where the CPU has it, else generic. The AVX2
+  // variant is not picked automatically: with GCC 12 its 8-lane masks lower
+  // poorly and it measured slower than the generic (SSE2) one
+  // (docs/performance.md).
+  const char* requested = std::getenv("TOF_FAST_MP_ISA");
+  const std::string want = requested != nullptr ? requested : "avx512";
 #if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__) && \
     defined(TOF_FAST_MP_X86_VARIANTS)
   __builtin_cpu_init();
-  if (allowed("avx512") && __builtin_cpu_supports("avx512f")) {
+  if (want == "avx512" && __builtin_cpu_supports("avx512f")) {
     *isa_name = "avx512";
     return &FastMpKernelAvx512;
   }
-  if (allowed("avx2") && __builtin_cpu_supports("avx2") &&
+  if (want == "avx2" && __builtin_cpu_supports("avx2") &&
       __builtin_cpu_supports("fma")) {
     *isa_name = "avx2";
     return &FastMpKernelAvx2;
   }
-#else
-  (void)allowed;
 #endif
   *isa_name = "generic";
   return &FastMpKernelGeneric;

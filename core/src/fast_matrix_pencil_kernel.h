@@ -56,9 +56,9 @@ void FastMpKernelGeneric(const FastMpShape& shape, FastMpBatch* batch);
 void FastMpKernelAvx2(const FastMpShape& shape, FastMpBatch* batch);
 void FastMpKernelAvx512(const FastMpShape& shape, FastMpBatch* batch);
 
-// The widest variant this CPU runs; `isa_name` receives "avx512", "avx2" or
-// "generic". The environment variable TOF_FAST_MP_ISA (same spellings) caps
-// the choice, for measurements.
+// The variant to run; `isa_name` receives "avx512", "avx2" or "generic".
+// AVX-512 when the CPU has it, else generic; the environment variable
+// TOF_FAST_MP_ISA (same spellings) requests one, for measurements and tests.
 FastMpKernel SelectFastMpKernel(const char** isa_name);
 
 }  // namespace tof::internal

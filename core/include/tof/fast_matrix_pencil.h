@@ -11,7 +11,7 @@
 //    Durand-Kerner iteration on the cubic (P = 3);
 //  - amplitudes from the P x P normal equations; no allocation per pixel;
 //  - 8 pixels per vector batch, compiled for generic x86-64, AVX2 and
-//    AVX-512 and dispatched at run time on what the CPU supports.
+//    AVX-512; AVX-512 is used at run time where the CPU has it.
 // Pixels the kernel cannot solve to its tolerance (no signal, fewer distinct
 // paths than asked for, subspace not converged, coinciding roots), and
 // configurations outside its scope (P > 3, N > 32, automatic path count),
@@ -60,7 +60,8 @@ class FastMatrixPencilEstimator : public Estimator {
       int max_paths,
       std::span<PixelPaths> out) const = 0;
   // The instruction set the batch kernel runs with: "avx512", "avx2" or
-  // "generic" (chosen at start-up; TOF_FAST_MP_ISA=generic|avx2 caps it).
+  // "generic" (chosen at construction; TOF_FAST_MP_ISA=generic|avx2|avx512
+  // requests one).
   virtual std::string_view kernel_isa() const = 0;
   virtual FastMatrixPencilStats stats() const = 0;
 };
