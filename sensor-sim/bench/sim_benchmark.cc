@@ -15,7 +15,8 @@ SensorModel Model(int size, const NoiseConfig& noise) {
   SensorConfig config;
   config.rows = size;
   config.cols = size;
-  auto corr = CorrelationModel::DefaultDistorted(config.plan, config.pulse_width_s);
+  auto corr =
+      CorrelationModel::DefaultDistorted(config.plan, config.pulse_width_s);
   return SensorModel::Create(config, *corr, noise).value();
 }
 
@@ -38,16 +39,21 @@ void BM_RenderClean(benchmark::State& state, const std::string& scene_name) {
   state.SetItemsProcessed(state.iterations() * size * size);
 }
 BENCHMARK_CAPTURE(BM_RenderClean, three_bounce, std::string("three-bounce"))
-    ->Args({128, 0})->Args({1024, 0})->Args({1024, 1})->Unit(benchmark::kMillisecond);
+    ->Args({128, 0})
+    ->Args({1024, 0})
+    ->Args({1024, 1})
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_RenderClean, corner, std::string("corner"))
-    ->Args({128, 0})->Args({512, 1})->Unit(benchmark::kMillisecond);
+    ->Args({128, 0})
+    ->Args({512, 1})
+    ->Unit(benchmark::kMillisecond);
 
 // Per-frame cost: shot + read noise, full well, 12-bit ADC (range(1) = use
 // all cores), or the target-SNR Gaussian (range(2)).
 void BM_FinishFrame(benchmark::State& state) {
   const int size = static_cast<int>(state.range(0));
-  const SensorModel model =
-      Model(size, state.range(2) ? NoiseConfig::TargetSnr(30.0) : NoiseConfig{});
+  const SensorModel model = Model(
+      size, state.range(2) ? NoiseConfig::TargetSnr(30.0) : NoiseConfig{});
   const Scene scene = SceneFor("two-bounce", size);
   WorkerPool pool(0);
   WorkerPool* p = state.range(1) ? &pool : nullptr;

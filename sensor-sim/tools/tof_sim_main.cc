@@ -3,6 +3,7 @@
 // (sweep). Run `tof-sim --help`, `tof-sim render --help`, `tof-sim sweep
 // --help` for every option and its default.
 
+#include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -13,8 +14,6 @@
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
 
 #include "tof/io/npy.h"
 #include "tof/io/png.h"
@@ -64,14 +63,18 @@ struct SensorFlags {
 };
 
 void AddSensorFlags(CLI::App* app, SensorFlags* f) {
-  app->add_option("--rows", f->rows, "Subpixel rows (multiple of the tile height)")
+  app->add_option(
+         "--rows", f->rows, "Subpixel rows (multiple of the tile height)")
       ->capture_default_str();
-  app->add_option("--cols", f->cols, "Subpixel columns (multiple of the tile width)")
+  app->add_option(
+         "--cols", f->cols, "Subpixel columns (multiple of the tile width)")
       ->capture_default_str();
-  app->add_option("--base-frequency-hz", f->base_frequency_hz,
+  app->add_option("--base-frequency-hz",
+                  f->base_frequency_hz,
                   "Base modulation frequency f0, Hz")
       ->capture_default_str();
-  app->add_option("--frequencies", f->frequencies,
+  app->add_option("--frequencies",
+                  f->frequencies,
                   "Harmonics l = 1..N demodulated (N = tile height x width)")
       ->capture_default_str();
   app->add_option("--tile-height", f->tile_height, "Macro-pixel tile height")
@@ -80,55 +83,72 @@ void AddSensorFlags(CLI::App* app, SensorFlags* f) {
       ->capture_default_str();
   app->add_option("--exposure-s", f->exposure_s, "Exposure per subframe, s")
       ->capture_default_str();
-  app->add_option("--pulse-width-s", f->pulse_width_s,
+  app->add_option("--pulse-width-s",
+                  f->pulse_width_s,
                   "Illumination pulse width, s (0 = Dirac)")
       ->capture_default_str();
-  app->add_option("--signal-rate-e-per-s", f->signal_rate_e_per_s,
+  app->add_option("--signal-rate-e-per-s",
+                  f->signal_rate_e_per_s,
                   "Photo-electrons per second for a path of amplitude 1")
       ->capture_default_str();
-  app->add_option("--layout", f->layout, "Output samples: four-tap | differential")
+  app->add_option(
+         "--layout", f->layout, "Output samples: four-tap | differential")
       ->capture_default_str();
-  app->add_option("--correlation", f->correlation,
+  app->add_option("--correlation",
+                  f->correlation,
                   "Correlation model: ideal (pure cosine) | finite-pulse | "
                   "distorted (finite pulse + default 2nd/3rd/5th harmonics) | "
                   "realistic (distorted + driver low-pass and skew: the IRF)")
       ->capture_default_str();
-  app->add_option("--harmonics-csv", f->harmonics_csv,
+  app->add_option("--harmonics-csv",
+                  f->harmonics_csv,
                   "CSV harmonic,order,amplitude,phase_rad of extra harmonics "
                   "(replaces --correlation; the finite pulse still applies)");
-  app->add_option("--correlation-csv", f->correlation_csv,
+  app->add_option("--correlation-csv",
+                  f->correlation_csv,
                   "CSV delay_s,c_1..c_N of tabulated (measured) correlation "
                   "curves (replaces --correlation)");
-  app->add_flag("--ideal", f->ideal,
+  app->add_flag("--ideal",
+                f->ideal,
                 "Noise-free sensor: no shot/read noise, no ambient/dark, no "
                 "FPN, no clipping, output in electrons");
-  app->add_flag("--no-shot-noise", f->no_shot_noise, "Disable photon shot noise");
+  app->add_flag(
+      "--no-shot-noise", f->no_shot_noise, "Disable photon shot noise");
   app->add_option("--read-noise-e", f->read_noise_e, "Read noise rms, e-")
       ->capture_default_str();
-  app->add_option("--ambient-rate-e-per-s", f->ambient_rate_e_per_s,
+  app->add_option("--ambient-rate-e-per-s",
+                  f->ambient_rate_e_per_s,
                   "Ambient light, e-/s per subpixel (split over both taps)")
       ->capture_default_str();
-  app->add_option("--dark-rate-e-per-s", f->dark_rate_e_per_s,
+  app->add_option("--dark-rate-e-per-s",
+                  f->dark_rate_e_per_s,
                   "Dark signal, e-/s per tap")
       ->capture_default_str();
-  app->add_option("--full-well-e", f->full_well_e,
+  app->add_option("--full-well-e",
+                  f->full_well_e,
                   "Full-well capacity per tap, e- (0 = no clipping)")
       ->capture_default_str();
-  app->add_option("--prnu", f->prnu, "Per-tap gain fixed-pattern noise, relative rms")
+  app->add_option(
+         "--prnu", f->prnu, "Per-tap gain fixed-pattern noise, relative rms")
       ->capture_default_str();
-  app->add_option("--dsnu-e", f->dsnu_e, "Per-tap offset fixed-pattern noise, e- rms")
+  app->add_option(
+         "--dsnu-e", f->dsnu_e, "Per-tap offset fixed-pattern noise, e- rms")
       ->capture_default_str();
   app->add_option("--units", f->units, "Output units: adc | electrons")
       ->capture_default_str();
   app->add_option("--adc-bits", f->adc_bits, "ADC resolution, bits")
       ->capture_default_str();
-  app->add_option("--adc-gain-e-per-code", f->adc_gain_e_per_code,
+  app->add_option("--adc-gain-e-per-code",
+                  f->adc_gain_e_per_code,
                   "ADC gain, e- per code (0 = full well / (2^bits - 1))")
       ->capture_default_str();
-  app->add_option("--snr-db", f->snr_db,
-                  "Target per-coefficient SNR, dB: replaces shot and read noise "
-                  "with white Gaussian noise (NaN/absent = off)");
-  app->add_option("--seed", f->seed, "Temporal noise seed")->capture_default_str();
+  app->add_option(
+      "--snr-db",
+      f->snr_db,
+      "Target per-coefficient SNR, dB: replaces shot and read noise "
+      "with white Gaussian noise (NaN/absent = off)");
+  app->add_option("--seed", f->seed, "Temporal noise seed")
+      ->capture_default_str();
   app->add_option("--fpn-seed", f->fpn_seed, "Fixed-pattern noise seed")
       ->capture_default_str();
   app->add_option("--threads", f->threads, "Worker threads (0 = all cores)")
@@ -161,8 +181,8 @@ StatusOr<sim::SensorModel> MakeSensor(const SensorFlags& f) {
         "--harmonics-csv and --correlation-csv are mutually exclusive");
   }
   if (!f.harmonics_csv.empty()) {
-    correlation = sim::CorrelationModel::FromHarmonicsCsv(*plan, f.harmonics_csv,
-                                                          f.pulse_width_s);
+    correlation = sim::CorrelationModel::FromHarmonicsCsv(
+        *plan, f.harmonics_csv, f.pulse_width_s);
   } else if (!f.correlation_csv.empty()) {
     correlation = sim::CorrelationModel::FromCsv(*plan, f.correlation_csv);
   } else if (f.correlation == "ideal") {
@@ -172,10 +192,12 @@ StatusOr<sim::SensorModel> MakeSensor(const SensorFlags& f) {
   } else if (f.correlation == "realistic") {
     correlation = sim::CorrelationModel::Realistic(*plan, f.pulse_width_s);
   } else if (f.correlation == "distorted") {
-    correlation = sim::CorrelationModel::DefaultDistorted(*plan, f.pulse_width_s);
+    correlation =
+        sim::CorrelationModel::DefaultDistorted(*plan, f.pulse_width_s);
   } else {
-    return tof::InvalidArgument("unknown --correlation '" + f.correlation +
-                                "' (known: ideal, finite-pulse, distorted, realistic)");
+    return tof::InvalidArgument(
+        "unknown --correlation '" + f.correlation +
+        "' (known: ideal, finite-pulse, distorted, realistic)");
   }
   if (!correlation.ok()) return correlation.status();
 
@@ -262,12 +284,13 @@ void AddSensorMetadata(const sim::SensorModel& sensor, JsonObject* json) {
   json->Add("pulse_width_s", c.pulse_width_s);
   json->Add("signal_electrons_per_unit_amplitude", c.signal_electrons());
   json->Add("correlation", sensor.correlation().kind());
-  json->Add("units", n.output_units == sim::OutputUnits::kAdcCodes ? "adc_codes"
-                                                                  : "electrons");
+  json->Add("units",
+            n.output_units == sim::OutputUnits::kAdcCodes ? "adc_codes"
+                                                          : "electrons");
   json->Add("adc_bits", n.adc_bits);
   json->Add("adc_gain_e_per_code",
             n.output_units == sim::OutputUnits::kAdcCodes ? n.EffectiveAdcGain()
-                                                         : 1.0);
+                                                          : 1.0);
   json->Add("phasor_scale_per_unit_amplitude", sensor.ExpectedPhasorScale());
   json->Add("shot_noise", n.shot_noise ? 1.0 : 0.0);
   json->Add("read_noise_electrons", n.read_noise_electrons);
@@ -311,15 +334,17 @@ struct RenderFlags {
   sim::SceneOptions scene_options;
 };
 
-Status RunRender(SensorFlags sensor_flags, const RenderFlags& f,
-                 bool rows_given, bool cols_given) {
+Status RunRender(SensorFlags sensor_flags,
+                 const RenderFlags& f,
+                 bool rows_given,
+                 bool cols_given) {
   if (f.frames < 1) return tof::InvalidArgument("--frames must be >= 1");
   // A transient cube fixes the scene size (one profile per macro-pixel).
   StatusOr<sim::Scene> scene = tof::InvalidArgument("unset");
   if (!f.transient_npy.empty()) {
     std::cerr << "tof-sim: loading transient cube " << f.transient_npy << "\n";
-    scene = sim::LoadTransientScene(f.transient_npy, f.bin_width_s,
-                                    f.transient_start_s, f.transient_scale);
+    scene = sim::LoadTransientScene(
+        f.transient_npy, f.bin_width_s, f.transient_start_s, f.transient_scale);
     if (!scene.ok()) return scene.status();
     const int rows = scene->rows() * sensor_flags.tile_height;
     const int cols = scene->cols() * sensor_flags.tile_width;
@@ -327,10 +352,10 @@ Status RunRender(SensorFlags sensor_flags, const RenderFlags& f,
         (cols_given && sensor_flags.cols != cols)) {
       return tof::InvalidArgument(
           "--rows/--cols " + std::to_string(sensor_flags.rows) + "x" +
-          std::to_string(sensor_flags.cols) + " contradict the transient cube (" +
-          std::to_string(scene->rows()) + "x" + std::to_string(scene->cols()) +
-          " macro-pixels = " + std::to_string(rows) + "x" + std::to_string(cols) +
-          " subpixels)");
+          std::to_string(sensor_flags.cols) +
+          " contradict the transient cube (" + std::to_string(scene->rows()) +
+          "x" + std::to_string(scene->cols()) + " macro-pixels = " +
+          std::to_string(rows) + "x" + std::to_string(cols) + " subpixels)");
     }
     sensor_flags.rows = rows;
     sensor_flags.cols = cols;
@@ -358,44 +383,49 @@ Status RunRender(SensorFlags sensor_flags, const RenderFlags& f,
   for (int k = 0; k < f.frames; ++k) {
     TOF_RETURN_IF_ERROR(sensor->Finish(*clean, k, &samples, &pool));
     std::copy(samples.begin(), samples.end(), all.begin() + k * frame_size);
-    if (f.frames > 1 && ((k + 1) % std::max(1, f.frames / 10) == 0 ||
-                         k + 1 == f.frames)) {
+    if (f.frames > 1 &&
+        ((k + 1) % std::max(1, f.frames / 10) == 0 || k + 1 == f.frames)) {
       std::cerr << "tof-sim: frame " << (k + 1) << "/" << f.frames << "\n";
     }
   }
-  const double seconds = std::chrono::duration<double>(
-                             std::chrono::steady_clock::now() - start)
-                             .count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
   const std::string dir = f.out_dir + "/";
   const std::vector<std::int64_t> frame_shape = {
       f.frames, cfg.rows, cfg.cols, cfg.samples_per_subpixel()};
-  TOF_RETURN_IF_ERROR(io::WriteNpyFloat32(dir + "frames.npy", frame_shape, all));
+  TOF_RETURN_IF_ERROR(
+      io::WriteNpyFloat32(dir + "frames.npy", frame_shape, all));
 
   const sim::GroundTruth truth = scene->MakeGroundTruth();
   const std::int64_t mr = truth.rows, mc = truth.cols;
   const std::size_t plane = truth.plane_size();
   const std::vector<std::int64_t> planes_shape = {truth.max_paths, mr, mc};
   const std::vector<std::int64_t> plane_shape = {mr, mc};
-  TOF_RETURN_IF_ERROR(
-      io::WriteNpyFloat32(dir + "truth_depth_m.npy", planes_shape, truth.depth_m));
-  TOF_RETURN_IF_ERROR(io::WriteNpyFloat32(dir + "truth_amplitude.npy",
-                                          planes_shape, truth.amplitude));
+  TOF_RETURN_IF_ERROR(io::WriteNpyFloat32(
+      dir + "truth_depth_m.npy", planes_shape, truth.depth_m));
+  TOF_RETURN_IF_ERROR(io::WriteNpyFloat32(
+      dir + "truth_amplitude.npy", planes_shape, truth.amplitude));
   for (int k = 0; k < truth.max_paths; ++k) {
     const std::span<const float> d(truth.depth_m.data() + k * plane, plane);
     const std::span<const float> a(truth.amplitude.data() + k * plane, plane);
     TOF_RETURN_IF_ERROR(io::WriteNpyFloat32(
-        dir + "truth_path" + std::to_string(k) + "_depth_m.npy", plane_shape, d));
+        dir + "truth_path" + std::to_string(k) + "_depth_m.npy",
+        plane_shape,
+        d));
     TOF_RETURN_IF_ERROR(io::WriteNpyFloat32(
-        dir + "truth_path" + std::to_string(k) + "_amplitude.npy", plane_shape,
+        dir + "truth_path" + std::to_string(k) + "_amplitude.npy",
+        plane_shape,
         a));
   }
-  TOF_RETURN_IF_ERROR(io::WriteNpyUint8(dir + "truth_path_count.npy",
-                                        plane_shape, truth.path_count));
-  TOF_RETURN_IF_ERROR(io::WriteNpyFloat32(dir + "truth_first_return_depth_m.npy",
-                                          plane_shape,
-                                          truth.first_return_depth_m));
-  TOF_RETURN_IF_ERROR(io::WriteNpyFloat32(dir + "truth_dominant_depth_m.npy",
-                                          plane_shape, truth.dominant_depth_m));
+  TOF_RETURN_IF_ERROR(io::WriteNpyUint8(
+      dir + "truth_path_count.npy", plane_shape, truth.path_count));
+  TOF_RETURN_IF_ERROR(
+      io::WriteNpyFloat32(dir + "truth_first_return_depth_m.npy",
+                          plane_shape,
+                          truth.first_return_depth_m));
+  TOF_RETURN_IF_ERROR(io::WriteNpyFloat32(
+      dir + "truth_dominant_depth_m.npy", plane_shape, truth.dominant_depth_m));
   if (!f.no_preview) {
     // Truth: nearest path, colour-mapped over the scene's depth range.
     float lo = INFINITY, hi = -INFINITY;
@@ -413,22 +443,34 @@ Status RunRender(SensorFlags sensor_flags, const RenderFlags& f,
       const std::span<const float> d(truth.depth_m.data() + k * plane, plane);
       TOF_RETURN_IF_ERROR(io::WriteColormappedPng(
           dir + "preview_truth_path" + std::to_string(k) + "_depth.png",
-          truth.rows, truth.cols, d, lo, hi, io::Colormap::kTurbo));
+          truth.rows,
+          truth.cols,
+          d,
+          lo,
+          hi,
+          io::Colormap::kTurbo));
     }
     // All path planes side by side (path 0 left), 2 black columns apart.
     constexpr int kGap = 2;
-    const int wide = truth.max_paths * truth.cols + (truth.max_paths - 1) * kGap;
+    const int wide =
+        truth.max_paths * truth.cols + (truth.max_paths - 1) * kGap;
     std::vector<float> strip(static_cast<std::size_t>(truth.rows) * wide, NAN);
     for (int k = 0; k < truth.max_paths; ++k) {
       for (int r = 0; r < truth.rows; ++r) {
         for (int c = 0; c < truth.cols; ++c) {
-          strip[static_cast<std::size_t>(r) * wide + k * (truth.cols + kGap) + c] =
-              truth.depth_m[k * plane + static_cast<std::size_t>(r) * truth.cols + c];
+          strip[static_cast<std::size_t>(r) * wide + k * (truth.cols + kGap) +
+                c] =
+              truth.depth_m[k * plane +
+                            static_cast<std::size_t>(r) * truth.cols + c];
         }
       }
     }
     TOF_RETURN_IF_ERROR(io::WriteColormappedPng(dir + "preview_truth.png",
-                                                truth.rows, wide, strip, lo, hi,
+                                                truth.rows,
+                                                wide,
+                                                strip,
+                                                lo,
+                                                hi,
                                                 io::Colormap::kTurbo));
     // Frame 0: the tap sum (four-tap) or |differential| per subpixel.
     std::vector<float> intensity(static_cast<std::size_t>(cfg.rows) * cfg.cols);
@@ -436,13 +478,16 @@ Status RunRender(SensorFlags sensor_flags, const RenderFlags& f,
     float imax = 0.0f;
     for (std::size_t s = 0; s < intensity.size(); ++s) {
       const float* v = &all[s * per];
-      intensity[s] = per == 4 ? v[0] + v[1] + v[2] + v[3]
-                              : std::hypot(v[0], v[1]);
+      intensity[s] =
+          per == 4 ? v[0] + v[1] + v[2] + v[3] : std::hypot(v[0], v[1]);
       imax = std::max(imax, intensity[s]);
     }
     TOF_RETURN_IF_ERROR(io::WriteGreyscalePng(dir + "preview_frame0.png",
-                                              cfg.rows, cfg.cols, intensity,
-                                              0.0, imax > 0 ? imax : 1.0));
+                                              cfg.rows,
+                                              cfg.cols,
+                                              intensity,
+                                              0.0,
+                                              imax > 0 ? imax : 1.0));
   }
   JsonObject json;
   json.Add("kind", "frames");
@@ -451,7 +496,8 @@ Status RunRender(SensorFlags sensor_flags, const RenderFlags& f,
   json.Add("max_paths", truth.max_paths);
   json.Add("has_diffuse", truth.has_diffuse ? 1.0 : 0.0);
   json.Add("frames_file", "frames.npy");
-  json.Add("frames_shape", std::vector<int>(frame_shape.begin(), frame_shape.end()));
+  json.Add("frames_shape",
+           std::vector<int>(frame_shape.begin(), frame_shape.end()));
   AddSensorMetadata(*sensor, &json);
   TOF_RETURN_IF_ERROR(WriteText(dir + "sim.json", json.str()));
   std::cerr << "tof-sim: wrote " << f.frames << " frame(s) of scene '"
@@ -478,8 +524,8 @@ Status RunSweep(const SensorFlags& sensor_flags, const SweepFlags& f) {
   const std::string dir = f.out_dir + "/";
   const std::int64_t n = sweep->measured.rows(), eta = sweep->measured.cols();
   const std::vector<std::int64_t> delay_shape = {eta};
-  TOF_RETURN_IF_ERROR(
-      io::WriteNpyFloat64(dir + "sweep_delays_s.npy", delay_shape, sweep->delays_s));
+  TOF_RETURN_IF_ERROR(io::WriteNpyFloat64(
+      dir + "sweep_delays_s.npy", delay_shape, sweep->delays_s));
   // Row-major [N][eta] from Eigen's column-major storage.
   std::vector<std::complex<double>> measured(static_cast<std::size_t>(n * eta));
   for (std::int64_t i = 0; i < n; ++i) {
@@ -488,8 +534,8 @@ Status RunSweep(const SensorFlags& sensor_flags, const SweepFlags& f) {
     }
   }
   const std::vector<std::int64_t> measured_shape = {n, eta};
-  TOF_RETURN_IF_ERROR(io::WriteNpyComplex128(dir + "sweep_measured.npy",
-                                             measured_shape, measured));
+  TOF_RETURN_IF_ERROR(io::WriteNpyComplex128(
+      dir + "sweep_measured.npy", measured_shape, measured));
   JsonObject json;
   json.Add("kind", "sweep");
   json.Add("steps", static_cast<double>(eta));
@@ -522,73 +568,106 @@ int main(int argc, char** argv) {
   AddSensorFlags(render_cmd, &render_sensor);
   std::string scene_help = "Built-in scene:";
   for (const auto& name : sim::BuiltinSceneNames()) scene_help += " " + name;
-  render_cmd->add_option("--scene", render.scene, scene_help)->capture_default_str();
-  render_cmd->add_option("--transient-npy", render.transient_npy,
-                         "Transient cube .npy (rows x cols x bins, float32/64), "
-                         "one profile per macro-pixel; replaces --scene");
-  render_cmd->add_option("--bin-width-s", render.bin_width_s,
-                         "Transient bin width, s")
+  render_cmd->add_option("--scene", render.scene, scene_help)
       ->capture_default_str();
-  render_cmd->add_option("--transient-start-s", render.transient_start_s,
-                         "Delay of the start of bin 0, s")
+  render_cmd->add_option(
+      "--transient-npy",
+      render.transient_npy,
+      "Transient cube .npy (rows x cols x bins, float32/64), "
+      "one profile per macro-pixel; replaces --scene");
+  render_cmd
+      ->add_option(
+          "--bin-width-s", render.bin_width_s, "Transient bin width, s")
       ->capture_default_str();
-  render_cmd->add_option("--transient-scale", render.transient_scale,
-                         "Multiplies every transient bin (photometry)")
+  render_cmd
+      ->add_option("--transient-start-s",
+                   render.transient_start_s,
+                   "Delay of the start of bin 0, s")
+      ->capture_default_str();
+  render_cmd
+      ->add_option("--transient-scale",
+                   render.transient_scale,
+                   "Multiplies every transient bin (photometry)")
       ->capture_default_str();
   render_cmd->add_option("--frames", render.frames, "Frames to make")
       ->capture_default_str();
   render_cmd->add_option("--out-dir", render.out_dir, "Output directory")
       ->capture_default_str();
-  render_cmd->add_flag("--no-preview", render.no_preview, "Skip the PNG previews");
+  render_cmd->add_flag(
+      "--no-preview", render.no_preview, "Skip the PNG previews");
   sim::SceneOptions& so = render.scene_options;
   render_cmd->add_option("--plane-depth-m", so.plane_depth_m, "plane: depth, m")
       ->capture_default_str();
-  render_cmd->add_option("--background-min-m", so.background_min_m,
-                         "two/three-bounce: background depth at the left, m")
+  render_cmd
+      ->add_option("--background-min-m",
+                   so.background_min_m,
+                   "two/three-bounce: background depth at the left, m")
       ->capture_default_str();
-  render_cmd->add_option("--background-max-m", so.background_max_m,
-                         "two/three-bounce: background depth at the right, m")
+  render_cmd
+      ->add_option("--background-max-m",
+                   so.background_max_m,
+                   "two/three-bounce: background depth at the right, m")
       ->capture_default_str();
-  render_cmd->add_option("--layer-depths-m", so.layer_depths_m,
-                         "two/three-bounce: depths of the extra layers, m")
+  render_cmd
+      ->add_option("--layer-depths-m",
+                   so.layer_depths_m,
+                   "two/three-bounce: depths of the extra layers, m")
       ->capture_default_str()
       ->expected(1, 2);
-  render_cmd->add_option("--amplitude-ratios", so.amplitude_ratios,
-                         "two/three-bounce: amplitude of the 2nd and 3rd path "
-                         "relative to the nearest")
+  render_cmd
+      ->add_option("--amplitude-ratios",
+                   so.amplitude_ratios,
+                   "two/three-bounce: amplitude of the 2nd and 3rd path "
+                   "relative to the nearest")
       ->capture_default_str()
       ->expected(1, 2);
-  render_cmd->add_option("--corner-depth-m", so.corner_depth_m,
-                         "corner: distance to the corner line, m")
+  render_cmd
+      ->add_option("--corner-depth-m",
+                   so.corner_depth_m,
+                   "corner: distance to the corner line, m")
       ->capture_default_str();
-  render_cmd->add_option("--corner-albedo", so.corner_albedo,
-                         "corner: wall albedo (0..1)")
+  render_cmd
+      ->add_option(
+          "--corner-albedo", so.corner_albedo, "corner: wall albedo (0..1)")
       ->capture_default_str();
-  render_cmd->add_option("--corner-fov-deg", so.corner_fov_deg,
-                         "corner: horizontal field of view, degrees")
+  render_cmd
+      ->add_option("--corner-fov-deg",
+                   so.corner_fov_deg,
+                   "corner: horizontal field of view, degrees")
       ->capture_default_str();
 
   CLI::App* sweep_cmd = app.add_subcommand("sweep", "Make a calibration sweep");
   AddSensorFlags(sweep_cmd, &sweep_sensor);
   sweep_cmd->add_option("--steps", sweep.options.steps, "Delays in the sweep")
       ->capture_default_str();
-  sweep_cmd->add_option("--step-s", sweep.options.step_s,
-                        "Delay step, s (0 = one period / steps)")
+  sweep_cmd
+      ->add_option("--step-s",
+                   sweep.options.step_s,
+                   "Delay step, s (0 = one period / steps)")
       ->capture_default_str();
-  sweep_cmd->add_option("--start-delay-s", sweep.options.start_delay_s,
-                        "First delay, s")
+  sweep_cmd
+      ->add_option(
+          "--start-delay-s", sweep.options.start_delay_s, "First delay, s")
       ->capture_default_str();
-  sweep_cmd->add_option("--target-amplitude", sweep.options.target_amplitude,
-                        "Target amplitude (1 = reference)")
+  sweep_cmd
+      ->add_option("--target-amplitude",
+                   sweep.options.target_amplitude,
+                   "Target amplitude (1 = reference)")
       ->capture_default_str();
-  sweep_cmd->add_option("--frames-per-step", sweep.options.frames_per_step,
-                        "Frames averaged per delay")
+  sweep_cmd
+      ->add_option("--frames-per-step",
+                   sweep.options.frames_per_step,
+                   "Frames averaged per delay")
       ->capture_default_str();
-  sweep_cmd->add_option("--roi-rows", sweep.options.roi_macro_rows,
-                        "Macro-pixel rows averaged (0 = all)")
+  sweep_cmd
+      ->add_option("--roi-rows",
+                   sweep.options.roi_macro_rows,
+                   "Macro-pixel rows averaged (0 = all)")
       ->capture_default_str();
-  sweep_cmd->add_option("--roi-cols", sweep.options.roi_macro_cols,
-                        "Macro-pixel columns averaged (0 = all)")
+  sweep_cmd
+      ->add_option("--roi-cols",
+                   sweep.options.roi_macro_cols,
+                   "Macro-pixel columns averaged (0 = all)")
       ->capture_default_str();
   sweep_cmd->add_option("--out-dir", sweep.out_dir, "Output directory")
       ->capture_default_str();
@@ -596,7 +675,9 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   Status status;
   if (render_cmd->parsed()) {
-    status = RunRender(render_sensor, render, render_cmd->count("--rows") > 0,
+    status = RunRender(render_sensor,
+                       render,
+                       render_cmd->count("--rows") > 0,
                        render_cmd->count("--cols") > 0);
   } else {
     status = RunSweep(sweep_sensor, sweep);

@@ -3,9 +3,9 @@
 
 #include "tof/sim/calibration_sweep.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "sim/sim_test_util.h"
 #include "tof/baseline_estimator.h"
@@ -23,8 +23,8 @@ using testing::SmallConfig;
 
 TEST(CalibrationSweepTest, IdealSweepIsTheScaledPartialDft) {
   const SensorConfig config = SmallConfig();
-  const SensorModel model =
-      MakeModel(config, CorrelationModel::Ideal(config.plan), NoiseConfig::Ideal());
+  const SensorModel model = MakeModel(
+      config, CorrelationModel::Ideal(config.plan), NoiseConfig::Ideal());
   SweepOptions options;
   options.target_amplitude = 0.5;
   auto sweep = SimulateSweep(model, options);
@@ -35,14 +35,16 @@ TEST(CalibrationSweepTest, IdealSweepIsTheScaledPartialDft) {
   ASSERT_EQ(sweep->measured.cols(), 201);
   const PhasorMatrix ideal = IdealSensingMatrix(config.plan, sweep->delays_s);
   // Per unit amplitude: S * Phi_I.
-  EXPECT_LT((sweep->measured / model.ExpectedPhasorScale() - ideal).cwiseAbs().maxCoeff(),
+  EXPECT_LT((sweep->measured / model.ExpectedPhasorScale() - ideal)
+                .cwiseAbs()
+                .maxCoeff(),
             2e-6);
 }
 
 TEST(CalibrationSweepTest, BadOptionsAreNamed) {
   const SensorConfig config = SmallConfig();
-  const SensorModel model =
-      MakeModel(config, CorrelationModel::Ideal(config.plan), NoiseConfig::Ideal());
+  const SensorModel model = MakeModel(
+      config, CorrelationModel::Ideal(config.plan), NoiseConfig::Ideal());
   SweepOptions o;
   o.steps = 1;
   EXPECT_NE(SimulateSweep(model, o).status().message().find("at least 2 steps"),
@@ -74,12 +76,14 @@ DepthErrors MeasureErrors(const SensorConfig& config,
                           const PhasorMatrix& c,
                           const Estimator& estimator,
                           int n) {
-  const SensorModel model = MakeModel(config, correlation, NoiseConfig::Ideal());
+  const SensorModel model =
+      MakeModel(config, correlation, NoiseConfig::Ideal());
   const double range = config.plan.unambiguous_range_m();
   DepthErrors out;
   for (int k = 0; k < n; ++k) {
     const double depth = (k + 0.37) * range / n;
-    auto frame = model.Render(PlaneScene(config.macro_rows(), config.macro_cols(), depth), 0);
+    auto frame = model.Render(
+        PlaneScene(config.macro_rows(), config.macro_cols(), depth), 0);
     auto cube = Decode(frame->view(), config.tile, config.plan);
     EXPECT_TRUE(cube.ok());
     const PhasorVector x = cube->data.col(0);
@@ -109,7 +113,8 @@ TEST(SelfCompensationFromSweepTest, RemovesTheHarmonicWiggle) {
   std::vector<HarmonicTerm> terms;
   for (int l = 1; l <= 16; ++l) terms.push_back({l, 5, 0.03, 0.4 * l});
   const auto correlation =
-      CorrelationModel::WithHarmonics(config.plan, terms, config.pulse_width_s).value();
+      CorrelationModel::WithHarmonics(config.plan, terms, config.pulse_width_s)
+          .value();
   const SensorModel sensor = MakeModel(config, correlation, NoiseConfig{});
   auto sweep = SimulateSweep(sensor, SweepOptions{});
   ASSERT_TRUE(sweep.ok()) << sweep.status().ToString();
@@ -119,8 +124,10 @@ TEST(SelfCompensationFromSweepTest, RemovesTheHarmonicWiggle) {
   auto baseline = MakeBaselineEstimator(config.plan);
   ASSERT_TRUE(baseline.ok());
   const DepthErrors e = MeasureErrors(config, correlation, *c, **baseline, 97);
-  std::printf("baseline: raw RMS %.4f m, with SC %.4f m (%.1fx)\n", e.raw_rms,
-              e.sc_rms, e.raw_rms / e.sc_rms);
+  std::printf("baseline: raw RMS %.4f m, with SC %.4f m (%.1fx)\n",
+              e.raw_rms,
+              e.sc_rms,
+              e.raw_rms / e.sc_rms);
   EXPECT_GT(e.raw_rms, 0.05);  // a visible wiggle: ~0.03 rad -> ~12 cm rms
   EXPECT_LT(3.0 * e.sc_rms, e.raw_rms);
   // The raw error is the wiggle: explained by sin/cos(4 phi) to > 90 %.
@@ -151,8 +158,11 @@ TEST(SelfCompensationFromSweepTest, RealisticSensorMatrixPencil) {
   auto mp = MakeMatrixPencilEstimator(config.plan);
   ASSERT_TRUE(mp.ok());
   const DepthErrors e = MeasureErrors(config, correlation, *c, **mp, 61);
-  std::printf("matrix pencil, realistic IRF: raw RMS %.4f m, with SC %.4f m (%.1fx)\n",
-              e.raw_rms, e.sc_rms, e.raw_rms / e.sc_rms);
+  std::printf(
+      "matrix pencil, realistic IRF: raw RMS %.4f m, with SC %.4f m (%.1fx)\n",
+      e.raw_rms,
+      e.sc_rms,
+      e.raw_rms / e.sc_rms);
   EXPECT_LT(3.0 * e.sc_rms, e.raw_rms);
   EXPECT_LT(e.sc_rms, 0.02);
 }

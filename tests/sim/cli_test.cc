@@ -2,12 +2,12 @@
 // the sweep writes what BuildFromSweep takes, bad input exits 1 with a clear
 // message.
 
+#include <gtest/gtest.h>
+
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "tof/io/npy.h"
 #include "tof/io/png.h"
@@ -22,20 +22,23 @@ struct Result {
 };
 
 Result RunTofSim(const std::string& args) {
-  const std::string command = std::string(TOF_SIM_BINARY) + " " + args + " 2>&1";
+  const std::string command =
+      std::string(TOF_SIM_BINARY) + " " + args + " 2>&1";
   Result result;
   FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) return result;
   std::array<char, 512> buffer;
-  while (fgets(buffer.data(), buffer.size(), pipe)) result.output += buffer.data();
+  while (fgets(buffer.data(), buffer.size(), pipe))
+    result.output += buffer.data();
   const int status = pclose(pipe);
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return result;
 }
 
 std::string OutDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() /
-                       ("tof_sim_cli_" + std::to_string(::getpid()) + "_" + name);
+  const fs::path dir =
+      fs::temp_directory_path() /
+      ("tof_sim_cli_" + std::to_string(::getpid()) + "_" + name);
   fs::remove_all(dir);
   return dir.string();
 }
@@ -47,10 +50,20 @@ TEST(TofSimCliTest, HelpListsOptionsWithDefaults) {
   EXPECT_NE(top.output.find("sweep"), std::string::npos);
   const Result render = RunTofSim("render --help");
   EXPECT_EQ(render.exit_code, 0);
-  for (const char* option : {"--scene", "--rows", "--cols", "--frames", "--seed",
-                             "--out-dir", "--snr-db", "--harmonics-csv",
-                             "--correlation-csv", "--transient-npy", "--bin-width-s",
-                             "--layout", "--adc-bits", "--full-well-e"}) {
+  for (const char* option : {"--scene",
+                             "--rows",
+                             "--cols",
+                             "--frames",
+                             "--seed",
+                             "--out-dir",
+                             "--snr-db",
+                             "--harmonics-csv",
+                             "--correlation-csv",
+                             "--transient-npy",
+                             "--bin-width-s",
+                             "--layout",
+                             "--adc-bits",
+                             "--full-well-e"}) {
     EXPECT_NE(render.output.find(option), std::string::npos) << option;
   }
   EXPECT_NE(render.output.find("two-bounce"), std::string::npos);
@@ -61,8 +74,9 @@ class CliSceneTest : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(CliSceneTest, RendersFramesTruthAndPreviews) {
   const std::string dir = OutDir(GetParam());
-  const Result r = RunTofSim("render --scene " + GetParam() +
-                       " --rows 32 --cols 48 --frames 2 --out-dir " + dir);
+  const Result r =
+      RunTofSim("render --scene " + GetParam() +
+                " --rows 32 --cols 48 --frames 2 --out-dir " + dir);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   auto frames = tof::io::ReadNpy(dir + "/frames.npy");
   ASSERT_TRUE(frames.ok()) << frames.status().ToString();
@@ -88,21 +102,24 @@ TEST_P(CliSceneTest, RendersFramesTruthAndPreviews) {
   fs::remove_all(dir);
 }
 
-INSTANTIATE_TEST_SUITE_P(Scenes, CliSceneTest,
-                         ::testing::Values("plane", "ramp", "two-bounce",
-                                           "three-bounce", "corner"),
-                         [](const auto& info) {
-                           std::string name = info.param;
-                           for (char& ch : name) {
-                             if (ch == '-') ch = '_';
-                           }
-                           return name;
-                         });
+INSTANTIATE_TEST_SUITE_P(
+    Scenes,
+    CliSceneTest,
+    ::testing::Values("plane", "ramp", "two-bounce", "three-bounce", "corner"),
+    [](const auto& info) {
+      std::string name = info.param;
+      for (char& ch : name) {
+        if (ch == '-') ch = '_';
+      }
+      return name;
+    });
 
 TEST(TofSimCliTest, DifferentialLayoutAndSweep) {
   const std::string dir = OutDir("diff");
-  Result r = RunTofSim("render --scene plane --rows 16 --cols 16 --layout differential "
-                 "--snr-db 30 --out-dir " + dir);
+  Result r = RunTofSim(
+      "render --scene plane --rows 16 --cols 16 --layout differential "
+      "--snr-db 30 --out-dir " +
+      dir);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   auto frames = tof::io::ReadNpy(dir + "/frames.npy");
   ASSERT_TRUE(frames.ok());
@@ -140,7 +157,8 @@ TEST(TofSimCliTest, BadInputGetsAClearError) {
   for (const Case& c : cases) {
     const Result r = RunTofSim(c.args + " --out-dir " + dir);
     EXPECT_EQ(r.exit_code, 1) << c.args << "\n" << r.output;
-    EXPECT_NE(r.output.find(c.needle), std::string::npos) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.needle), std::string::npos) << c.args << "\n"
+                                                          << r.output;
   }
   fs::remove_all(dir);
 }

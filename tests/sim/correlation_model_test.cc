@@ -1,12 +1,12 @@
 #include "tof/sim/correlation_model.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
-
-#include <gtest/gtest.h>
 
 #include "tof/units.h"
 
@@ -37,7 +37,8 @@ TEST(CorrelationModelTest, IdealResponseIsThePhasorConvention) {
   for (int i = 0; i < kPlan.size(); ++i) {
     for (double t : {0.0, 3.1e-9, 47e-9, 201e-9}) {
       const Complex expected = std::polar(1.0, -kPlan.angular_frequency(i) * t);
-      EXPECT_NEAR(std::abs(model.FourBucketResponse(i, t) - expected), 0.0, 1e-12)
+      EXPECT_NEAR(
+          std::abs(model.FourBucketResponse(i, t) - expected), 0.0, 1e-12)
           << "l = " << kPlan.harmonic(i) << " t = " << t;
     }
     EXPECT_EQ(model.FundamentalGain(i), Complex(1.0, 0.0));
@@ -53,9 +54,11 @@ TEST(CorrelationModelTest, FinitePulseAttenuatesBySinc) {
     EXPECT_NEAR(model->FundamentalGain(i).real(), sinc, 1e-12);
     EXPECT_NEAR(model->FundamentalGain(i).imag(), 0.0, 1e-12);
     const double t = 13e-9;
-    EXPECT_NEAR(std::abs(model->FourBucketResponse(i, t) -
-                         sinc * std::polar(1.0, -kPlan.angular_frequency(i) * t)),
-                0.0, 1e-12);
+    EXPECT_NEAR(
+        std::abs(model->FourBucketResponse(i, t) -
+                 sinc * std::polar(1.0, -kPlan.angular_frequency(i) * t)),
+        0.0,
+        1e-12);
   }
   // l = 16 with 5 ns: 64 MHz * 5 ns = 0.32 cycles -> sinc = 0.839.
   EXPECT_NEAR(model->FundamentalGain(15).real(), 0.8394, 1e-3);
@@ -77,23 +80,32 @@ TEST(CorrelationModelTest, HarmonicsAliasAsDocumented) {
   const Complex j(0, 1);
   for (double t : {0.0, 11e-9, 97e-9, 180e-9}) {
     // h = 5 = 4k+1: direct, on frequency 5 l.
-    EXPECT_NEAR(std::abs(extra(5, t) - a * std::polar(1.0, -psi - 5 * w * t)), 0, 1e-12);
+    EXPECT_NEAR(std::abs(extra(5, t) - a * std::polar(1.0, -psi - 5 * w * t)),
+                0,
+                1e-12);
     // h = 3 = 4k+3: conjugate, on frequency -3 l.
-    EXPECT_NEAR(std::abs(extra(3, t) - a * std::polar(1.0, psi + 3 * w * t)), 0, 1e-12);
+    EXPECT_NEAR(
+        std::abs(extra(3, t) - a * std::polar(1.0, psi + 3 * w * t)), 0, 1e-12);
     // h = 2: (1 + j) a cos(2 w t + psi); h = 4: (1 - j) a cos(4 w t + psi).
-    EXPECT_NEAR(std::abs(extra(2, t) - (1.0 + j) * a * std::cos(2 * w * t + psi)), 0,
-                1e-12);
-    EXPECT_NEAR(std::abs(extra(4, t) - (1.0 - j) * a * std::cos(4 * w * t + psi)), 0,
-                1e-12);
+    EXPECT_NEAR(
+        std::abs(extra(2, t) - (1.0 + j) * a * std::cos(2 * w * t + psi)),
+        0,
+        1e-12);
+    EXPECT_NEAR(
+        std::abs(extra(4, t) - (1.0 - j) * a * std::cos(4 * w * t + psi)),
+        0,
+        1e-12);
     // h = 0: constant tap imbalance (1 - j) a cos(psi).
-    EXPECT_NEAR(std::abs(extra(0, t) - (1.0 - j) * a * std::cos(psi)), 0, 1e-12);
+    EXPECT_NEAR(
+        std::abs(extra(0, t) - (1.0 - j) * a * std::cos(psi)), 0, 1e-12);
   }
 }
 
 TEST(CorrelationModelTest, OrderOneTermsSetTheFundamental) {
   auto model = CorrelationModel::WithHarmonics(kPlan, {{2, 1, 0.8, 0.3}}, 0.0);
   ASSERT_TRUE(model.ok());
-  EXPECT_NEAR(std::abs(model->FundamentalGain(1) - std::polar(0.8, -0.3)), 0, 1e-12);
+  EXPECT_NEAR(
+      std::abs(model->FundamentalGain(1) - std::polar(0.8, -0.3)), 0, 1e-12);
   EXPECT_EQ(model->FundamentalGain(0), Complex(1, 0));
 }
 
@@ -103,9 +115,12 @@ TEST(CorrelationModelTest, HarmonicErrorsNameTheTerm) {
   EXPECT_NE(bad.status().message().find("l = 17 is not in the frequency plan"),
             std::string::npos)
       << bad.status().message();
-  EXPECT_FALSE(CorrelationModel::WithHarmonics(kPlan, {{1, 40, 0.1, 0}}, 0).ok());
-  EXPECT_FALSE(CorrelationModel::WithHarmonics(kPlan, {{1, 3, -0.1, 0}}, 0).ok());
-  EXPECT_FALSE(CorrelationModel::WithHarmonics(kPlan, {{1, 3, NAN, 0}}, 0).ok());
+  EXPECT_FALSE(
+      CorrelationModel::WithHarmonics(kPlan, {{1, 40, 0.1, 0}}, 0).ok());
+  EXPECT_FALSE(
+      CorrelationModel::WithHarmonics(kPlan, {{1, 3, -0.1, 0}}, 0).ok());
+  EXPECT_FALSE(
+      CorrelationModel::WithHarmonics(kPlan, {{1, 3, NAN, 0}}, 0).ok());
 }
 
 TEST(CorrelationModelTest, DefaultDistortionIsAFewPercentAndNotSinusoidal) {
@@ -116,8 +131,9 @@ TEST(CorrelationModelTest, DefaultDistortionIsAFewPercentAndNotSinusoidal) {
     const double period = 1.0 / kPlan.frequency_hz(i);
     for (int k = 0; k < 400; ++k) {
       const double t = period * k / 400.0;
-      worst = std::max(worst, std::abs(model->Evaluate(i, t) -
-                                       std::cos(kPlan.angular_frequency(i) * t)));
+      worst = std::max(worst,
+                       std::abs(model->Evaluate(i, t) -
+                                std::cos(kPlan.angular_frequency(i) * t)));
     }
     EXPECT_GT(worst, 0.01) << "l = " << kPlan.harmonic(i);
     EXPECT_LT(worst, 0.06) << "l = " << kPlan.harmonic(i);
@@ -133,7 +149,8 @@ TEST(CorrelationModelTest, TableFitRecoversAHarmonicModel) {
   for (int k = 0; k < 1001; ++k) {
     const double t = 1e-9 + k * (1.0 / kF0) / 1001;
     delays.push_back(t);
-    for (int i = 0; i < kPlan.size(); ++i) values[i].push_back(truth->Evaluate(i, t));
+    for (int i = 0; i < kPlan.size(); ++i)
+      values[i].push_back(truth->Evaluate(i, t));
   }
   auto table = CorrelationModel::FromTable(kPlan, delays, values);
   ASSERT_TRUE(table.ok()) << table.status().ToString();
@@ -144,7 +161,8 @@ TEST(CorrelationModelTest, TableFitRecoversAHarmonicModel) {
     for (double t : {0.0, 7.7e-9, 123e-9}) {
       EXPECT_NEAR(std::abs(table->FourBucketResponse(i, t) -
                            truth->FourBucketResponse(i, t) / norm),
-                  0.0, 1e-6)
+                  0.0,
+                  1e-6)
           << "l = " << kPlan.harmonic(i);
     }
   }
@@ -173,7 +191,8 @@ TEST(CorrelationModelTest, CsvTableLoadsAndBadTablesAreNamed) {
   ASSERT_TRUE(model.ok()) << model.status().ToString();
   EXPECT_NEAR(std::abs(model->FourBucketResponse(3, 20e-9) -
                        std::polar(1.0, -kPlan.angular_frequency(3) * 20e-9)),
-              0.0, 1e-4);
+              0.0,
+              1e-4);
 
   WriteFile(TempPath("missing.csv"), "delay_s,c_1\n0,1\n1e-9,0.5\n");
   auto missing = CorrelationModel::FromCsv(kPlan, TempPath("missing.csv"));
@@ -191,7 +210,8 @@ TEST(CorrelationModelTest, CsvTableLoadsAndBadTablesAreNamed) {
   WriteFile(TempPath("order.csv"), rows);
   auto order = CorrelationModel::FromCsv(kPlan, TempPath("order.csv"));
   ASSERT_FALSE(order.ok());
-  EXPECT_NE(order.status().message().find("strictly increasing"), std::string::npos)
+  EXPECT_NE(order.status().message().find("strictly increasing"),
+            std::string::npos)
       << order.status().message();
   EXPECT_NE(order.status().message().find("line 6"), std::string::npos)
       << order.status().message();
@@ -220,24 +240,32 @@ TEST(CorrelationModelTest, CsvTableLoadsAndBadTablesAreNamed) {
 
 TEST(CorrelationModelTest, HarmonicsCsv) {
   WriteFile(TempPath("h.csv"),
-            "harmonic,order,amplitude,phase_rad\n# comment\n1,3,0.05,0.7\n\n2,5,0.01,0\n");
-  auto model = CorrelationModel::FromHarmonicsCsv(kPlan, TempPath("h.csv"), 0.0);
+            "harmonic,order,amplitude,phase_rad\n# "
+            "comment\n1,3,0.05,0.7\n\n2,5,0.01,0\n");
+  auto model =
+      CorrelationModel::FromHarmonicsCsv(kPlan, TempPath("h.csv"), 0.0);
   ASSERT_TRUE(model.ok()) << model.status().ToString();
   ASSERT_GE(model->coefficients(0).size(), 4u);
-  EXPECT_NEAR(std::abs(model->coefficients(0)[3] - std::polar(0.05, 0.7)), 0, 1e-12);
+  EXPECT_NEAR(
+      std::abs(model->coefficients(0)[3] - std::polar(0.05, 0.7)), 0, 1e-12);
 
   WriteFile(TempPath("h_header.csv"), "l,order,amplitude\n1,3,0.05\n");
-  auto header = CorrelationModel::FromHarmonicsCsv(kPlan, TempPath("h_header.csv"), 0);
+  auto header =
+      CorrelationModel::FromHarmonicsCsv(kPlan, TempPath("h_header.csv"), 0);
   ASSERT_FALSE(header.ok());
   EXPECT_NE(header.status().message().find("header"), std::string::npos);
 
-  WriteFile(TempPath("h_cols.csv"), "harmonic,order,amplitude,phase_rad\n1,3,0.05\n");
-  auto cols = CorrelationModel::FromHarmonicsCsv(kPlan, TempPath("h_cols.csv"), 0);
+  WriteFile(TempPath("h_cols.csv"),
+            "harmonic,order,amplitude,phase_rad\n1,3,0.05\n");
+  auto cols =
+      CorrelationModel::FromHarmonicsCsv(kPlan, TempPath("h_cols.csv"), 0);
   ASSERT_FALSE(cols.ok());
-  EXPECT_NE(cols.status().message().find("line 2: has 3 columns"), std::string::npos)
+  EXPECT_NE(cols.status().message().find("line 2: has 3 columns"),
+            std::string::npos)
       << cols.status().message();
 
-  WriteFile(TempPath("h_l.csv"), "harmonic,order,amplitude,phase_rad\n20,3,0.05,0\n");
+  WriteFile(TempPath("h_l.csv"),
+            "harmonic,order,amplitude,phase_rad\n20,3,0.05,0\n");
   auto l = CorrelationModel::FromHarmonicsCsv(kPlan, TempPath("h_l.csv"), 0);
   ASSERT_FALSE(l.ok());
   EXPECT_NE(l.status().message().find("l = 20"), std::string::npos);

@@ -1,8 +1,8 @@
 // Noise statistics, saturation, quantisation, FPN and the target-SNR mode.
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "sim/sim_test_util.h"
 #include "tof/decode.h"
@@ -17,8 +17,11 @@ using testing::RandomScene;
 using testing::SmallConfig;
 
 // Temporal mean and variance of every output sample over `frames` frames.
-void TemporalStats(const SensorModel& model, const Scene& scene, int frames,
-                   std::vector<double>* mean, std::vector<double>* var) {
+void TemporalStats(const SensorModel& model,
+                   const Scene& scene,
+                   int frames,
+                   std::vector<double>* mean,
+                   std::vector<double>* var) {
   auto clean = model.RenderClean(scene);
   ASSERT_TRUE(clean.ok());
   std::vector<float> samples;
@@ -62,7 +65,8 @@ TEST(NoiseTest, SampleVarianceIsShotPlusRead) {
   for (std::size_t i = 0; i < var.size(); ++i) {
     const double expected_var = clean->electrons[i] + 40.0 * 40.0;
     ratio += var[i] / expected_var;
-    mean_error += (mean[i] - clean->electrons[i]) / std::sqrt(expected_var / 200);
+    mean_error +=
+        (mean[i] - clean->electrons[i]) / std::sqrt(expected_var / 200);
   }
   ratio /= var.size();
   mean_error /= var.size();
@@ -117,14 +121,18 @@ TEST(NoiseTest, PhasorNoiseIsTheSumOfTapVariances) {
   std::vector<float> samples;
   double noise_power = 0.0;
   const int frames = 300;
-  std::vector<float> clean_samples(clean->electrons.begin(), clean->electrons.end());
-  auto reference = Decode({config.rows, config.cols, config.layout, clean_samples},
-                          config.tile, config.plan);
+  std::vector<float> clean_samples(clean->electrons.begin(),
+                                   clean->electrons.end());
+  auto reference =
+      Decode({config.rows, config.cols, config.layout, clean_samples},
+             config.tile,
+             config.plan);
   ASSERT_TRUE(reference.ok());
   for (int f = 0; f < frames; ++f) {
     ASSERT_TRUE(model.Finish(*clean, f, &samples).ok());
     auto cube = Decode({config.rows, config.cols, config.layout, samples},
-                       config.tile, config.plan);
+                       config.tile,
+                       config.plan);
     ASSERT_TRUE(cube.ok());
     noise_power += (cube->data - reference->data).squaredNorm();
   }
@@ -175,7 +183,8 @@ TEST(NoiseTest, QuantisationIsRoundingToTheAdcGain) {
         std::min(1023.0, std::nearbyint(clean->electrons[i] / 25.0));
     EXPECT_EQ(frame->samples[i], expected) << i;
   }
-  EXPECT_DOUBLE_EQ(model.ExpectedPhasorScale(), config.signal_electrons() / 25.0);
+  EXPECT_DOUBLE_EQ(model.ExpectedPhasorScale(),
+                   config.signal_electrons() / 25.0);
 
   // Differential output: a signed ADC, clipped to [-2^(b-1), 2^(b-1) - 1].
   SensorConfig diff = SmallConfig(16, 16, SampleLayout::kDifferential);
@@ -183,7 +192,8 @@ TEST(NoiseTest, QuantisationIsRoundingToTheAdcGain) {
   const SensorModel diff_model =
       MakeModel(diff, CorrelationModel::Ideal(diff.plan), noise);
   // Half the 4 MHz range: odd l see cos(l pi) = -1, even l +1.
-  auto dframe = diff_model.Render(PlaneScene(4, 4, 0.5 * UnambiguousRange(4e6)), 0);
+  auto dframe =
+      diff_model.Render(PlaneScene(4, 4, 0.5 * UnambiguousRange(4e6)), 0);
   ASSERT_TRUE(dframe.ok());
   float lo = 0, hi = 0;
   for (float v : dframe->samples) {
@@ -200,13 +210,16 @@ TEST(NoiseTest, FixedPatternNoiseIsFixedAndSeeded) {
   NoiseConfig noise = NoiseConfig::Ideal();
   noise.prnu_sigma = 0.02;
   noise.dsnu_sigma_electrons = 30.0;
-  const SensorModel a = MakeModel(config, CorrelationModel::Ideal(config.plan), noise);
-  const SensorModel b = MakeModel(config, CorrelationModel::Ideal(config.plan), noise);
+  const SensorModel a =
+      MakeModel(config, CorrelationModel::Ideal(config.plan), noise);
+  const SensorModel b =
+      MakeModel(config, CorrelationModel::Ideal(config.plan), noise);
   EXPECT_EQ(a.fpn_gain(), b.fpn_gain());
   EXPECT_EQ(a.fpn_offset(), b.fpn_offset());
   double g_mean = 0, g_var = 0, o_var = 0;
   for (float g : a.fpn_gain()) g_mean += g / a.fpn_gain().size();
-  for (float g : a.fpn_gain()) g_var += (g - g_mean) * (g - g_mean) / a.fpn_gain().size();
+  for (float g : a.fpn_gain())
+    g_var += (g - g_mean) * (g - g_mean) / a.fpn_gain().size();
   for (float o : a.fpn_offset()) o_var += o * o / a.fpn_offset().size();
   EXPECT_NEAR(std::sqrt(g_var), 0.02, 0.003);
   EXPECT_NEAR(std::sqrt(o_var), 30.0, 4.0);
@@ -214,18 +227,22 @@ TEST(NoiseTest, FixedPatternNoiseIsFixedAndSeeded) {
   const Scene scene = PlaneScene(4, 4, 2.0);
   EXPECT_EQ(a.Render(scene, 0)->samples, a.Render(scene, 5)->samples);
   noise.fpn_seed = 99;
-  const SensorModel c = MakeModel(config, CorrelationModel::Ideal(config.plan), noise);
+  const SensorModel c =
+      MakeModel(config, CorrelationModel::Ideal(config.plan), noise);
   EXPECT_NE(a.fpn_gain(), c.fpn_gain());
   // The offsets show up in the clean frame: tap sum of subpixel 0's subframe 1
   // is g_A (S/2 (1 + c)) + g_B (S/2 (1 - c)) + o_A + o_B.
   auto clean = a.RenderClean(scene);
   ASSERT_TRUE(clean.ok());
-  const double c0 = std::cos(a.config().plan.angular_frequency(0) * DepthToDelay(2.0));
+  const double c0 =
+      std::cos(a.config().plan.angular_frequency(0) * DepthToDelay(2.0));
   const double s_half = 0.5 * config.signal_electrons();
   EXPECT_NEAR(clean->electrons[0],
-              a.fpn_gain()[0] * s_half * (1 + c0) + a.fpn_offset()[0], 0.05);
+              a.fpn_gain()[0] * s_half * (1 + c0) + a.fpn_offset()[0],
+              0.05);
   EXPECT_NEAR(clean->electrons[1],
-              a.fpn_gain()[1] * s_half * (1 - c0) + a.fpn_offset()[1], 0.05);
+              a.fpn_gain()[1] * s_half * (1 - c0) + a.fpn_offset()[1],
+              0.05);
 }
 
 TEST(NoiseTest, AmbientAndDarkRaiseTheTapsButCancelInThePhasor) {
@@ -233,9 +250,10 @@ TEST(NoiseTest, AmbientAndDarkRaiseTheTapsButCancelInThePhasor) {
   NoiseConfig noise = NoiseConfig::Ideal();
   noise.ambient_rate_e_per_s = 1.0e8;  // 5000 e- per subframe
   noise.dark_rate_e_per_s = 4.0e6;     // 200 e- per tap
-  const SensorModel lit = MakeModel(config, CorrelationModel::Ideal(config.plan), noise);
-  const SensorModel dark = MakeModel(config, CorrelationModel::Ideal(config.plan),
-                                     NoiseConfig::Ideal());
+  const SensorModel lit =
+      MakeModel(config, CorrelationModel::Ideal(config.plan), noise);
+  const SensorModel dark = MakeModel(
+      config, CorrelationModel::Ideal(config.plan), NoiseConfig::Ideal());
   const Scene scene = RandomScene(4, 4, 4);
   auto a = lit.Render(scene, 0);
   auto b = dark.Render(scene, 0);
@@ -255,38 +273,49 @@ struct SnrCase {
 
 class TargetSnrTest : public ::testing::TestWithParam<SnrCase> {};
 
-// Measured per-coefficient SNR (definition in noise_model.h) over 200 frames
-// of every macro-pixel is within 0.2 dB of the target.
+// Measured per-coefficient SNR (definition in noise_model.h) over 800 frames
+// of every macro-pixel is within 0.2 dB of the target (the estimate's
+// standard error is 10 log10(1 + 1/sqrt(800 * 16)) = 0.038 dB per
+// macro-pixel), and the mean over macro-pixels within 0.05 dB.
 TEST_P(TargetSnrTest, MeasuredSnrMatchesTarget) {
   const SensorConfig config = SmallConfig(16, 16, GetParam().layout);
-  const SensorModel model = MakeModel(config, CorrelationModel::Ideal(config.plan),
-                                      NoiseConfig::TargetSnr(GetParam().snr_db, 5));
-  const SensorModel clean_model =
-      MakeModel(config, CorrelationModel::Ideal(config.plan), NoiseConfig::Ideal());
+  const SensorModel model =
+      MakeModel(config,
+                CorrelationModel::Ideal(config.plan),
+                NoiseConfig::TargetSnr(GetParam().snr_db, 5));
+  const SensorModel clean_model = MakeModel(
+      config, CorrelationModel::Ideal(config.plan), NoiseConfig::Ideal());
   const Scene scene = RandomScene(4, 4, 21);
-  auto reference = Decode(clean_model.Render(scene, 0)->view(), config.tile, config.plan);
+  auto reference =
+      Decode(clean_model.Render(scene, 0)->view(), config.tile, config.plan);
   ASSERT_TRUE(reference.ok());
   auto clean = model.RenderClean(scene);
   ASSERT_TRUE(clean.ok());
   std::vector<float> samples;
   Eigen::VectorXd noise = Eigen::VectorXd::Zero(16);
-  const int frames = 200;
+  const int frames = 800;
   for (int f = 0; f < frames; ++f) {
     ASSERT_TRUE(model.Finish(*clean, f, &samples).ok());
     auto cube = Decode({config.rows, config.cols, config.layout, samples},
-                       config.tile, config.plan);
+                       config.tile,
+                       config.plan);
     ASSERT_TRUE(cube.ok());
-    noise += (cube->data - reference->data).cwiseAbs2().colwise().sum().transpose();
+    noise +=
+        (cube->data - reference->data).cwiseAbs2().colwise().sum().transpose();
   }
+  double mean_snr = 0.0;
   for (int p = 0; p < 16; ++p) {
     const double signal = reference->data.col(p).squaredNorm();
     const double snr = 10 * std::log10(signal / (noise(p) / frames));
     EXPECT_NEAR(snr, GetParam().snr_db, 0.2) << "macro-pixel " << p;
+    mean_snr += snr / 16;
   }
+  EXPECT_NEAR(mean_snr, GetParam().snr_db, 0.05);
 }
 
 INSTANTIATE_TEST_SUITE_P(
-    Levels, TargetSnrTest,
+    Levels,
+    TargetSnrTest,
     ::testing::Values(SnrCase{10.0, SampleLayout::kFourTap},
                       SnrCase{30.0, SampleLayout::kFourTap},
                       SnrCase{20.0, SampleLayout::kDifferential}));
@@ -294,13 +323,15 @@ INSTANTIATE_TEST_SUITE_P(
 TEST(NoiseTest, InvalidNoiseConfigsAreNamed) {
   NoiseConfig n;
   n.read_noise_electrons = -1;
-  EXPECT_NE(n.Validate().message().find("read_noise_electrons"), std::string::npos);
+  EXPECT_NE(n.Validate().message().find("read_noise_electrons"),
+            std::string::npos);
   n = NoiseConfig{};
   n.target_snr_db = INFINITY;
   EXPECT_FALSE(n.Validate().ok());
   n = NoiseConfig{};
   n.full_well_electrons = 0;
-  EXPECT_NE(n.Validate().message().find("adc_gain_e_per_code"), std::string::npos);
+  EXPECT_NE(n.Validate().message().find("adc_gain_e_per_code"),
+            std::string::npos);
   EXPECT_TRUE(NoiseConfig::TargetSnr(20).Validate().ok());
 }
 

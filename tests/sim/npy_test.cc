@@ -1,12 +1,12 @@
 #include "tof/io/npy.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <string>
-
-#include <gtest/gtest.h>
 
 namespace tof::io {
 namespace {
@@ -33,7 +33,8 @@ std::vector<std::byte> HandMade(const std::string& dict,
     out[8 + i] = std::byte((header.size() >> (8 * i)) & 0xFF);
   }
   std::memcpy(out.data() + prefix, header.data(), header.size());
-  for (std::size_t i = 0; i < data_bytes; ++i) out[prefix + header.size() + i] = std::byte(i);
+  for (std::size_t i = 0; i < data_bytes; ++i)
+    out[prefix + header.size() + i] = std::byte(i);
   return out;
 }
 
@@ -42,8 +43,8 @@ TEST(NpyTest, RoundTripsEveryDtype) {
   const std::vector<float> f32 = {1, -2, 3.5f, NAN, 0, 1e30f};
   const std::vector<double> f64 = {1e-300, -2, 3, 4, 5, 6};
   const std::vector<std::uint8_t> u8 = {0, 1, 2, 253, 254, 255};
-  const std::vector<std::complex<double>> c128 = {{1, 2}, {-3, 4}, {0, 0},
-                                                  {5, -6}, {7, 8}, {9, 10}};
+  const std::vector<std::complex<double>> c128 = {
+      {1, 2}, {-3, 4}, {0, 0}, {5, -6}, {7, 8}, {9, 10}};
   ASSERT_TRUE(WriteNpyFloat32(TempPath("f32.npy"), shape, f32).ok());
   ASSERT_TRUE(WriteNpyFloat64(TempPath("f64.npy"), shape, f64).ok());
   ASSERT_TRUE(WriteNpyUint8(TempPath("u8.npy"), shape, u8).ok());
@@ -74,14 +75,18 @@ TEST(NpyTest, RoundTripsEveryDtype) {
 TEST(NpyTest, HeaderIsWhatNumpyExpects) {
   const std::vector<std::int64_t> shape = {4};
   const std::vector<float> values = {1, 2, 3, 4};
-  auto bytes = SerializeNpy(NpyDtype::kFloat32, shape, std::as_bytes(std::span(values)));
+  auto bytes =
+      SerializeNpy(NpyDtype::kFloat32, shape, std::as_bytes(std::span(values)));
   ASSERT_TRUE(bytes.ok());
-  const std::string text(reinterpret_cast<const char*>(bytes->data()), bytes->size());
+  const std::string text(reinterpret_cast<const char*>(bytes->data()),
+                         bytes->size());
   EXPECT_EQ(text.substr(1, 5), "NUMPY");
-  EXPECT_NE(text.find("{'descr': '<f4', 'fortran_order': False, 'shape': (4,), }"),
-            std::string::npos);
-  const std::size_t header_len = std::to_integer<std::size_t>((*bytes)[8]) |
-                                 (std::to_integer<std::size_t>((*bytes)[9]) << 8);
+  EXPECT_NE(
+      text.find("{'descr': '<f4', 'fortran_order': False, 'shape': (4,), }"),
+      std::string::npos);
+  const std::size_t header_len =
+      std::to_integer<std::size_t>((*bytes)[8]) |
+      (std::to_integer<std::size_t>((*bytes)[9]) << 8);
   EXPECT_EQ((10 + header_len) % 64, 0u);  // data aligned
   EXPECT_EQ(text[10 + header_len - 1], '\n');
   EXPECT_EQ(bytes->size(), 10 + header_len + 16);
@@ -96,8 +101,8 @@ TEST(NpyTest, ParsesVersion2AndScalars) {
       HandMade("{'descr': '<f8', 'fortran_order': False, 'shape': (), }", 8));
   ASSERT_TRUE(scalar.ok()) << scalar.status().ToString();
   EXPECT_EQ(scalar->element_count(), 1);
-  auto empty = ParseNpy(
-      HandMade("{'descr': '|u1', 'fortran_order': False, 'shape': (0, 5), }", 0));
+  auto empty = ParseNpy(HandMade(
+      "{'descr': '|u1', 'fortran_order': False, 'shape': (0, 5), }", 0));
   ASSERT_TRUE(empty.ok()) << empty.status().ToString();
   EXPECT_EQ(empty->element_count(), 0);
 }
@@ -112,28 +117,34 @@ void ExpectError(const StatusOr<NpyArray>& result, const std::string& needle) {
 TEST(NpyTest, RejectsBadFilesWithNamedReasons) {
   std::vector<std::byte> junk(64, std::byte{'x'});
   ExpectError(ParseNpy(junk), "magic");
-  ExpectError(ParseNpy(HandMade(
-                  "{'descr': '>f4', 'fortran_order': False, 'shape': (2,), }", 8)),
-              "big-endian");
-  ExpectError(ParseNpy(HandMade(
-                  "{'descr': '<i4', 'fortran_order': False, 'shape': (2,), }", 8)),
-              "'<i4'");
-  ExpectError(ParseNpy(HandMade(
-                  "{'descr': '<f4', 'fortran_order': True, 'shape': (2,), }", 8)),
-              "Fortran");
-  ExpectError(ParseNpy(HandMade(
-                  "{'descr': '<f4', 'fortran_order': False, 'shape': (3,), }", 8)),
-              "truncated");
-  ExpectError(ParseNpy(HandMade(
-                  "{'descr': '<f4', 'fortran_order': False, 'shape': (1,), }", 8)),
-              "trailing");
+  ExpectError(
+      ParseNpy(HandMade(
+          "{'descr': '>f4', 'fortran_order': False, 'shape': (2,), }", 8)),
+      "big-endian");
+  ExpectError(
+      ParseNpy(HandMade(
+          "{'descr': '<i4', 'fortran_order': False, 'shape': (2,), }", 8)),
+      "'<i4'");
+  ExpectError(
+      ParseNpy(HandMade(
+          "{'descr': '<f4', 'fortran_order': True, 'shape': (2,), }", 8)),
+      "Fortran");
+  ExpectError(
+      ParseNpy(HandMade(
+          "{'descr': '<f4', 'fortran_order': False, 'shape': (3,), }", 8)),
+      "truncated");
+  ExpectError(
+      ParseNpy(HandMade(
+          "{'descr': '<f4', 'fortran_order': False, 'shape': (1,), }", 8)),
+      "trailing");
   ExpectError(ParseNpy(HandMade("{'descr': '<f4', 'shape': (1,), }", 4)),
               "fortran_order");
-  ExpectError(ParseNpy(HandMade(
-                  "{'descr': '<f4', 'fortran_order': False, 'shape': (-1,), }", 4)),
-              "negative");
-  auto bad_version = HandMade(
-      "{'descr': '<f4', 'fortran_order': False, 'shape': (1,), }", 4);
+  ExpectError(
+      ParseNpy(HandMade(
+          "{'descr': '<f4', 'fortran_order': False, 'shape': (-1,), }", 4)),
+      "negative");
+  auto bad_version =
+      HandMade("{'descr': '<f4', 'fortran_order': False, 'shape': (1,), }", 4);
   bad_version[6] = std::byte{9};
   ExpectError(ParseNpy(bad_version), "version 9.0");
   ExpectError(ReadNpy(TempPath("does_not_exist.npy")), "cannot open");
@@ -146,7 +157,9 @@ TEST(NpyTest, WriteRejectsSizeMismatch) {
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.message().find("does not match shape (3,)"), std::string::npos)
       << s.message();
-  EXPECT_FALSE(WriteNpyFloat32("/nonexistent-dir/x.npy", {}, std::vector<float>{1}).ok());
+  EXPECT_FALSE(
+      WriteNpyFloat32("/nonexistent-dir/x.npy", {}, std::vector<float>{1})
+          .ok());
 }
 
 TEST(NpyTest, ConvertsToFloat64) {

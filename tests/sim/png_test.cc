@@ -1,9 +1,9 @@
 #include "tof/io/png.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <filesystem>
-
-#include <gtest/gtest.h>
 
 namespace tof::io {
 namespace {
@@ -16,7 +16,8 @@ std::string TempPath(const std::string& name) {
 
 TEST(PngTest, GreyscaleRoundTripAndNanIsBlack) {
   const std::vector<float> values = {0.0f, 5.0f, 10.0f, NAN, 20.0f, -3.0f};
-  ASSERT_TRUE(WriteGreyscalePng(TempPath("g.png"), 2, 3, values, 0.0, 10.0).ok());
+  ASSERT_TRUE(
+      WriteGreyscalePng(TempPath("g.png"), 2, 3, values, 0.0, 10.0).ok());
   auto image = ReadPng(TempPath("g.png"));
   ASSERT_TRUE(image.ok()) << image.status().ToString();
   EXPECT_EQ(image->width, 3);
@@ -27,14 +28,15 @@ TEST(PngTest, GreyscaleRoundTripAndNanIsBlack) {
 
 TEST(PngTest, ColormappedDepthIsRgbWithBlackNan) {
   const std::vector<float> values = {0.0f, 0.5f, 1.0f, NAN};
-  ASSERT_TRUE(WriteColormappedPng(TempPath("c.png"), 2, 2, values, 0.0, 1.0,
-                                  Colormap::kTurbo)
+  ASSERT_TRUE(WriteColormappedPng(
+                  TempPath("c.png"), 2, 2, values, 0.0, 1.0, Colormap::kTurbo)
                   .ok());
   auto image = ReadPng(TempPath("c.png"));
   ASSERT_TRUE(image.ok());
   EXPECT_EQ(image->channels, 3);
   const auto px = [&](int i) {
-    return std::array<int, 3>{image->pixels[3 * i], image->pixels[3 * i + 1],
+    return std::array<int, 3>{image->pixels[3 * i],
+                              image->pixels[3 * i + 1],
                               image->pixels[3 * i + 2]};
   };
   EXPECT_EQ(px(3), (std::array<int, 3>{0, 0, 0}));
@@ -62,7 +64,8 @@ TEST(PngTest, ErrorsNameTheProblem) {
   const std::vector<float> values(6, 1.0f);
   Status s = WriteGreyscalePng(TempPath("e.png"), 2, 2, values, 0, 1);
   ASSERT_FALSE(s.ok());
-  EXPECT_NE(s.message().find("needs 4 values, got 6"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("needs 4 values, got 6"), std::string::npos)
+      << s.message();
   s = WriteGreyscalePng(TempPath("e.png"), 2, 3, values, 1, 1);
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.message().find("max > min"), std::string::npos);

@@ -2,10 +2,10 @@
 // with its frames (noise-free retrieval matches it), transient cubes load
 // and render, bad input is named.
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <filesystem>
-
-#include <gtest/gtest.h>
 
 #include "sim/sim_test_util.h"
 #include "tof/decode.h"
@@ -35,8 +35,8 @@ SceneOptions Options32() {
 // Renders `scene` noise-free on an ideal 128x128 sensor and decodes it.
 PhasorCube RenderAndDecode(const Scene& scene, double* scale) {
   const SensorConfig config = SmallConfig(4 * scene.rows(), 4 * scene.cols());
-  const SensorModel model =
-      MakeModel(config, CorrelationModel::Ideal(config.plan), NoiseConfig::Ideal());
+  const SensorModel model = MakeModel(
+      config, CorrelationModel::Ideal(config.plan), NoiseConfig::Ideal());
   auto frame = model.Render(scene, 0);
   EXPECT_TRUE(frame.ok()) << frame.status().ToString();
   auto cube = Decode(frame->view(), config.tile, config.plan);
@@ -80,15 +80,18 @@ TEST_P(BuiltinSceneTest, GroundTruthIsConsistentWithFrames) {
       }
       if (truth.has_diffuse) continue;  // checked in the corner test
       PixelPaths out;
-      ASSERT_TRUE((*estimator)->Estimate(cube.data.col(p) / scale, count, &out).ok());
+      ASSERT_TRUE(
+          (*estimator)->Estimate(cube.data.col(p) / scale, count, &out).ok());
       ASSERT_EQ(out.count, count);
       for (int k = 0; k < count; ++k) {
-        worst_depth = std::max(
-            worst_depth,
-            std::abs(out.depth_m[k] - truth.depth_m[k * truth.plane_size() + p]));
-        worst_amp = std::max(
-            worst_amp, std::abs(out.amplitude[k] -
-                                truth.amplitude[k * truth.plane_size() + p]));
+        worst_depth =
+            std::max(worst_depth,
+                     std::abs(out.depth_m[k] -
+                              truth.depth_m[k * truth.plane_size() + p]));
+        worst_amp =
+            std::max(worst_amp,
+                     std::abs(out.amplitude[k] -
+                              truth.amplitude[k * truth.plane_size() + p]));
       }
       ++pixels;
     }
@@ -100,7 +103,8 @@ TEST_P(BuiltinSceneTest, GroundTruthIsConsistentWithFrames) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(All, BuiltinSceneTest,
+INSTANTIATE_TEST_SUITE_P(All,
+                         BuiltinSceneTest,
                          ::testing::ValuesIn(BuiltinSceneNames()),
                          [](const auto& info) {
                            std::string name = info.param;
@@ -187,13 +191,16 @@ TEST(SceneTest, CornerHasDiffuseInterReflections) {
       for (int b = 0; b < t.bins; ++b) {
         const float v = t.values[p * t.bins + b];
         indirect += v;
-        if (v > 0) first_indirect = std::min(first_indirect, DelayToDepth(t.bin_delay_s(b)));
+        if (v > 0)
+          first_indirect =
+              std::min(first_indirect, DelayToDepth(t.bin_delay_s(b)));
       }
       EXPECT_GT(indirect, 0.0);
       EXPECT_LT(indirect, truth.amplitude[p]);
       EXPECT_GT(first_indirect, direct);
       PixelPaths out;
-      ASSERT_TRUE((*estimator)->Estimate(cube.data.col(p) / scale, 1, &out).ok());
+      ASSERT_TRUE(
+          (*estimator)->Estimate(cube.data.col(p) / scale, 1, &out).ok());
       const double bias = out.depth_m[0] - direct;
       EXPECT_LT(std::abs(bias), 0.5);
       if (c >= 12 && c < 20) bias_centre += std::abs(bias) / (8 * 32);
@@ -210,7 +217,8 @@ TEST(SceneTest, CornerHasDiffuseInterReflections) {
 TEST(SceneTest, UnknownSceneAndBadOptionsAreNamed) {
   auto unknown = MakeBuiltinScene("kitchen", Options32());
   ASSERT_FALSE(unknown.ok());
-  EXPECT_NE(unknown.status().message().find("unknown scene 'kitchen'"), std::string::npos);
+  EXPECT_NE(unknown.status().message().find("unknown scene 'kitchen'"),
+            std::string::npos);
   EXPECT_NE(unknown.status().message().find("three-bounce"), std::string::npos);
   SceneOptions o = Options32();
   o.amplitude_ratios = {1.5};
@@ -219,7 +227,8 @@ TEST(SceneTest, UnknownSceneAndBadOptionsAreNamed) {
   o.layer_depths_m = {1.0};
   auto few = MakeBuiltinScene("three-bounce", o);
   ASSERT_FALSE(few.ok());
-  EXPECT_NE(few.status().message().find("needs 2 layer depths"), std::string::npos);
+  EXPECT_NE(few.status().message().find("needs 2 layer depths"),
+            std::string::npos);
   o = Options32();
   o.plane_depth_m = 40.0;
   EXPECT_FALSE(MakeBuiltinScene("plane", o).ok());
@@ -245,7 +254,8 @@ TEST(SceneTest, PathEditingValidates) {
   t.values.assign(3 * 4, 0.0f);
   auto wrong = scene.SetTransient(t);
   ASSERT_FALSE(wrong.ok());
-  EXPECT_NE(wrong.message().find("needs 16"), std::string::npos) << wrong.message();
+  EXPECT_NE(wrong.message().find("needs 16"), std::string::npos)
+      << wrong.message();
   t.values.assign(16, 1.0f);
   t.values[5] = -1.0f;
   auto negative = scene.SetTransient(t);
@@ -275,39 +285,45 @@ TEST(SceneTest, TransientCubeFromNpyRendersItsFourierCoefficients) {
   EXPECT_EQ(scene->cols(), cols);
   const GroundTruth truth = scene->MakeGroundTruth();
   EXPECT_EQ(truth.path_count[0], 0);
-  EXPECT_NEAR(truth.first_return_depth_m[0], DelayToDepth((40 + 0.5) * width), 1e-6);
-  EXPECT_NEAR(truth.dominant_depth_m[5], DelayToDepth((40 + 35 + 0.5) * width), 1e-6);
+  EXPECT_NEAR(
+      truth.first_return_depth_m[0], DelayToDepth((40 + 0.5) * width), 1e-6);
+  EXPECT_NEAR(
+      truth.dominant_depth_m[5], DelayToDepth((40 + 35 + 0.5) * width), 1e-6);
   double scale = 0;
   const PhasorCube decoded = RenderAndDecode(*scene, &scale);
-  const PhasorMatrix ideal = scale * scene->IdealPhasors(FrequencyPlan::Default()).data;
+  const PhasorMatrix ideal =
+      scale * scene->IdealPhasors(FrequencyPlan::Default()).data;
   EXPECT_LT((decoded.data - ideal).cwiseAbs().maxCoeff(),
             1e-5 * ideal.cwiseAbs().maxCoeff());
   // The direct peak dominates: single-path retrieval lands near it.
   auto estimator = MakeMatrixPencilEstimator(FrequencyPlan::Default());
   PixelPaths out;
-  ASSERT_TRUE((*estimator)->Estimate(decoded.data.col(0) / scale, 1, &out).ok());
+  ASSERT_TRUE(
+      (*estimator)->Estimate(decoded.data.col(0) / scale, 1, &out).ok());
   EXPECT_NEAR(out.depth_m[0], truth.first_return_depth_m[0], 0.2);
 }
 
 TEST(SceneTest, BadTransientCubesAreNamed) {
   const std::vector<std::int64_t> shape2 = {4, 6};
-  ASSERT_TRUE(io::WriteNpyFloat32(TempPath("rank2.npy"), shape2,
-                                  std::vector<float>(24, 1.0f))
+  ASSERT_TRUE(io::WriteNpyFloat32(
+                  TempPath("rank2.npy"), shape2, std::vector<float>(24, 1.0f))
                   .ok());
   auto rank = LoadTransientScene(TempPath("rank2.npy"), 1e-10);
   ASSERT_FALSE(rank.ok());
-  EXPECT_NE(rank.status().message().find("shape (4, 6), expected (rows, cols, bins)"),
-            std::string::npos)
+  EXPECT_NE(
+      rank.status().message().find("shape (4, 6), expected (rows, cols, bins)"),
+      std::string::npos)
       << rank.status().message();
 
   const std::vector<std::int64_t> shape3 = {2, 2, 3};
-  ASSERT_TRUE(io::WriteNpyUint8(TempPath("u8.npy"), shape3,
-                                std::vector<std::uint8_t>(12, 1))
+  ASSERT_TRUE(io::WriteNpyUint8(
+                  TempPath("u8.npy"), shape3, std::vector<std::uint8_t>(12, 1))
                   .ok());
   auto dtype = LoadTransientScene(TempPath("u8.npy"), 1e-10);
   ASSERT_FALSE(dtype.ok());
-  EXPECT_NE(dtype.status().message().find("dtype uint8, expected float32 or float64"),
-            std::string::npos)
+  EXPECT_NE(
+      dtype.status().message().find("dtype uint8, expected float32 or float64"),
+      std::string::npos)
       << dtype.status().message();
 
   std::vector<double> negative(12, 1.0);
@@ -315,17 +331,18 @@ TEST(SceneTest, BadTransientCubesAreNamed) {
   ASSERT_TRUE(io::WriteNpyFloat64(TempPath("neg.npy"), shape3, negative).ok());
   auto neg = LoadTransientScene(TempPath("neg.npy"), 1e-10);
   ASSERT_FALSE(neg.ok());
-  EXPECT_NE(neg.status().message().find("pixel (1, 0) bin 1"), std::string::npos)
+  EXPECT_NE(neg.status().message().find("pixel (1, 0) bin 1"),
+            std::string::npos)
       << neg.status().message();
 
-  ASSERT_TRUE(io::WriteNpyFloat32(TempPath("ok.npy"), shape3,
-                                  std::vector<float>(12, 1.0f))
+  ASSERT_TRUE(io::WriteNpyFloat32(
+                  TempPath("ok.npy"), shape3, std::vector<float>(12, 1.0f))
                   .ok());
   auto width = LoadTransientScene(TempPath("ok.npy"), 0.0);
   ASSERT_FALSE(width.ok());
   EXPECT_NE(width.status().message().find("bin width"), std::string::npos);
-  ASSERT_TRUE(io::WriteNpyFloat32(TempPath("zero.npy"), shape3,
-                                  std::vector<float>(12, 0.0f))
+  ASSERT_TRUE(io::WriteNpyFloat32(
+                  TempPath("zero.npy"), shape3, std::vector<float>(12, 0.0f))
                   .ok());
   EXPECT_FALSE(LoadTransientScene(TempPath("zero.npy"), 1e-10).ok());
   EXPECT_FALSE(LoadTransientScene(TempPath("missing.npy"), 1e-10).ok());

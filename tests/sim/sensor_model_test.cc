@@ -1,8 +1,8 @@
 #include "tof/sim/sensor_model.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "sim/sim_test_util.h"
 #include "tof/decode.h"
@@ -27,8 +27,8 @@ class IdealDecodeTest : public ::testing::TestWithParam<SampleLayout> {};
 // the analytic phasors S sum_k a_k exp(-j w_l t_k).
 TEST_P(IdealDecodeTest, NoiseFreeFrameDecodesToAnalyticPhasors) {
   const SensorConfig config = SmallConfig(32, 24, GetParam());
-  const SensorModel model = MakeModel(config, CorrelationModel::Ideal(config.plan),
-                                      NoiseConfig::Ideal());
+  const SensorModel model = MakeModel(
+      config, CorrelationModel::Ideal(config.plan), NoiseConfig::Ideal());
   const Scene scene = RandomScene(8, 6, 42);
   auto frame = model.Render(scene, 0);
   ASSERT_TRUE(frame.ok()) << frame.status().ToString();
@@ -38,10 +38,12 @@ TEST_P(IdealDecodeTest, NoiseFreeFrameDecodesToAnalyticPhasors) {
   const PhasorCube ideal = scene.IdealPhasors(config.plan);
   EXPECT_DOUBLE_EQ(model.ExpectedPhasorScale(), config.signal_electrons());
   // float32 samples of ~2e4 e-: relative rounding ~1e-7.
-  EXPECT_LT(RelativeError(cube->data, model.ExpectedPhasorScale() * ideal.data), 2e-6);
+  EXPECT_LT(RelativeError(cube->data, model.ExpectedPhasorScale() * ideal.data),
+            2e-6);
 }
 
-INSTANTIATE_TEST_SUITE_P(Layouts, IdealDecodeTest,
+INSTANTIATE_TEST_SUITE_P(Layouts,
+                         IdealDecodeTest,
                          ::testing::Values(SampleLayout::kFourTap,
                                            SampleLayout::kDifferential));
 
@@ -73,8 +75,9 @@ TEST(SensorModelTest, DistortedFrameMatchesTheModelResponse) {
   for (int p = 0; p < 16; ++p) {
     for (const ScenePath& path : scene.paths(p / 4, p % 4)) {
       for (int i = 0; i < config.plan.size(); ++i) {
-        expected(i, p) += config.signal_electrons() * path.amplitude *
-                          corr.FourBucketResponse(i, DepthToDelay(path.depth_m));
+        expected(i, p) +=
+            config.signal_electrons() * path.amplitude *
+            corr.FourBucketResponse(i, DepthToDelay(path.depth_m));
       }
     }
   }
@@ -83,38 +86,40 @@ TEST(SensorModelTest, DistortedFrameMatchesTheModelResponse) {
 
 TEST(SensorModelTest, RejectsBadConfigurationsWithNamedFields) {
   SensorConfig config = SmallConfig(18, 16);
-  auto bad = SensorModel::Create(config, CorrelationModel::Ideal(config.plan),
-                                 NoiseConfig::Ideal());
+  auto bad = SensorModel::Create(
+      config, CorrelationModel::Ideal(config.plan), NoiseConfig::Ideal());
   ASSERT_FALSE(bad.ok());
-  EXPECT_NE(bad.status().message().find("rows 18 is not a multiple of the tile height 4"),
+  EXPECT_NE(bad.status().message().find(
+                "rows 18 is not a multiple of the tile height 4"),
             std::string::npos)
       << bad.status().message();
   config = SmallConfig(16, 10);
-  bad = SensorModel::Create(config, CorrelationModel::Ideal(config.plan),
-                            NoiseConfig::Ideal());
+  bad = SensorModel::Create(
+      config, CorrelationModel::Ideal(config.plan), NoiseConfig::Ideal());
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.status().message().find("cols 10"), std::string::npos);
   config = SmallConfig();
   config.exposure_s = 0;
-  EXPECT_FALSE(SensorModel::Create(config, CorrelationModel::Ideal(config.plan),
+  EXPECT_FALSE(SensorModel::Create(config,
+                                   CorrelationModel::Ideal(config.plan),
                                    NoiseConfig::Ideal())
                    .ok());
   config = SmallConfig();
   config.plan = FrequencyPlan::FirstHarmonics(8).value();
-  auto mismatch = SensorModel::Create(config, CorrelationModel::Ideal(config.plan),
-                                      NoiseConfig::Ideal());
+  auto mismatch = SensorModel::Create(
+      config, CorrelationModel::Ideal(config.plan), NoiseConfig::Ideal());
   ASSERT_FALSE(mismatch.ok());
   EXPECT_NE(mismatch.status().message().find("tile"), std::string::npos)
       << mismatch.status().message();
   config = SmallConfig();
   auto plan8 = FrequencyPlan::FirstHarmonics(8).value();
-  auto corr_mismatch = SensorModel::Create(config, CorrelationModel::Ideal(plan8),
-                                           NoiseConfig::Ideal());
+  auto corr_mismatch = SensorModel::Create(
+      config, CorrelationModel::Ideal(plan8), NoiseConfig::Ideal());
   ASSERT_FALSE(corr_mismatch.ok());
   NoiseConfig noise;
   noise.adc_bits = 30;
-  auto adc = SensorModel::Create(SmallConfig(), CorrelationModel::Ideal(config.plan),
-                                 noise);
+  auto adc = SensorModel::Create(
+      SmallConfig(), CorrelationModel::Ideal(config.plan), noise);
   ASSERT_FALSE(adc.ok());
   EXPECT_NE(adc.status().message().find("adc_bits 30"), std::string::npos);
 }
@@ -126,24 +131,26 @@ TEST(SensorModelTest, LargeSensorsAndOtherTilesWork) {
   SensorConfig small = SmallConfig(8, 8);
   small.plan = FrequencyPlan::FirstHarmonics(8).value();
   small.tile = MosaicTile::ForPlan(small.plan, 2, 4).value();
-  const SensorModel model =
-      MakeModel(small, CorrelationModel::Ideal(small.plan), NoiseConfig::Ideal());
+  const SensorModel model = MakeModel(
+      small, CorrelationModel::Ideal(small.plan), NoiseConfig::Ideal());
   const Scene scene = RandomScene(4, 2, 5);
   auto cube = Decode(model.Render(scene, 0)->view(), small.tile, small.plan);
   ASSERT_TRUE(cube.ok()) << cube.status().ToString();
-  EXPECT_LT(RelativeError(cube->data, small.signal_electrons() *
-                                          scene.IdealPhasors(small.plan).data),
+  EXPECT_LT(RelativeError(
+                cube->data,
+                small.signal_electrons() * scene.IdealPhasors(small.plan).data),
             2e-6);
 }
 
 TEST(SensorModelTest, SceneSizeMismatchIsNamed) {
   const SensorConfig config = SmallConfig();
-  const SensorModel model =
-      MakeModel(config, CorrelationModel::Ideal(config.plan), NoiseConfig::Ideal());
+  const SensorModel model = MakeModel(
+      config, CorrelationModel::Ideal(config.plan), NoiseConfig::Ideal());
   auto frame = model.Render(PlaneScene(5, 4, 3.0), 0);
   ASSERT_FALSE(frame.ok());
-  EXPECT_NE(frame.status().message().find("5x4 macro-pixels, the sensor has 4x4"),
-            std::string::npos)
+  EXPECT_NE(
+      frame.status().message().find("5x4 macro-pixels, the sensor has 4x4"),
+      std::string::npos)
       << frame.status().message();
 }
 

@@ -50,7 +50,9 @@ inline Scene RandomScene(int macro_rows, int macro_cols, std::uint32_t seed) {
   return scene;
 }
 
-inline Scene PlaneScene(int macro_rows, int macro_cols, double depth_m,
+inline Scene PlaneScene(int macro_rows,
+                        int macro_cols,
+                        double depth_m,
                         double amplitude = 1.0) {
   Scene scene = Scene::Create("plane", macro_rows, macro_cols, 1).value();
   const ScenePath path{depth_m, amplitude};

@@ -158,7 +158,8 @@ Status ParseHeaderDict(const std::string& text, Header* header) {
 StatusOr<NpyDtype> DtypeFromDescr(const std::string& descr) {
   if (descr == "<f4") return NpyDtype::kFloat32;
   if (descr == "<f8") return NpyDtype::kFloat64;
-  if (descr == "|u1" || descr == "<u1" || descr == "u1") return NpyDtype::kUint8;
+  if (descr == "|u1" || descr == "<u1" || descr == "u1")
+    return NpyDtype::kUint8;
   if (descr == "<c16") return NpyDtype::kComplex128;
   std::string why;
   if (!descr.empty() && descr[0] == '>') why = " (big-endian)";
@@ -229,7 +230,8 @@ StatusOr<NpyArray> ParseNpy(std::span<const std::byte> file) {
                  (static_cast<std::size_t>(file[9]) << 8);
     prefix = 10;
   } else if (major == 2 || major == 3) {
-    if (file.size() < 12) return InvalidArgument(".npy file truncated in header");
+    if (file.size() < 12)
+      return InvalidArgument(".npy file truncated in header");
     header_len = 0;
     for (int i = 0; i < 4; ++i) {
       header_len |= static_cast<std::size_t>(file[8 + i]) << (8 * i);
@@ -241,9 +243,9 @@ StatusOr<NpyArray> ParseNpy(std::span<const std::byte> file) {
                            " (1.0, 2.0 and 3.0 are supported)");
   }
   if (file.size() < prefix + header_len) {
-    return InvalidArgument(".npy file truncated: header says " +
-                           std::to_string(header_len) + " header bytes, file has " +
-                           std::to_string(file.size() - prefix));
+    return InvalidArgument(
+        ".npy file truncated: header says " + std::to_string(header_len) +
+        " header bytes, file has " + std::to_string(file.size() - prefix));
   }
   const std::string text(reinterpret_cast<const char*>(file.data()) + prefix,
                          header_len);
@@ -274,9 +276,10 @@ StatusOr<NpyArray> ParseNpy(std::span<const std::byte> file) {
   const std::size_t available = file.size() - prefix - header_len;
   if (available != data_bytes) {
     return InvalidArgument(
-        ".npy data size mismatch: shape " + ShapeToString(array.shape) + " of " +
-        NpyDtypeName(array.dtype) + " needs " + std::to_string(data_bytes) +
-        " bytes, file has " + std::to_string(available) +
+        ".npy data size mismatch: shape " + ShapeToString(array.shape) +
+        " of " + NpyDtypeName(array.dtype) + " needs " +
+        std::to_string(data_bytes) + " bytes, file has " +
+        std::to_string(available) +
         (available < data_bytes ? " (truncated)" : " (trailing bytes)"));
   }
   array.bytes.assign(file.begin() + prefix + header_len, file.end());
@@ -315,24 +318,24 @@ StatusOr<std::vector<std::byte>> SerializeNpy(
   }
   if (count * NpyDtypeSize(dtype) != data.size()) {
     return InvalidArgument("array data of " + std::to_string(data.size()) +
-                           " bytes does not match shape " + ShapeToString(shape) +
-                           " of " + NpyDtypeName(dtype));
+                           " bytes does not match shape " +
+                           ShapeToString(shape) + " of " + NpyDtypeName(dtype));
   }
-  std::string dict = "{'descr': '" + std::string(Descr(dtype)) +
-                     "', 'fortran_order': False, 'shape': " +
-                     ShapeToString(shape) + ", }";
+  std::string dict =
+      "{'descr': '" + std::string(Descr(dtype)) +
+      "', 'fortran_order': False, 'shape': " + ShapeToString(shape) + ", }";
   // Version 1.0 keeps the header length in 2 bytes.
   int major = 1;
   std::size_t prefix = 10;
   std::size_t total = prefix + dict.size() + 1;
-  std::size_t padded = (total + kHeaderAlignment - 1) / kHeaderAlignment *
-                       kHeaderAlignment;
+  std::size_t padded =
+      (total + kHeaderAlignment - 1) / kHeaderAlignment * kHeaderAlignment;
   if (padded - prefix > 0xFFFF) {
     major = 2;
     prefix = 12;
     total = prefix + dict.size() + 1;
-    padded = (total + kHeaderAlignment - 1) / kHeaderAlignment *
-             kHeaderAlignment;
+    padded =
+        (total + kHeaderAlignment - 1) / kHeaderAlignment * kHeaderAlignment;
   }
   dict.append(padded - total, ' ');
   dict.push_back('\n');

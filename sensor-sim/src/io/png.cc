@@ -102,8 +102,8 @@ Status WritePng(const std::string& path, const PngImage& image) {
     return InvalidArgument("PNG channels must be 1 or 3, got " +
                            std::to_string(image.channels));
   }
-  const std::size_t expected = static_cast<std::size_t>(image.width) *
-                               image.height * image.channels;
+  const std::size_t expected =
+      static_cast<std::size_t>(image.width) * image.height * image.channels;
   if (image.pixels.size() != expected) {
     return InvalidArgument("PNG pixel buffer has " +
                            std::to_string(image.pixels.size()) +
@@ -158,10 +158,10 @@ StatusOr<PngImage> MapToImage(int rows,
                            std::to_string(cols) + " is not positive");
   }
   if (values.size() != static_cast<std::size_t>(rows) * cols) {
-    return InvalidArgument("image of " + std::to_string(rows) + "x" +
-                           std::to_string(cols) + " needs " +
-                           std::to_string(static_cast<std::size_t>(rows) * cols) +
-                           " values, got " + std::to_string(values.size()));
+    return InvalidArgument(
+        "image of " + std::to_string(rows) + "x" + std::to_string(cols) +
+        " needs " + std::to_string(static_cast<std::size_t>(rows) * cols) +
+        " values, got " + std::to_string(values.size()));
   }
   if (!std::isfinite(min_value) || !std::isfinite(max_value) ||
       !(max_value > min_value)) {

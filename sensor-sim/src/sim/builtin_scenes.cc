@@ -21,14 +21,14 @@ struct Rect {
 };
 
 // Fig. 11-like: two patches with an extra near layer.
-constexpr std::array<Rect, 2> kTwoBounceRects = {
-    Rect{0.15, 0.10, 0.45, 0.40}, Rect{0.55, 0.55, 0.85, 0.90}};
+constexpr std::array<Rect, 2> kTwoBounceRects = {Rect{0.15, 0.10, 0.45, 0.40},
+                                                 Rect{0.55, 0.55, 0.85, 0.90}};
 // Fig. 14-like: one wide patch with two extra layers.
 constexpr Rect kThreeBounceRect = {0.25, 0.10, 0.75, 0.90};
 
 // Corner scene discretisation.
-constexpr int kCornerPatchesAlong = 48;  // per wall, horizontally
-constexpr int kCornerPatchesUp = 64;     // per wall, vertically
+constexpr int kCornerPatchesAlong = 48;      // per wall, horizontally
+constexpr int kCornerPatchesUp = 64;         // per wall, vertically
 constexpr double kCornerBinWidthS = 50e-12;  // 7.5 mm of depth
 
 Status CheckDepth(const char* what, double depth_m, double range_m) {
@@ -73,7 +73,8 @@ struct Vec3 {
 Status MakeCorner(const SceneOptions& o, Scene* scene) {
   const int rows = scene->rows(), cols = scene->cols();
   const double d = o.corner_depth_m;
-  const double tan_u = std::tan(0.5 * o.corner_fov_deg * std::numbers::pi / 180);
+  const double tan_u =
+      std::tan(0.5 * o.corner_fov_deg * std::numbers::pi / 180);
   const double tan_v = tan_u * rows / cols;
   const double inv_sqrt2 = 1.0 / std::sqrt(2.0);
   const Vec3 normal_l{inv_sqrt2, 0.0, -inv_sqrt2};
@@ -174,10 +175,9 @@ Status MakeCorner(const SceneOptions& o, Scene* scene) {
         const double relative = o.corner_albedo * (q.irradiance / e_p) * cos_q *
                                 cos_p * q.area /
                                 (std::numbers::pi * len * len + q.area);
-        const double delay =
-            (q.centre.Norm() + len + dist) / kSpeedOfLightMps;
-        const int bin = static_cast<int>(
-            (delay - transient.start_delay_s) / kCornerBinWidthS);
+        const double delay = (q.centre.Norm() + len + dist) / kSpeedOfLightMps;
+        const int bin = static_cast<int>((delay - transient.start_delay_s) /
+                                         kCornerBinWidthS);
         if (bin >= 0 && bin < transient.bins) {
           profile[bin] += static_cast<float>(direct * relative);
         }
@@ -238,21 +238,25 @@ StatusOr<Scene> MakeBuiltinScene(const std::string& name,
   }
   if (name == "two-bounce" || name == "three-bounce") {
     const std::size_t layers = name == "two-bounce" ? 1 : 2;
-    if (o.layer_depths_m.size() < layers || o.amplitude_ratios.size() < layers) {
+    if (o.layer_depths_m.size() < layers ||
+        o.amplitude_ratios.size() < layers) {
       return InvalidArgument("scene '" + name + "' needs " +
                              std::to_string(layers) +
                              " layer depths and amplitude ratios");
     }
     for (std::size_t k = 0; k < layers; ++k) {
-      TOF_RETURN_IF_ERROR(CheckDepth("layer depth", o.layer_depths_m[k], range));
+      TOF_RETURN_IF_ERROR(
+          CheckDepth("layer depth", o.layer_depths_m[k], range));
       const double ratio = o.amplitude_ratios[k];
       if (!std::isfinite(ratio) || ratio <= 0.0 || ratio > 1.0) {
         return InvalidArgument("amplitude ratio " + std::to_string(ratio) +
                                " outside (0, 1]");
       }
     }
-    TOF_RETURN_IF_ERROR(CheckDepth("background min", o.background_min_m, range));
-    TOF_RETURN_IF_ERROR(CheckDepth("background max", o.background_max_m, range));
+    TOF_RETURN_IF_ERROR(
+        CheckDepth("background min", o.background_min_m, range));
+    TOF_RETURN_IF_ERROR(
+        CheckDepth("background max", o.background_max_m, range));
     StatusOr<Scene> scene =
         Scene::Create(name, rows, cols, static_cast<int>(layers) + 1);
     if (!scene.ok()) return scene;
@@ -272,8 +276,8 @@ StatusOr<Scene> MakeBuiltinScene(const std::string& name,
           const Rect& rect = kThreeBounceRect;
           if (rect.Contains(r, c, rows, cols)) {
             // The background sweeps min..max across the rectangle.
-            const double x = ((c + 0.5) / cols - rect.left) /
-                             (rect.right - rect.left);
+            const double x =
+                ((c + 0.5) / cols - rect.left) / (rect.right - rect.left);
             paths = {{o.layer_depths_m[0], 1.0},
                      {o.layer_depths_m[1], o.amplitude_ratios[0]},
                      {Background(o, x), o.amplitude_ratios[1]}};
@@ -355,7 +359,8 @@ StatusOr<Scene> LoadTransientScene(const std::string& npy_path,
   }
   for (std::int64_t dim : array->shape) {
     if (dim < 1 || dim > 1'000'000) {
-      return InvalidArgument(where + "shape " + io::ShapeToString(array->shape) +
+      return InvalidArgument(where + "shape " +
+                             io::ShapeToString(array->shape) +
                              " has an empty or oversized dimension");
     }
   }
@@ -366,15 +371,20 @@ StatusOr<Scene> LoadTransientScene(const std::string& npy_path,
   } else {
     auto v = array->view<double>();
     values.resize(v.size());
-    std::transform(v.begin(), v.end(), values.begin(),
-                   [](double x) { return static_cast<float>(x); });
+    std::transform(v.begin(), v.end(), values.begin(), [](double x) {
+      return static_cast<float>(x);
+    });
   }
   array->bytes.clear();
   array->bytes.shrink_to_fit();
-  StatusOr<Scene> scene = MakeTransientScene(
-      npy_path, static_cast<int>(array->shape[0]),
-      static_cast<int>(array->shape[1]), static_cast<int>(array->shape[2]),
-      std::move(values), bin_width_s, start_delay_s, scale);
+  StatusOr<Scene> scene = MakeTransientScene(npy_path,
+                                             static_cast<int>(array->shape[0]),
+                                             static_cast<int>(array->shape[1]),
+                                             static_cast<int>(array->shape[2]),
+                                             std::move(values),
+                                             bin_width_s,
+                                             start_delay_s,
+                                             scale);
   if (!scene.ok()) {
     return InvalidArgument(where + scene.status().message());
   }

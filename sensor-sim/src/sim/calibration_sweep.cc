@@ -96,8 +96,8 @@ StatusOr<CalibrationSweep> SimulateSweep(const SensorModel& sensor,
       }
     }
     sweep.measured.col(k) =
-        sum / (static_cast<double>(options.frames_per_step) * roi_rows * roi_cols *
-               options.target_amplitude);
+        sum / (static_cast<double>(options.frames_per_step) * roi_rows *
+               roi_cols * options.target_amplitude);
   }
   return sweep;
 }

@@ -1,10 +1,9 @@
 #include "tof/sim/correlation_model.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <numbers>
-
-#include <Eigen/Dense>
 
 #include "csv.h"
 #include "tof/units.h"
@@ -55,8 +54,7 @@ CorrelationModel CorrelationModel::Ideal(const FrequencyPlan& plan) {
 }
 
 StatusOr<CorrelationModel> CorrelationModel::FinitePulse(
-    const FrequencyPlan& plan,
-    double pulse_width_s) {
+    const FrequencyPlan& plan, double pulse_width_s) {
   TOF_RETURN_IF_ERROR(CheckPulse(plan, pulse_width_s));
   auto c = IdealCoefficients(plan);
   ApplyPulse(plan, pulse_width_s, &c);
@@ -73,13 +71,13 @@ StatusOr<CorrelationModel> CorrelationModel::WithHarmonics(
   std::vector<bool> fundamental_set(plan.size(), false);
   for (std::size_t t = 0; t < terms.size(); ++t) {
     const HarmonicTerm& term = terms[t];
-    const std::string where = "harmonic term " + std::to_string(t) + " (l = " +
-                              std::to_string(term.harmonic) + ", order " +
-                              std::to_string(term.order) + ")";
+    const std::string where = "harmonic term " + std::to_string(t) +
+                              " (l = " + std::to_string(term.harmonic) +
+                              ", order " + std::to_string(term.order) + ")";
     const int entry = plan.IndexOf(term.harmonic);
     if (entry < 0) {
-      return InvalidArgument(where + ": harmonic l = " +
-                             std::to_string(term.harmonic) +
+      return InvalidArgument(where +
+                             ": harmonic l = " + std::to_string(term.harmonic) +
                              " is not in the frequency plan");
     }
     if (term.order < 0 || term.order > kMaxHarmonicOrder) {
@@ -133,17 +131,18 @@ std::vector<HarmonicTerm> CorrelationModel::DefaultHarmonicTerms(
 }
 
 StatusOr<CorrelationModel> CorrelationModel::DefaultDistorted(
-    const FrequencyPlan& plan,
-    double pulse_width_s) {
+    const FrequencyPlan& plan, double pulse_width_s) {
   return WithHarmonics(plan, DefaultHarmonicTerms(plan), pulse_width_s);
 }
 
-StatusOr<CorrelationModel> CorrelationModel::Realistic(const FrequencyPlan& plan,
-                                                      double pulse_width_s,
-                                                      double driver_cutoff_hz,
-                                                      double skew_rms_s) {
+StatusOr<CorrelationModel> CorrelationModel::Realistic(
+    const FrequencyPlan& plan,
+    double pulse_width_s,
+    double driver_cutoff_hz,
+    double skew_rms_s) {
   if (!std::isfinite(driver_cutoff_hz) || driver_cutoff_hz <= 0.0) {
-    return InvalidArgument("driver cut-off " + std::to_string(driver_cutoff_hz) +
+    return InvalidArgument("driver cut-off " +
+                           std::to_string(driver_cutoff_hz) +
                            " Hz must be positive and finite");
   }
   if (!std::isfinite(skew_rms_s) || skew_rms_s < 0.0) {
@@ -171,16 +170,14 @@ StatusOr<CorrelationModel> CorrelationModel::Realistic(const FrequencyPlan& plan
 }
 
 StatusOr<CorrelationModel> CorrelationModel::FromHarmonicsCsv(
-    const FrequencyPlan& plan,
-    const std::string& path,
-    double pulse_width_s) {
+    const FrequencyPlan& plan, const std::string& path, double pulse_width_s) {
   StatusOr<std::vector<internal::CsvLine>> lines = internal::ReadCsvLines(path);
   if (!lines.ok()) return lines.status();
   if (lines->empty()) {
     return InvalidArgument("harmonics CSV '" + path + "' is empty");
   }
-  const std::vector<std::string> expected = {"harmonic", "order", "amplitude",
-                                             "phase_rad"};
+  const std::vector<std::string> expected = {
+      "harmonic", "order", "amplitude", "phase_rad"};
   std::vector<HarmonicTerm> terms;
   for (std::size_t n = 0; n < lines->size(); ++n) {
     const internal::CsvLine& line = (*lines)[n];
@@ -202,7 +199,8 @@ StatusOr<CorrelationModel> CorrelationModel::FromHarmonicsCsv(
     }
     HarmonicTerm term;
     if (!internal::ParseInt(line.fields[0], &term.harmonic)) {
-      return InvalidArgument(where + ": column 'harmonic' is not an integer: '" +
+      return InvalidArgument(where +
+                             ": column 'harmonic' is not an integer: '" +
                              line.fields[0] + "'");
     }
     if (!internal::ParseInt(line.fields[1], &term.order)) {
@@ -240,8 +238,8 @@ StatusOr<CorrelationModel> CorrelationModel::FromTable(
   if (static_cast<int>(values.size()) != plan.size()) {
     return InvalidArgument("correlation table has " +
                            std::to_string(values.size()) +
-                           " curves, the plan has " + std::to_string(plan.size()) +
-                           " frequencies");
+                           " curves, the plan has " +
+                           std::to_string(plan.size()) + " frequencies");
   }
   for (int i = 0; i < k; ++i) {
     if (!std::isfinite(delays_s[i])) {
@@ -277,16 +275,16 @@ StatusOr<CorrelationModel> CorrelationModel::FromTable(
     }
     for (int s = 0; s < k; ++s) {
       if (!std::isfinite(values[i][s])) {
-        return InvalidArgument("correlation curve l = " +
-                               std::to_string(plan.harmonic(i)) +
-                               " is not finite at delay " + std::to_string(s));
+        return InvalidArgument(
+            "correlation curve l = " + std::to_string(plan.harmonic(i)) +
+            " is not finite at delay " + std::to_string(s));
       }
     }
     // Samples per period of this entry's fundamental sets the usable order.
     const double period = 1.0 / plan.frequency_hz(i);
     const double per_period = (k - 1) * period / span;
-    const int order = std::clamp(static_cast<int>(per_period / 2.0) - 1, 1,
-                                 kMaxHarmonicOrder);
+    const int order = std::clamp(
+        static_cast<int>(per_period / 2.0) - 1, 1, kMaxHarmonicOrder);
     const double w = kTwoPi * plan.frequency_hz(i);
     Eigen::MatrixXd a(k, 2 * order + 1);
     Eigen::VectorXd b(k);

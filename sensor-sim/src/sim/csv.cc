@@ -32,8 +32,8 @@ StatusOr<std::vector<CsvLine>> ReadCsvLines(const std::string& path) {
     while (true) {
       const std::size_t comma = trimmed.find(',', start);
       line.fields.push_back(Trim(trimmed.substr(
-          start, comma == std::string::npos ? std::string::npos
-                                            : comma - start)));
+          start,
+          comma == std::string::npos ? std::string::npos : comma - start)));
       if (comma == std::string::npos) break;
       start = comma + 1;
     }

@@ -43,12 +43,15 @@ double NoiseConfig::EffectiveAdcGain() const {
 }
 
 Status NoiseConfig::Validate() const {
-  TOF_RETURN_IF_ERROR(NonNegative("read_noise_electrons", read_noise_electrons));
-  TOF_RETURN_IF_ERROR(NonNegative("ambient_rate_e_per_s", ambient_rate_e_per_s));
+  TOF_RETURN_IF_ERROR(
+      NonNegative("read_noise_electrons", read_noise_electrons));
+  TOF_RETURN_IF_ERROR(
+      NonNegative("ambient_rate_e_per_s", ambient_rate_e_per_s));
   TOF_RETURN_IF_ERROR(NonNegative("dark_rate_e_per_s", dark_rate_e_per_s));
   TOF_RETURN_IF_ERROR(NonNegative("full_well_electrons", full_well_electrons));
   TOF_RETURN_IF_ERROR(NonNegative("prnu_sigma", prnu_sigma));
-  TOF_RETURN_IF_ERROR(NonNegative("dsnu_sigma_electrons", dsnu_sigma_electrons));
+  TOF_RETURN_IF_ERROR(
+      NonNegative("dsnu_sigma_electrons", dsnu_sigma_electrons));
   TOF_RETURN_IF_ERROR(NonNegative("adc_gain_e_per_code", adc_gain_e_per_code));
   if (output_units == OutputUnits::kAdcCodes) {
     if (adc_bits < 1 || adc_bits > 24) {

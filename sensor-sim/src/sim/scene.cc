@@ -49,9 +49,9 @@ Status Scene::SetPaths(int r, int c, std::span<const ScenePath> paths) {
   }
   if (static_cast<int>(paths.size()) > max_paths_) {
     return InvalidArgument("pixel (" + std::to_string(r) + ", " +
-                           std::to_string(c) + "): " +
-                           std::to_string(paths.size()) + " paths, at most " +
-                           std::to_string(max_paths_));
+                           std::to_string(c) +
+                           "): " + std::to_string(paths.size()) +
+                           " paths, at most " + std::to_string(max_paths_));
   }
   for (const ScenePath& p : paths) {
     if (!std::isfinite(p.depth_m) || p.depth_m < 0.0 ||
@@ -65,9 +65,10 @@ Status Scene::SetPaths(int r, int c, std::span<const ScenePath> paths) {
   const std::size_t pixel = static_cast<std::size_t>(r) * cols_ + c;
   ScenePath* out = &paths_[pixel * max_paths_];
   std::copy(paths.begin(), paths.end(), out);
-  std::sort(out, out + paths.size(), [](const ScenePath& a, const ScenePath& b) {
-    return a.depth_m < b.depth_m;
-  });
+  std::sort(
+      out, out + paths.size(), [](const ScenePath& a, const ScenePath& b) {
+        return a.depth_m < b.depth_m;
+      });
   counts_[pixel] = static_cast<std::uint8_t>(paths.size());
   return Status::Ok();
 }

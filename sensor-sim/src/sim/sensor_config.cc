@@ -45,9 +45,9 @@ Status SensorConfig::Validate() const {
   }
   if (!std::isfinite(pulse_width_s) || pulse_width_s < 0.0 ||
       pulse_width_s >= period_s()) {
-    return InvalidArgument("pulse_width_s " + std::to_string(pulse_width_s) +
-                           " must be in [0, 1/f0 = " + std::to_string(period_s()) +
-                           " s)");
+    return InvalidArgument(
+        "pulse_width_s " + std::to_string(pulse_width_s) +
+        " must be in [0, 1/f0 = " + std::to_string(period_s()) + " s)");
   }
   return Status::Ok();
 }

@@ -31,11 +31,11 @@ void ForRows(WorkerPool* pool,
 struct SensorModel::Tables {
   // table[entry][k] = c_l(k T_l / kTableSize), k = 0..kTableSize (wrapped).
   std::vector<std::vector<double>> correlation;
-  std::vector<double> frequency_hz;      // per entry
-  std::vector<int> tile_entry;           // [tile row][tile col] -> plan entry
+  std::vector<double> frequency_hz;  // per entry
+  std::vector<int> tile_entry;       // [tile row][tile col] -> plan entry
   double signal_electrons = 0.0;
-  double ambient_per_tap = 0.0;          // e-
-  double dark_per_tap = 0.0;             // e-
+  double ambient_per_tap = 0.0;  // e-
+  double dark_per_tap = 0.0;     // e-
 
   // c_l(t) by table lookup, any t.
   double Lookup(int entry, double t) const {
@@ -69,7 +69,8 @@ StatusOr<SensorModel> SensorModel::Create(SensorConfig config,
     auto& table = tables->correlation[i];
     table.resize(kTableSize + 1);
     for (int k = 0; k <= kTableSize; ++k) {
-      table[k] = correlation.Evaluate(i, static_cast<double>(k) / kTableSize / f);
+      table[k] =
+          correlation.Evaluate(i, static_cast<double>(k) / kTableSize / f);
     }
   }
   const MosaicTile& tile = config.tile;
@@ -81,11 +82,13 @@ StatusOr<SensorModel> SensorModel::Create(SensorConfig config,
     }
   }
   tables->signal_electrons = config.signal_electrons();
-  tables->ambient_per_tap = 0.5 * noise.ambient_rate_e_per_s * config.exposure_s;
+  tables->ambient_per_tap =
+      0.5 * noise.ambient_rate_e_per_s * config.exposure_s;
   tables->dark_per_tap = noise.dark_rate_e_per_s * config.exposure_s;
 
   // Fixed-pattern noise: one stream per subpixel row, frame index ~0.
-  const std::size_t subpixels = static_cast<std::size_t>(config.rows) * config.cols;
+  const std::size_t subpixels =
+      static_cast<std::size_t>(config.rows) * config.cols;
   auto gain = std::make_shared<std::vector<float>>(2 * subpixels, 1.0f);
   auto offset = std::make_shared<std::vector<float>>(2 * subpixels, 0.0f);
   if (noise.prnu_sigma > 0.0 || noise.dsnu_sigma_electrons > 0.0) {
@@ -125,8 +128,8 @@ StatusOr<CleanFrame> SensorModel::RenderClean(const Scene& scene,
   const SensorConfig& cfg = *config_;
   if (scene.rows() != cfg.macro_rows() || scene.cols() != cfg.macro_cols()) {
     return InvalidArgument(
-        "scene '" + scene.name() + "' is " + std::to_string(scene.rows()) + "x" +
-        std::to_string(scene.cols()) + " macro-pixels, the sensor has " +
+        "scene '" + scene.name() + "' is " + std::to_string(scene.rows()) +
+        "x" + std::to_string(scene.cols()) + " macro-pixels, the sensor has " +
         std::to_string(cfg.macro_rows()) + "x" +
         std::to_string(cfg.macro_cols()) + " (" + std::to_string(cfg.rows) +
         "x" + std::to_string(cfg.cols) + " subpixels / tile " +
@@ -179,77 +182,83 @@ StatusOr<CleanFrame> SensorModel::RenderClean(const Scene& scene,
   const double noise_per_sigma2 =
       cfg.layout == SampleLayout::kFourTap ? 4.0 : 2.0;
 
-  ForRows(pool, static_cast<std::size_t>(scene.rows()),
-          [&](std::size_t begin, std::size_t end) {
-    for (std::size_t mr = begin; mr < end; ++mr) {
-      for (int mc = 0; mc < scene.cols(); ++mc) {
-        const int pixel = static_cast<int>(mr) * scene.cols() + mc;
-        const auto paths = scene.paths(static_cast<int>(mr), mc);
-        const float* profile =
-            transient ? &transient->values[static_cast<std::size_t>(pixel) * bins]
-                      : nullptr;
-        double profile_sum = 0.0;
-        if (profile) {
-          for (int b = first_bin[pixel]; b < last_bin[pixel]; ++b) {
-            profile_sum += profile[b];
-          }
-        }
-        double power = 0.0;
-        for (int tr = 0; tr < th; ++tr) {
-          for (int tc = 0; tc < tw; ++tc) {
-            const int entry = tab.tile_entry[tr * tw + tc];
-            const double quarter = 0.25 / tab.frequency_hz[entry];
-            double sum = profile_sum, d0 = 0.0, d1 = 0.0;
-            for (const ScenePath& path : paths) {
-              const double t = DepthToDelay(path.depth_m);
-              sum += path.amplitude;
-              d0 += path.amplitude * tab.Lookup(entry, t);
-              d1 += path.amplitude * tab.Lookup(entry, t - quarter);
-            }
+  ForRows(
+      pool,
+      static_cast<std::size_t>(scene.rows()),
+      [&](std::size_t begin, std::size_t end) {
+        for (std::size_t mr = begin; mr < end; ++mr) {
+          for (int mc = 0; mc < scene.cols(); ++mc) {
+            const int pixel = static_cast<int>(mr) * scene.cols() + mc;
+            const auto paths = scene.paths(static_cast<int>(mr), mc);
+            const float* profile =
+                transient
+                    ? &transient->values[static_cast<std::size_t>(pixel) * bins]
+                    : nullptr;
+            double profile_sum = 0.0;
             if (profile) {
-              const float* k0 =
-                  &kernel[(static_cast<std::size_t>(entry) * 2) * bins];
-              const float* k1 = k0 + bins;
-              float acc0 = 0.0f, acc1 = 0.0f;
               for (int b = first_bin[pixel]; b < last_bin[pixel]; ++b) {
-                acc0 += profile[b] * k0[b];
-                acc1 += profile[b] * k1[b];
+                profile_sum += profile[b];
               }
-              d0 += acc0;
-              d1 += acc1;
             }
-            const double s_half = 0.5 * tab.signal_electrons;
-            const double photo[4] = {s_half * (sum + d0), s_half * (sum - d0),
-                                     s_half * (sum + d1), s_half * (sum - d1)};
-            const int r = static_cast<int>(mr) * th + tr;
-            const int c = mc * tw + tc;
-            const std::size_t sub = static_cast<std::size_t>(r) * cfg.cols + c;
-            const float* g = &(*fpn_gain_)[2 * sub];
-            const float* o = &(*fpn_offset_)[2 * sub];
-            float* out = &clean.electrons[sub * 4];
-            double e[4];
-            for (int k = 0; k < 4; ++k) {
-              const int tap = k & 1;  // A0, B0, A1, B1
-              e[k] = g[tap] * (photo[k] + tab.ambient_per_tap) +
-                     tab.dark_per_tap + o[tap];
-              out[k] = static_cast<float>(e[k]);
+            double power = 0.0;
+            for (int tr = 0; tr < th; ++tr) {
+              for (int tc = 0; tc < tw; ++tc) {
+                const int entry = tab.tile_entry[tr * tw + tc];
+                const double quarter = 0.25 / tab.frequency_hz[entry];
+                double sum = profile_sum, d0 = 0.0, d1 = 0.0;
+                for (const ScenePath& path : paths) {
+                  const double t = DepthToDelay(path.depth_m);
+                  sum += path.amplitude;
+                  d0 += path.amplitude * tab.Lookup(entry, t);
+                  d1 += path.amplitude * tab.Lookup(entry, t - quarter);
+                }
+                if (profile) {
+                  const float* k0 =
+                      &kernel[(static_cast<std::size_t>(entry) * 2) * bins];
+                  const float* k1 = k0 + bins;
+                  float acc0 = 0.0f, acc1 = 0.0f;
+                  for (int b = first_bin[pixel]; b < last_bin[pixel]; ++b) {
+                    acc0 += profile[b] * k0[b];
+                    acc1 += profile[b] * k1[b];
+                  }
+                  d0 += acc0;
+                  d1 += acc1;
+                }
+                const double s_half = 0.5 * tab.signal_electrons;
+                const double photo[4] = {s_half * (sum + d0),
+                                         s_half * (sum - d0),
+                                         s_half * (sum + d1),
+                                         s_half * (sum - d1)};
+                const int r = static_cast<int>(mr) * th + tr;
+                const int c = mc * tw + tc;
+                const std::size_t sub =
+                    static_cast<std::size_t>(r) * cfg.cols + c;
+                const float* g = &(*fpn_gain_)[2 * sub];
+                const float* o = &(*fpn_offset_)[2 * sub];
+                float* out = &clean.electrons[sub * 4];
+                double e[4];
+                for (int k = 0; k < 4; ++k) {
+                  const int tap = k & 1;  // A0, B0, A1, B1
+                  e[k] = g[tap] * (photo[k] + tab.ambient_per_tap) +
+                         tab.dark_per_tap + o[tap];
+                  out[k] = static_cast<float>(e[k]);
+                }
+                if (snr_mode) {
+                  const double re = (e[0] - e[1]) * to_output;
+                  const double im = (e[3] - e[2]) * to_output;
+                  power += re * re + im * im;
+                }
+              }
             }
             if (snr_mode) {
-              const double re = (e[0] - e[1]) * to_output;
-              const double im = (e[3] - e[2]) * to_output;
-              power += re * re + im * im;
+              power /= th * tw;
+              const double snr = std::pow(10.0, noise_->target_snr_db / 10.0);
+              clean.noise_sigma[pixel] = static_cast<float>(
+                  std::sqrt(power / (noise_per_sigma2 * snr)));
             }
           }
         }
-        if (snr_mode) {
-          power /= th * tw;
-          const double snr = std::pow(10.0, noise_->target_snr_db / 10.0);
-          clean.noise_sigma[pixel] =
-              static_cast<float>(std::sqrt(power / (noise_per_sigma2 * snr)));
-        }
-      }
-    }
-  });
+      });
   return clean;
 }
 
@@ -260,15 +269,17 @@ Status SensorModel::Finish(const CleanFrame& clean,
   const SensorConfig& cfg = *config_;
   const NoiseConfig& nz = *noise_;
   if (clean.rows != cfg.rows || clean.cols != cfg.cols ||
-      clean.electrons.size() != static_cast<std::size_t>(cfg.rows) * cfg.cols * 4) {
-    return InvalidArgument("clean frame is " + std::to_string(clean.rows) + "x" +
-                           std::to_string(clean.cols) + ", the sensor " +
+      clean.electrons.size() !=
+          static_cast<std::size_t>(cfg.rows) * cfg.cols * 4) {
+    return InvalidArgument("clean frame is " + std::to_string(clean.rows) +
+                           "x" + std::to_string(clean.cols) + ", the sensor " +
                            std::to_string(cfg.rows) + "x" +
                            std::to_string(cfg.cols));
   }
   const bool snr_mode = nz.target_snr_mode();
-  if (snr_mode && clean.noise_sigma.size() !=
-                      static_cast<std::size_t>(cfg.macro_rows()) * cfg.macro_cols()) {
+  if (snr_mode &&
+      clean.noise_sigma.size() !=
+          static_cast<std::size_t>(cfg.macro_rows()) * cfg.macro_cols()) {
     return InvalidArgument(
         "clean frame lacks the target-SNR noise levels (render it with this "
         "sensor model)");
@@ -285,78 +296,84 @@ Status SensorModel::Finish(const CleanFrame& clean,
   const double diff_read_sigma = std::sqrt(2.0) * read_sigma;
   const int tw = cfg.tile.width(), th = cfg.tile.height();
 
-  ForRows(pool, static_cast<std::size_t>(cfg.rows),
-          [&](std::size_t begin, std::size_t end) {
-    for (std::size_t r = begin; r < end; ++r) {
-      internal::Rng rng(nz.seed, frame_index, r);
-      const float* in = &clean.electrons[r * cfg.cols * 4];
-      float* out = samples->data() + r * cfg.cols * per;
-      for (int c = 0; c < cfg.cols; ++c, in += 4, out += per) {
-        double e[4];
-        bool read_noise_added = false;
-        if (!snr_mode && nz.shot_noise && !differential) {
-          // Fast path: where Poisson is in its normal regime and clipping
-          // is out of reach (6 sigma), shot and read noise are one Gaussian
-          // of variance mu + read^2 (the same distribution up to the 1/12 e-^2
-          // of rounding to whole electrons).
-          bool fast = true;
-          for (int k = 0; k < 4; ++k) {
-            const double mu = in[k];
-            fast &= mu >= internal::Rng::kExactPoissonMean &&
+  ForRows(
+      pool,
+      static_cast<std::size_t>(cfg.rows),
+      [&](std::size_t begin, std::size_t end) {
+        for (std::size_t r = begin; r < end; ++r) {
+          internal::Rng rng(nz.seed, frame_index, r);
+          const float* in = &clean.electrons[r * cfg.cols * 4];
+          float* out = samples->data() + r * cfg.cols * per;
+          for (int c = 0; c < cfg.cols; ++c, in += 4, out += per) {
+            double e[4];
+            bool read_noise_added = false;
+            if (!snr_mode && nz.shot_noise && !differential) {
+              // Fast path: where Poisson is in its normal regime and clipping
+              // is out of reach (6 sigma), shot and read noise are one Gaussian
+              // of variance mu + read^2 (the same distribution up to the 1/12
+              // e-^2 of rounding to whole electrons).
+              bool fast = true;
+              for (int k = 0; k < 4; ++k) {
+                const double mu = in[k];
+                fast &=
+                    mu >= internal::Rng::kExactPoissonMean &&
                     (full_well <= 0.0 || mu + 6.0 * std::sqrt(mu) < full_well);
-          }
-          if (fast) {
-            for (int k = 0; k < 4; ++k) {
-              const double mu = in[k];
-              e[k] = mu + std::sqrt(mu + read_sigma * read_sigma) * rng.Normal();
+              }
+              if (fast) {
+                for (int k = 0; k < 4; ++k) {
+                  const double mu = in[k];
+                  e[k] = mu +
+                         std::sqrt(mu + read_sigma * read_sigma) * rng.Normal();
+                }
+                read_noise_added = true;
+              }
             }
-            read_noise_added = true;
-          }
-        }
-        if (!read_noise_added) {
-          for (int k = 0; k < 4; ++k) {
-            double v = in[k];
-            if (!snr_mode && nz.shot_noise) v = rng.Poisson(v);
-            if (full_well > 0.0) v = std::clamp(v, 0.0, full_well);
-            e[k] = v;
-          }
-        }
-        const double sigma =
-            snr_mode ? clean.noise_sigma[(r / th) * cfg.macro_cols() + c / tw]
-                     : 0.0;
-        if (!differential) {
-          for (int k = 0; k < 4; ++k) {
-            double v;
-            if (snr_mode) {
-              v = e[k] / gain + (sigma > 0 ? sigma * rng.Normal() : 0.0);
+            if (!read_noise_added) {
+              for (int k = 0; k < 4; ++k) {
+                double v = in[k];
+                if (!snr_mode && nz.shot_noise) v = rng.Poisson(v);
+                if (full_well > 0.0) v = std::clamp(v, 0.0, full_well);
+                e[k] = v;
+              }
+            }
+            const double sigma =
+                snr_mode
+                    ? clean.noise_sigma[(r / th) * cfg.macro_cols() + c / tw]
+                    : 0.0;
+            if (!differential) {
+              for (int k = 0; k < 4; ++k) {
+                double v;
+                if (snr_mode) {
+                  v = e[k] / gain + (sigma > 0 ? sigma * rng.Normal() : 0.0);
+                } else {
+                  v = (read_sigma > 0 && !read_noise_added
+                           ? e[k] + read_sigma * rng.Normal()
+                           : e[k]) /
+                      gain;
+                }
+                if (adc) v = std::clamp(std::nearbyint(v), 0.0, top_code);
+                out[k] = static_cast<float>(v);
+              }
             } else {
-              v = (read_sigma > 0 && !read_noise_added
-                       ? e[k] + read_sigma * rng.Normal()
-                       : e[k]) /
-                  gain;
+              for (int s = 0; s < 2; ++s) {
+                double d = e[2 * s] - e[2 * s + 1];
+                double v;
+                if (snr_mode) {
+                  v = d / gain + (sigma > 0 ? sigma * rng.Normal() : 0.0);
+                } else {
+                  if (read_sigma > 0) d += diff_read_sigma * rng.Normal();
+                  v = d / gain;
+                }
+                if (adc) {
+                  v = std::clamp(
+                      std::nearbyint(v), -half_code, half_code - 1.0);
+                }
+                out[s] = static_cast<float>(v);
+              }
             }
-            if (adc) v = std::clamp(std::nearbyint(v), 0.0, top_code);
-            out[k] = static_cast<float>(v);
-          }
-        } else {
-          for (int s = 0; s < 2; ++s) {
-            double d = e[2 * s] - e[2 * s + 1];
-            double v;
-            if (snr_mode) {
-              v = d / gain + (sigma > 0 ? sigma * rng.Normal() : 0.0);
-            } else {
-              if (read_sigma > 0) d += diff_read_sigma * rng.Normal();
-              v = d / gain;
-            }
-            if (adc) {
-              v = std::clamp(std::nearbyint(v), -half_code, half_code - 1.0);
-            }
-            out[s] = static_cast<float>(v);
           }
         }
-      }
-    }
-  });
+      });
   return Status::Ok();
 }
 

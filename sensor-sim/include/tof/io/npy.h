@@ -47,8 +47,7 @@ struct NpyArray {
   // check `dtype` first.
   template <typename T>
   std::span<const T> view() const {
-    return {reinterpret_cast<const T*>(bytes.data()),
-            bytes.size() / sizeof(T)};
+    return {reinterpret_cast<const T*>(bytes.data()), bytes.size() / sizeof(T)};
   }
   template <typename T>
   std::span<T> mutable_view() {
@@ -69,9 +68,10 @@ StatusOr<NpyArray> ReadNpy(const std::string& path);
 
 // Serialises an array into .npy bytes. Errors: data size does not match
 // shape x element size.
-StatusOr<std::vector<std::byte>> SerializeNpy(NpyDtype dtype,
-                                              std::span<const std::int64_t> shape,
-                                              std::span<const std::byte> data);
+StatusOr<std::vector<std::byte>> SerializeNpy(
+    NpyDtype dtype,
+    std::span<const std::int64_t> shape,
+    std::span<const std::byte> data);
 // Writes `path` (created or truncated). Errors name the path.
 Status WriteNpy(const std::string& path,
                 NpyDtype dtype,

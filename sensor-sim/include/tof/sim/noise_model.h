@@ -56,8 +56,8 @@ struct NoiseConfig {
   double prnu_sigma = 0.01;                // relative gain FPN (1 %)
   double dsnu_sigma_electrons = 10.0;      // offset FPN, e-
   OutputUnits output_units = OutputUnits::kAdcCodes;
-  int adc_bits = 12;                       // 1..24 for kAdcCodes
-  double adc_gain_e_per_code = 0.0;        // 0 = full well / (2^bits - 1)
+  int adc_bits = 12;                 // 1..24 for kAdcCodes
+  double adc_gain_e_per_code = 0.0;  // 0 = full well / (2^bits - 1)
   double target_snr_db = std::numeric_limits<double>::quiet_NaN();
   std::uint64_t seed = 1;      // temporal noise
   std::uint64_t fpn_seed = 7;  // fixed pattern (a property of the sensor)

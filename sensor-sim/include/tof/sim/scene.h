@@ -50,11 +50,11 @@ struct TransientProfiles {
 
 // Per-macro-pixel truth in the planes layout of tof/depth_maps.h.
 struct GroundTruth {
-  int rows = 0;       // macro-pixel rows
-  int cols = 0;       // macro-pixel columns
-  int max_paths = 0;  // planes
-  std::vector<float> depth_m;     // [path][row][col]; NaN where absent
-  std::vector<float> amplitude;   // [path][row][col]; 0 where absent
+  int rows = 0;                          // macro-pixel rows
+  int cols = 0;                          // macro-pixel columns
+  int max_paths = 0;                     // planes
+  std::vector<float> depth_m;            // [path][row][col]; NaN where absent
+  std::vector<float> amplitude;          // [path][row][col]; 0 where absent
   std::vector<std::uint8_t> path_count;  // [row][col]
   std::vector<float> first_return_depth_m;  // [row][col]; NaN if no return
   std::vector<float> dominant_depth_m;      // [row][col]; NaN if no return
@@ -115,7 +115,7 @@ class Scene final {
   int rows_ = 0;
   int cols_ = 0;
   int max_paths_ = 0;
-  std::vector<ScenePath> paths_;     // [pixel][max_paths]
+  std::vector<ScenePath> paths_;      // [pixel][max_paths]
   std::vector<std::uint8_t> counts_;  // [pixel]
   std::optional<TransientProfiles> transient_;
 };
