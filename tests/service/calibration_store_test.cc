@@ -5,7 +5,13 @@
 
 #include <filesystem>
 #include <fstream>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
 #include <stdexcept>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -167,6 +173,53 @@ TEST(CalibrationStore, CrashBeforeRenameKeepsTheLastGoodVersion) {
   ASSERT_TRUE(store->Get("cam", 0, &e).ok());
   EXPECT_EQ(e.proto->version(), 1u);
   EXPECT_NEAR(std::arg(e.data->irf_gains(0)), 0.1, 1e-12);
+}
+
+TEST(CalibrationStore, ProcessKilledWhileWritingLeavesALoadableStore) {
+  // A child process writes versions as fast as it can and is SIGKILLed at
+  // an arbitrary moment; every version on disk must still load, and the
+  // newest one must be intact.
+  for (int round = 0; round < 3; ++round) {
+    TempDir dir;
+    const pid_t pid = ::fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      std::unique_ptr<CalibrationStore> store;
+      if (!CalibrationStore::Open(dir.path(), &store).ok()) ::_exit(1);
+      for (int i = 0;; ++i) {
+        (void)store->Put(MakeCalibration(i % 2 ? "a" : "b", 0.001 * i), nullptr);
+      }
+    }
+    // Kill it at a different moment each round, once it has written at
+    // least one version of each id.
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (!(fs::exists(dir.Sub("a/v1.pb")) && fs::exists(dir.Sub("b/v1.pb"))) &&
+           std::chrono::steady_clock::now() < give_up) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20 + 60 * round));
+    ASSERT_EQ(::kill(pid, SIGKILL), 0);
+    int status = 0;
+    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+    ASSERT_TRUE(WIFSIGNALED(status));
+
+    auto store = OpenStore(dir.path());
+    EXPECT_TRUE(store->load_report().problems.empty())
+        << store->load_report().problems.front();
+    EXPECT_GT(store->load_report().loaded, 0);
+    EXPECT_LE(store->load_report().removed_temp_files, 1);
+    std::size_t files = 0;
+    for (const auto& id_dir : fs::directory_iterator(dir.path())) {
+      for (const auto& f : fs::directory_iterator(id_dir.path())) {
+        (void)f;
+        ++files;
+      }
+    }
+    EXPECT_EQ(files, store->version_count());  // temp files are gone
+    CalibrationStore::Entry e;
+    ASSERT_TRUE(store->Get("b", 0, &e).ok());
+    EXPECT_EQ(e.data->irf_gains.size(), 16);
+  }
 }
 
 TEST(CalibrationStore, CorruptFilesAreReportedAndSkipped) {
