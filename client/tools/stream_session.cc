@@ -36,6 +36,11 @@ void AddOutputFlags(CLI::App* app, OutputFlags* flags) {
                   "Which frames to save: last, all, none")
       ->check(CLI::IsMember({"last", "all", "none"}))
       ->capture_default_str();
+  app->add_option("--png-scale", flags->png_scale,
+                  "Image pixels per macro-pixel side in the PNGs (0 = auto: "
+                  "at least 256 pixels wide)")
+      ->check(CLI::Range(0, kMaxPngScale))
+      ->capture_default_str();
   app->add_option("--progress", flags->progress,
                   "Progress bar on stderr: auto (terminal only), always, "
                   "never")
@@ -67,6 +72,9 @@ int RunStreamSession(const ConnectionFlags& connection,
     png_range = AutoDepthRange(std::span<const DepthPlanesView>(&truth, 1));
   }
   bool range_from_first_result = !have_truth;
+  auto png_scale = [&](int rows, int cols) {
+    return output.png_scale > 0 ? output.png_scale : AutoPngScale(rows, cols);
+  };
 
   std::cout << spec.header << "\n" << std::flush;
   PathRmseAccumulator rmse(spec.range_m);
@@ -90,7 +98,8 @@ int RunStreamSession(const ConnectionFlags& connection,
       range_from_first_result = false;
     }
     Status s = WriteDepthOutputs(output.out_dir, prefix, view, maps.amplitude,
-                                 png_range, &written);
+                                 png_range, png_scale(maps.rows, maps.cols),
+                                 &written);
     if (!s.ok() && save_status.ok()) save_status = s;
   };
 
@@ -150,7 +159,7 @@ int RunStreamSession(const ConnectionFlags& connection,
   }
   if (have_truth && output.save != "none") {
     Status s = WriteDepthOutputs(output.out_dir, "truth_", truth, {}, png_range,
-                                 &written);
+                                 png_scale(truth.rows, truth.cols), &written);
     if (!s.ok() && save_status.ok()) save_status = s;
   }
 

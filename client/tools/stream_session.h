@@ -20,9 +20,10 @@ struct OutputFlags {
   std::string out_dir = "out";
   std::string save = "last";      // last | all | none
   std::string progress = "auto";  // auto | always | never
+  int png_scale = 0;              // 0 = AutoPngScale
 };
 
-// --out-dir --save --progress
+// --out-dir --save --progress --png-scale
 void AddOutputFlags(CLI::App* app, OutputFlags* flags);
 
 struct SessionSpec {

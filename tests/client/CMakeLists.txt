@@ -10,13 +10,14 @@ tof_add_test(client_unit_test
     calibration_sweep_test.cc
     stream_runner_test.cc
     client_pipeline_test.cc
+    depth_output_test.cc
   LIBS tof_client)
 
 # End-to-end: scripts/e2e_client.sh <scenario> <tof-server> <tof-client>
 # <tof-loadgen>; each scenario starts its own server on a free loopback port
 # with a temporary calibration directory and stops it on any exit.
 if(TARGET tof-server)
-  foreach(scenario stream replay loadgen health calib)
+  foreach(scenario stream replay loadgen health calib tls)
     add_test(NAME client_e2e_${scenario}
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e_client.sh ${scenario}
         $<TARGET_FILE:tof-server> $<TARGET_FILE:tof-client>

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # End-to-end tests of tof-client and tof-loadgen against the real tof-server.
 #   e2e_client.sh <scenario> <tof-server> <tof-client> <tof-loadgen>
-# Scenarios: stream, replay, loadgen, health, calib. Each starts its own
+# Scenarios: stream, replay, loadgen, health, calib, tls. Each starts its own
 # server on a free loopback port (the kernel picks it: --listen
 # 127.0.0.1:0, the port is read from the server's start-up log line) with a
 # temporary calibration directory and a generated bearer token, waits for
@@ -94,7 +94,10 @@ case $scenario in
     start_server
     calib_build_default
     # The default (distorted, noisy) sensor on the two-bounce scene, matrix
-    # pencil with self-compensation from the simulated sweep.
+    # pencil with self-compensation from the simulated sweep. Measured on
+    # this set-up: path 1 RMSE 0.6 cm, path 2 4.0 cm (the paper's Table II
+    # gives 2.24 cm / 15.31 cm for the matrix pencil on two paths); the
+    # bounds leave a 3x margin for other seeds and platforms.
     "$CLIENT" --target "$target" stream --scene two-bounce --frames 5 \
       --rate-hz 20 --refine sc --calibration-id default --max-paths 2 \
       --out-dir "$tmp/out" --progress never >"$tmp/stream.out" ||
@@ -109,7 +112,7 @@ case $scenario in
     pixels1=$(field "$tmp/stream.out" "rmse path=1 " pixels)
     missing1=$(field "$tmp/stream.out" "rmse path=1 " missing)
     less_than "$rmse1" "${TOF_E2E_SC_PATH1_MAX_M:-0.02}" "path 1 RMSE (sc)"
-    less_than "$rmse2" "${TOF_E2E_SC_PATH2_MAX_M:-0.25}" "path 2 RMSE (sc)"
+    less_than "$rmse2" "${TOF_E2E_SC_PATH2_MAX_M:-0.10}" "path 2 RMSE (sc)"
     # 128 x 128 subpixels = 32 x 32 macro-pixels, 5 frames, every pixel has
     # a first path.
     [[ $((pixels1 + missing1)) -eq 5120 ]] ||
@@ -222,13 +225,19 @@ PY
     "$CLIENT" --target "$target" --token-file "$tmp/token" calib put \
       "$tmp/lab-a.json" --id lab-b >"$tmp/put2.out" || fail "calib put v2"
     grep -q '^calibration id=lab-b version=2 ' "$tmp/put2.out" || fail "put v2 output"
-    "$CLIENT" --target "$target" calib list >"$tmp/list.out" || fail "calib list"
-    grep -q '^calibrations count=3$' "$tmp/list.out" || fail "list: $(cat "$tmp/list.out")"
+    # Binary round trip: get -> file -> put under another id.
     "$CLIENT" --target "$target" calib get lab-b --version 1 --out "$tmp/b1.pb" \
       >/dev/null || fail "calib get binary"
-    cmp -s <("$CLIENT" --target "$target" calib get lab-b --version 1) \
-      <("$CLIENT" --target "$target" calib get lab-b --version 1) ||
-      fail "get is not stable"
+    "$CLIENT" --target "$target" --token-file "$tmp/token" calib put \
+      "$tmp/b1.pb" --id lab-c >"$tmp/put3.out" || fail "calib put binary"
+    grep -q '^calibration id=lab-c version=1 .* irf=1 sc=1 pdf_sc=1' \
+      "$tmp/put3.out" || fail "put binary output: $(cat "$tmp/put3.out")"
+    "$CLIENT" --target "$target" calib get lab-b >"$tmp/b.json" || fail "get json"
+    grep -q '"id": "lab-b"' "$tmp/b.json" || fail "JSON has no id"
+    grep -q '"version": 2' "$tmp/b.json" || fail "latest is not version 2"
+    "$CLIENT" --target "$target" calib list >"$tmp/list.out" || fail "calib list"
+    grep -q '^calibrations count=4$' "$tmp/list.out" || fail "list: $(cat "$tmp/list.out")"
+    grep -q '^calibration id=lab-b version=2 ' "$tmp/list.out" || fail "list lab-b v2"
     "$CLIENT" --target "$target" --token-file "$tmp/token" calib delete lab-b \
       >"$tmp/delete.out" || fail "calib delete"
     grep -q '^deleted id=lab-b versions=2$' "$tmp/delete.out" || fail "delete output"
@@ -243,6 +252,49 @@ PY
       fail "bad calibration accepted"
     fi
     grep -q 'bad.json' "$tmp/bad.err" || fail "bad file not named: $(cat "$tmp/bad.err")"
+    ;;
+  tls)
+    # A throw-away CA, a server certificate for 127.0.0.1 and a client one.
+    cd "$tmp"
+    openssl req -x509 -newkey rsa:2048 -nodes -keyout ca.key -out ca.pem \
+      -days 1 -subj /CN=tof-e2e-ca 2>/dev/null
+    for who in server client; do
+      openssl req -newkey rsa:2048 -nodes -keyout $who.key -out $who.csr \
+        -subj /CN=tof-e2e-$who 2>/dev/null
+      echo "subjectAltName=DNS:localhost,IP:127.0.0.1" >$who.ext
+      openssl x509 -req -in $who.csr -CA ca.pem -CAkey ca.key -CAcreateserial \
+        -out $who.pem -days 1 -extfile $who.ext 2>/dev/null
+    done
+    cd - >/dev/null
+    TLS=(--tls-ca "$tmp/ca.pem" --tls-cert "$tmp/client.pem" --tls-key "$tmp/client.key")
+    # start_server's health probe is plaintext; probe with TLS here instead.
+    CLIENT_PLAIN=$CLIENT
+    CLIENT="$tmp/client-tls"
+    printf '#!/usr/bin/env bash\nexec %q "$@" %s\n' "$CLIENT_PLAIN" \
+      "--tls-ca $tmp/ca.pem --tls-cert $tmp/client.pem --tls-key $tmp/client.key" >"$CLIENT"
+    chmod +x "$CLIENT"
+    start_server --tls-cert "$tmp/server.pem" --tls-key "$tmp/server.key" \
+      --tls-client-ca "$tmp/ca.pem"
+    "$CLIENT_PLAIN" --target "$target" "${TLS[@]}" health >/dev/null ||
+      fail "mTLS health"
+    "$CLIENT_PLAIN" --target "$target" "${TLS[@]}" stream --frames 2 \
+      --rate-hz 0 --rows 32 --cols 32 --save none --progress never \
+      >"$tmp/tls.out" || fail "mTLS stream"
+    grep -q '^frames sent=2 received=2 ok=2' "$tmp/tls.out" || fail "mTLS stream output"
+    # Without the client certificate, or in plaintext, the server refuses.
+    if "$CLIENT_PLAIN" --target "$target" --tls-ca "$tmp/ca.pem" health \
+      --deadline-s 3 >/dev/null 2>&1; then
+      fail "TLS without a client certificate was accepted"
+    fi
+    if "$CLIENT_PLAIN" --target "$target" health --deadline-s 3 >/dev/null 2>&1; then
+      fail "plaintext was accepted by a TLS server"
+    fi
+    # Half a client identity is a usage error, reported before connecting.
+    if "$CLIENT_PLAIN" --target "$target" --tls-ca "$tmp/ca.pem" \
+      --tls-cert "$tmp/client.pem" health 2>"$tmp/half.err"; then
+      fail "--tls-cert without --tls-key accepted"
+    fi
+    grep -q 'go together' "$tmp/half.err" || fail "half identity message"
     ;;
   *)
     fail "unknown scenario $scenario"

@@ -21,7 +21,10 @@ struct LoadOptions {
   bool allow_remote_test_host = false;
   int streams = 1;                   // [1, kMaxLoadStreams]
   double rate_hz = 0;                // per stream; 0 = unthrottled
-  std::uint32_t max_in_flight = 0;   // client window per stream; 0 = none
+  // Unanswered frames per stream at most (closed-loop window); 0 = none, so
+  // an unthrottled stream is bounded only by gRPC flow control and queues
+  // deep (latency then measures the queue, not the server).
+  std::uint32_t max_in_flight = 4;
   std::uint64_t frames_per_stream = 0;  // 0 = until duration_s
   // Seconds of sending; frames already sent are then awaited. With
   // frames_per_stream > 0 this is still the upper bound.
