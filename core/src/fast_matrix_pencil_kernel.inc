@@ -45,9 +45,9 @@ typedef long long Mask __attribute__((vector_size(W * sizeof(long long))));
 // Convergence and degeneracy thresholds (dimensionless, see the header).
 constexpr double kSubspaceKappa = 1e-3;      // residual vs noise eigenvalue
 constexpr double kSubspaceFloor = 1e-13;     // residual vs trace S
-constexpr int kMaxSubspaceIterations = 10;  // then exact Jacobi
+constexpr int kMaxSubspaceIterations = 6;  // then exact Jacobi
 constexpr int kMaxJacobiSweeps = 12;
-constexpr double kJacobiTolerance = 1e-13;   // off-diagonal vs ||S||
+constexpr double kJacobiTolerance = 1e-10;   // off-diagonal vs ||S||
 constexpr double kRankFloor = 1e-9;          // basis norm vs trace S
 constexpr double kMinPencilDenominator = 1e-10;  // 1 - ||w||^2
 constexpr int kMaxRootIterations = 60;
