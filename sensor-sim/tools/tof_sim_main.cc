@@ -376,26 +376,43 @@ Status RunRender(SensorFlags sensor_flags,
   StatusOr<sim::CleanFrame> clean = sensor->RenderClean(*scene, &pool);
   if (!clean.ok()) return clean.status();
   const sim::SensorConfig& cfg = sensor->config();
-  const std::size_t frame_size = static_cast<std::size_t>(cfg.rows) * cfg.cols *
-                                 cfg.samples_per_subpixel();
-  std::vector<float> all(frame_size * f.frames);
-  std::vector<float> samples;
+  const std::string dir = f.out_dir + "/";
+  const std::vector<std::int64_t> frame_shape = {
+      f.frames, cfg.rows, cfg.cols, cfg.samples_per_subpixel()};
+  // Frames are streamed to disk one by one (a long run need not fit in
+  // memory); frame 0 is kept for the preview.
+  StatusOr<std::vector<std::byte>> header =
+      io::NpyHeader(io::NpyDtype::kFloat32, frame_shape);
+  if (!header.ok()) return header.status();
+  const std::string frames_path = dir + "frames.npy";
+  std::ofstream frames_file(frames_path, std::ios::binary | std::ios::trunc);
+  if (!frames_file) {
+    return tof::InvalidArgument("cannot create '" + frames_path + "'");
+  }
+  frames_file.write(reinterpret_cast<const char*>(header->data()),
+                    static_cast<std::streamsize>(header->size()));
+  std::vector<float> samples, first;
   for (int k = 0; k < f.frames; ++k) {
     TOF_RETURN_IF_ERROR(sensor->Finish(*clean, k, &samples, &pool));
-    std::copy(samples.begin(), samples.end(), all.begin() + k * frame_size);
+    frames_file.write(
+        reinterpret_cast<const char*>(samples.data()),
+        static_cast<std::streamsize>(samples.size() * sizeof(float)));
+    if (!frames_file) {
+      return tof::InvalidArgument("cannot write '" + frames_path + "'");
+    }
+    if (k == 0) first = samples;
     if (f.frames > 1 &&
         ((k + 1) % std::max(1, f.frames / 10) == 0 || k + 1 == f.frames)) {
       std::cerr << "tof-sim: frame " << (k + 1) << "/" << f.frames << "\n";
     }
   }
+  frames_file.close();
+  if (!frames_file) {
+    return tof::InvalidArgument("cannot write '" + frames_path + "'");
+  }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
           .count();
-  const std::string dir = f.out_dir + "/";
-  const std::vector<std::int64_t> frame_shape = {
-      f.frames, cfg.rows, cfg.cols, cfg.samples_per_subpixel()};
-  TOF_RETURN_IF_ERROR(
-      io::WriteNpyFloat32(dir + "frames.npy", frame_shape, all));
 
   const sim::GroundTruth truth = scene->MakeGroundTruth();
   const std::int64_t mr = truth.rows, mc = truth.cols;
@@ -477,7 +494,7 @@ Status RunRender(SensorFlags sensor_flags,
     const int per = cfg.samples_per_subpixel();
     float imax = 0.0f;
     for (std::size_t s = 0; s < intensity.size(); ++s) {
-      const float* v = &all[s * per];
+      const float* v = &first[s * per];
       intensity[s] =
           per == 4 ? v[0] + v[1] + v[2] + v[3] : std::hypot(v[0], v[1]);
       imax = std::max(imax, intensity[s]);

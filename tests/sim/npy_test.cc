@@ -176,3 +176,24 @@ TEST(NpyTest, ConvertsToFloat64) {
 
 }  // namespace
 }  // namespace tof::io
+
+namespace tof::io {
+namespace {
+
+TEST(NpyTest, StreamedHeaderPlusDataEqualsSerializedArray) {
+  const std::vector<std::int64_t> shape = {2, 3};
+  const std::vector<float> values = {1, 2, 3, 4, 5, 6};
+  auto whole =
+      SerializeNpy(NpyDtype::kFloat32, shape, std::as_bytes(std::span(values)));
+  auto header = NpyHeader(NpyDtype::kFloat32, shape);
+  ASSERT_TRUE(whole.ok() && header.ok());
+  std::vector<std::byte> streamed = *header;
+  const auto data = std::as_bytes(std::span(values));
+  streamed.insert(streamed.end(), data.begin(), data.end());
+  EXPECT_EQ(streamed, *whole);
+  EXPECT_FALSE(
+      NpyHeader(NpyDtype::kFloat32, std::vector<std::int64_t>{-1}).ok());
+}
+
+}  // namespace
+}  // namespace tof::io

@@ -168,6 +168,40 @@ StatusOr<NpyDtype> DtypeFromDescr(const std::string& descr) {
                          "'|u1' (uint8), '<c16' (complex128)");
 }
 
+// Header bytes for `shape` followed by `data_bytes` zero bytes of room.
+std::vector<std::byte> BuildHeader(NpyDtype dtype,
+                                   std::span<const std::int64_t> shape,
+                                   std::size_t data_bytes) {
+  std::string dict =
+      "{'descr': '" + std::string(Descr(dtype)) +
+      "', 'fortran_order': False, 'shape': " + ShapeToString(shape) + ", }";
+  // Version 1.0 keeps the header length in 2 bytes.
+  int major = 1;
+  std::size_t prefix = 10;
+  std::size_t total = prefix + dict.size() + 1;
+  std::size_t padded =
+      (total + kHeaderAlignment - 1) / kHeaderAlignment * kHeaderAlignment;
+  if (padded - prefix > 0xFFFF) {
+    major = 2;
+    prefix = 12;
+    total = prefix + dict.size() + 1;
+    padded =
+        (total + kHeaderAlignment - 1) / kHeaderAlignment * kHeaderAlignment;
+  }
+  dict.append(padded - total, ' ');
+  dict.push_back('\n');
+  const std::size_t header_len = dict.size();
+  std::vector<std::byte> out(prefix + header_len + data_bytes);
+  std::memcpy(out.data(), kMagic, kMagicSize);
+  out[6] = static_cast<std::byte>(major);
+  out[7] = std::byte{0};
+  for (std::size_t i = 0; i < prefix - 8; ++i) {
+    out[8 + i] = static_cast<std::byte>((header_len >> (8 * i)) & 0xFF);
+  }
+  std::memcpy(out.data() + prefix, dict.data(), header_len);
+  return out;
+}
+
 }  // namespace
 
 const char* NpyDtypeName(NpyDtype dtype) {
@@ -304,6 +338,17 @@ StatusOr<NpyArray> ReadNpy(const std::string& path) {
   return array;
 }
 
+StatusOr<std::vector<std::byte>> NpyHeader(
+    NpyDtype dtype, std::span<const std::int64_t> shape) {
+  for (std::int64_t d : shape) {
+    if (d < 0) {
+      return InvalidArgument("negative dimension in shape " +
+                             ShapeToString(shape));
+    }
+  }
+  return BuildHeader(dtype, shape, 0);
+}
+
 StatusOr<std::vector<std::byte>> SerializeNpy(
     NpyDtype dtype,
     std::span<const std::int64_t> shape,
@@ -321,35 +366,10 @@ StatusOr<std::vector<std::byte>> SerializeNpy(
                            " bytes does not match shape " +
                            ShapeToString(shape) + " of " + NpyDtypeName(dtype));
   }
-  std::string dict =
-      "{'descr': '" + std::string(Descr(dtype)) +
-      "', 'fortran_order': False, 'shape': " + ShapeToString(shape) + ", }";
-  // Version 1.0 keeps the header length in 2 bytes.
-  int major = 1;
-  std::size_t prefix = 10;
-  std::size_t total = prefix + dict.size() + 1;
-  std::size_t padded =
-      (total + kHeaderAlignment - 1) / kHeaderAlignment * kHeaderAlignment;
-  if (padded - prefix > 0xFFFF) {
-    major = 2;
-    prefix = 12;
-    total = prefix + dict.size() + 1;
-    padded =
-        (total + kHeaderAlignment - 1) / kHeaderAlignment * kHeaderAlignment;
-  }
-  dict.append(padded - total, ' ');
-  dict.push_back('\n');
-  const std::size_t header_len = dict.size();
-  std::vector<std::byte> out(prefix + header_len + data.size());
-  std::memcpy(out.data(), kMagic, kMagicSize);
-  out[6] = static_cast<std::byte>(major);
-  out[7] = std::byte{0};
-  for (std::size_t i = 0; i < prefix - 8; ++i) {
-    out[8 + i] = static_cast<std::byte>((header_len >> (8 * i)) & 0xFF);
-  }
-  std::memcpy(out.data() + prefix, dict.data(), header_len);
+  std::vector<std::byte> out = BuildHeader(dtype, shape, data.size());
   if (!data.empty()) {
-    std::memcpy(out.data() + prefix + header_len, data.data(), data.size());
+    std::memcpy(
+        out.data() + out.size() - data.size(), data.data(), data.size());
   }
   return out;
 }

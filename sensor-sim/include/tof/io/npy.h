@@ -72,6 +72,12 @@ StatusOr<std::vector<std::byte>> SerializeNpy(
     NpyDtype dtype,
     std::span<const std::int64_t> shape,
     std::span<const std::byte> data);
+// Just the header (magic, version, dict, padding) of a .npy file for
+// `shape`: write it, then the C-order element bytes, to stream an array
+// larger than memory (e.g. frame after frame). Errors: negative dimension.
+StatusOr<std::vector<std::byte>> NpyHeader(NpyDtype dtype,
+                                           std::span<const std::int64_t> shape);
+
 // Writes `path` (created or truncated). Errors name the path.
 Status WriteNpy(const std::string& path,
                 NpyDtype dtype,
