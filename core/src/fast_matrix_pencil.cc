@@ -9,6 +9,7 @@
 
 #include "estimator_support.h"
 #include "fast_matrix_pencil_kernel.h"
+#include "tof/path_count.h"
 #include "tof/units.h"
 
 namespace tof {
@@ -103,11 +104,18 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
     }
     kernel_(shape, &batch);
     jacobi_batches_.fetch_add(batch.jacobi_batches, std::memory_order_relaxed);
+    const int p = batch.solved[0] != 0 ? PathCount(batch, 0, max_paths) : 0;
+    if (p > 0 && p < max_paths) {
+      FastMpShape sub = shape;
+      sub.paths = p;
+      kernel_(sub, &batch);
+      jacobi_batches_.fetch_add(batch.jacobi_batches, std::memory_order_relaxed);
+    }
     if (batch.solved[0] == 0) {
       reference_pixels_.fetch_add(1, std::memory_order_relaxed);
       return reference_->Estimate(x, max_paths, out);
     }
-    Unpack(batch, 0, shape.paths, out);
+    Unpack(batch, 0, p, out);
     return Status::Ok();
   }
 
@@ -216,9 +224,16 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
       }
       kernel_(shape, &batch);
       jacobi_batches += batch.jacobi_batches;
+      // Pixels whose estimated path count is below max_paths, by count.
+      int pending[internal::kFastMpMaxPaths][kFastMpLanes];
+      int pending_count[internal::kFastMpMaxPaths] = {};
       for (int lane = 0; lane < used; ++lane) {
         PixelPaths* paths = &out[begin + lane];
-        if (batch.solved[lane] != 0) {
+        const int p = batch.solved[lane] != 0 ? PathCount(batch, lane, max_paths)
+                                              : max_paths;
+        if (batch.solved[lane] != 0 && p < max_paths) {
+          pending[p][pending_count[p]++] = begin + lane;
+        } else if (batch.solved[lane] != 0) {
           Unpack(batch, lane, shape.paths, paths);
         } else {
           ++reference_pixels;
@@ -227,8 +242,49 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
           if (!s.ok()) return PixelError(begin + lane, s);
         }
       }
+      // Re-solve those with their own count from the same Hankel (same L).
+      for (int p = 1; p < max_paths; ++p) {
+        if (pending_count[p] == 0) continue;
+        FastMpShape sub = shape;
+        sub.paths = p;
+        FastMpBatch batch2;
+        for (int lane = 0; lane < kFastMpLanes; ++lane) {
+          const int pixel = pending[p][std::min(lane, pending_count[p] - 1)];
+          const Complex* column = x.col(pixel).data();
+          for (int i = 0; i < n; ++i) {
+            batch2.y_re[i][lane] = column[i].real();
+            batch2.y_im[i][lane] = column[i].imag();
+          }
+        }
+        kernel_(sub, &batch2);
+        jacobi_batches += batch2.jacobi_batches;
+        for (int lane = 0; lane < pending_count[p]; ++lane) {
+          const int pixel = pending[p][lane];
+          if (batch2.solved[lane] != 0) {
+            Unpack(batch2, lane, p, &out[pixel]);
+          } else {
+            ++reference_pixels;
+            Status s =
+                ReferenceEstimate(transform, x.col(pixel), max_paths, &out[pixel]);
+            if (!s.ok()) return PixelError(pixel, s);
+          }
+        }
+      }
     }
     return Status::Ok();
+  }
+
+  // The path-count rule (path_count.h) on the kernel's singular values
+  // sqrt(2 lambda_k) of the forward-backward Hankel; max_paths when the
+  // count is not estimated.
+  int PathCount(const FastMpBatch& batch, int lane, int max_paths) const {
+    if (!options_.estimate_path_count) return max_paths;
+    double singular[internal::kFastMpMaxPaths];
+    for (int k = 0; k < max_paths; ++k) {
+      singular[k] = std::sqrt(std::max(2.0 * batch.eigenvalue[k][lane], 0.0));
+    }
+    return std::max(1, EstimatePathCount(std::span<const double>(singular, max_paths),
+                                         max_paths, options_.path_count_threshold));
   }
 
   Status ReferenceEstimate(const PhasorMatrix* transform,
@@ -243,7 +299,7 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
   // The kernel's scope; false -> the reference solves.
   bool KernelShape(int max_paths, FastMpShape* shape) const {
     const int n = plan_.size();
-    if (options_.estimate_path_count || n < 2 ||
+    if (n < 2 ||
         n > internal::kFastMpMaxCoefficients ||
         max_paths > internal::kFastMpMaxPaths) {
       return false;

@@ -39,6 +39,9 @@ struct alignas(64) FastMpBatch {
   double root_im[kFastMpMaxPaths][kFastMpLanes];
   double amplitude[kFastMpMaxPaths][kFastMpLanes];
   double residual[kFastMpLanes];
+  // The P largest eigenvalues of S (descending); the forward-backward
+  // Hankel's singular values are sqrt(2 * eigenvalue).
+  double eigenvalue[kFastMpMaxPaths][kFastMpLanes];
   // 1 when the lane was solved; 0 when the lane is degenerate (no signal,
   // rank-deficient subspace, subspace iteration or root finder not converged,
   // coinciding roots) and must be solved by the reference implementation.

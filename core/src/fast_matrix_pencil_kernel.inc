@@ -144,7 +144,10 @@ TOF_FMP_INLINE void Orthonormalize(int n,
 // Cyclic Jacobi on the symmetric n x n `a` (destroyed): writes the
 // eigenvectors of the P largest eigenvalues, in decreasing order, into `top`.
 template <int P>
-void JacobiTopEigenvectors(int n, Vec* a, Vec (&top)[kMaxP][kMaxN]) {
+void JacobiTopEigenvectors(int n,
+                           Vec* a,
+                           Vec (&top)[kMaxP][kMaxN],
+                           Vec (&top_values)[kMaxP]) {
   Vec v[kMaxN * kMaxN];
   for (int i = 0; i < n * n; ++i) v[i] = Splat(0.0);
   Vec scale = Splat(0.0);
@@ -242,6 +245,7 @@ void JacobiTopEigenvectors(int n, Vec* a, Vec (&top)[kMaxP][kMaxN]) {
       best_index = better ? Splat(static_cast<double>(j)) : best_index;
     }
     for (int i = 0; i < n; ++i) top[k][i] = Splat(0.0);
+    top_values[k] = best;
     for (int j = 0; j < n; ++j) {
       const Mask pick = best_index == Splat(static_cast<double>(j));
       taken[j] |= pick;
@@ -323,6 +327,10 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
     for (int i = 0; i < n; ++i) x[k][i] = Splat(StartEntry(i, k));
   }
   Mask converged = Mask{} != Mask{};  // all false
+  Vec ritz[kMaxP][kMaxP];  // last Rayleigh-Ritz matrix X^T S X
+  for (int j = 0; j < P; ++j) {
+    for (int k = 0; k < P; ++k) ritz[j][k] = Splat(0.0);
+  }
   const Vec noise_scale =
       Splat(kSubspaceKappa * kSubspaceKappa / ((n - P) * double(n - P)));
   const Vec floor2 = Splat(kSubspaceFloor * kSubspaceFloor) * trace * trace;
@@ -348,6 +356,9 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
         }
         trace_b += b[j][j];
       }
+      for (int j = 0; j < P; ++j) {
+        for (int k = 0; k < P; ++k) ritz[j][k] = converged ? ritz[j][k] : b[j][k];
+      }
       Vec residual2 = Splat(0.0);
       for (int k = 0; k < P; ++k) {
         for (int i = 0; i < n; ++i) {
@@ -367,16 +378,31 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
   }
   batch->subspace_iterations = iteration;
   batch->jacobi_batches = 0;
+  // Top-P eigenvalues of S (for the path-count rule): those of the Ritz
+  // matrix, by the same Jacobi on the P x P problem.
+  Vec values[kMaxP];
+  {
+    Vec small[kMaxP * kMaxP];
+    for (int j = 0; j < P; ++j) {
+      for (int k = 0; k < P; ++k) {
+        small[j * P + k] = Splat(0.5) * (ritz[j][k] + ritz[k][j]);
+      }
+    }
+    Vec unused[kMaxP][kMaxN];
+    JacobiTopEigenvectors<P>(P, small, unused, values);
+  }
   const Mask unconverged = ~converged & ~degenerate;
   if (!All(~unconverged)) {
     // Clustered eigenvalues (fewer paths in the scene than P, or model
     // mismatch): the exact top-P eigenvectors by cyclic Jacobi.
     Vec exact[kMaxP][kMaxN];
-    JacobiTopEigenvectors<P>(n, S, exact);
+    Vec exact_values[kMaxP];
+    JacobiTopEigenvectors<P>(n, S, exact, exact_values);
     for (int k = 0; k < P; ++k) {
       for (int i = 0; i < n; ++i) {
         x[k][i] = unconverged ? exact[k][i] : x[k][i];
       }
+      values[k] = unconverged ? exact_values[k] : values[k];
     }
     batch->jacobi_batches = 1;
   }
@@ -551,6 +577,7 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
     Store(batch->amplitude[k], magnitude);
   }
   Store(batch->residual, residual);
+  for (int k = 0; k < P; ++k) Store(batch->eigenvalue[k], values[k]);
   Store(batch->solved, degenerate ? Splat(0.0) : Splat(1.0));
 }
 

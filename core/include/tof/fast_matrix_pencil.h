@@ -10,11 +10,14 @@
 //  - the P x P shift-invariance eigenvalues in closed form (P = 1, 2) or by
 //    Durand-Kerner iteration on the cubic (P = 3);
 //  - amplitudes from the P x P normal equations; no allocation per pixel;
+//  - the automatic path count (estimate_path_count) from the same top-P
+//    eigenvalues (singular values sqrt(2 lambda)), then the pencil re-solved
+//    with that count on the same Hankel;
 //  - 8 pixels per vector batch, compiled for generic x86-64, AVX2 and
 //    AVX-512; AVX-512 is used at run time where the CPU has it.
 // Pixels the kernel cannot solve to its tolerance (no signal, fewer distinct
 // paths than asked for, subspace not converged, coinciding roots), and
-// configurations outside its scope (P > 3, N > 32, automatic path count),
+// configurations outside its scope (P > 3, N > 32),
 // are solved by the reference implementation, so every pixel gets the
 // reference's answer to within the kernel's tolerance.
 //
