@@ -73,9 +73,9 @@ StatusOr<std::vector<EfficiencyRow>> RunEfficiencyTrials(
         TOF_RETURN_IF_ERROR(PolishPaths(*plan, x, real_polish, &polished));
         PixelPaths polished_c = est;
         TOF_RETURN_IF_ERROR(PolishPaths(*plan, x, complex_polish, &polished_c));
-        const auto e0 = MatchPaths(est, depths, range);
-        const auto e1 = MatchPaths(polished, depths, range);
-        const auto e2 = MatchPaths(polished_c, depths, range);
+        const auto e0 = MatchPaths(est, depths, range, amps);
+        const auto e1 = MatchPaths(polished, depths, range, amps);
+        const auto e2 = MatchPaths(polished_c, depths, range, amps);
         for (int k = 0; k < p; ++k) {
           case_rows[k].pencil.Add(e0[k]);
           case_rows[k].polished.Add(e1[k]);

@@ -6,6 +6,8 @@
 #include <limits>
 #include <numeric>
 
+#include "tof/pixel_paths.h"
+
 namespace tof::accuracy {
 
 double WrappedDepthError(double estimate_m, double truth_m, double range_m) {
@@ -17,37 +19,35 @@ double WrappedDepthError(double estimate_m, double truth_m, double range_m) {
 
 std::vector<double> MatchPaths(const PixelPaths& estimate,
                                std::span<const double> truth_m,
-                               double range_m) {
+                               double range_m,
+                               std::span<const double> truth_amplitudes) {
   const int p = static_cast<int>(truth_m.size());
-  const int n = std::max(estimate.count, 0);
-  const int matched = std::min(n, p);
   std::vector<double> errors(p, std::numeric_limits<double>::quiet_NaN());
-  if (matched == 0) return errors;
-  const int m = std::max(n, p);
-  if (m > 4) {  // many paths: depth order (both lists are sorted)
-    for (int k = 0; k < matched; ++k) {
-      errors[k] = WrappedDepthError(estimate.depth_m[k], truth_m[k], range_m);
-    }
-    return errors;
+  // Greedy: the strongest true path takes the estimate nearest to it, then
+  // the next strongest from the estimates left, and so on.
+  std::vector<int> order(p);
+  std::iota(order.begin(), order.end(), 0);
+  if (static_cast<int>(truth_amplitudes.size()) == p) {
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+      return truth_amplitudes[a] > truth_amplitudes[b];
+    });
   }
-  // Every injective assignment: truth k <- estimate perm[k] when perm[k] < n
-  // (exactly `matched` truths get an estimate in every permutation of 0..m-1).
-  std::array<int, 4> perm{0, 1, 2, 3};
-  double best = std::numeric_limits<double>::infinity();
-  do {
-    double cost = 0.0;
-    std::array<double, 4> e;
-    e.fill(std::numeric_limits<double>::quiet_NaN());
-    for (int k = 0; k < p; ++k) {
-      if (perm[k] >= n) continue;
-      e[k] = WrappedDepthError(estimate.depth_m[perm[k]], truth_m[k], range_m);
-      cost += e[k] * e[k];
+  std::array<bool, kMaxPaths> used{};
+  for (int k : order) {
+    int arg = -1;
+    double err = 0.0;
+    for (int i = 0; i < estimate.count; ++i) {
+      if (used[i]) continue;
+      const double e = WrappedDepthError(estimate.depth_m[i], truth_m[k], range_m);
+      if (arg < 0 || std::abs(e) < std::abs(err)) {
+        arg = i;
+        err = e;
+      }
     }
-    if (cost < best) {
-      best = cost;
-      std::copy(e.begin(), e.begin() + p, errors.begin());
-    }
-  } while (std::next_permutation(perm.begin(), perm.begin() + m));
+    if (arg < 0) break;  // estimates exhausted: the rest are missed
+    used[arg] = true;
+    errors[k] = err;
+  }
   return errors;
 }
 

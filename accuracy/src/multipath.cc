@@ -93,7 +93,10 @@ StatusOr<ExperimentResult> RunMultipath(const SimBench& bench,
     std::vector<internal::EvalSpec> specs;
     for (const MethodSpec& m : methods) {
       const int max_paths = m.method == Method::kBaseline ? 1 : c.paths;
-      specs.push_back({m, 16, max_paths});
+      const bool pdf = !m.refinements.empty() &&
+                       m.refinements[0] == R::kPdfSelfCompensation;
+      specs.push_back({m, 16, max_paths,
+                       pdf ? bench.options().pdf_max_depth_m : 1e300});
     }
     auto eval = internal::Evaluate(bench, specs, c.pixels, options.frames,
                                    options.seed + row);
@@ -141,7 +144,9 @@ StatusOr<ExperimentResult> RunMultipath(const SimBench& bench,
       "paths; errors wrapped and paths matched to the truth by the best "
       "assignment. Raw = IRF-calibrated (fundamental of the calibration "
       "sweep); SC = eq. 19 from the sweep; PDF = eq. 21 with a stand-in PDF "
-      "(sim_bench.h); Cadzow = Algorithm 1 (15 iterations, rank P); polish = "
+      "(sim_bench.h), scored only on geometries inside its support (all paths "
+      "< " + Fmt(bench.options().pdf_max_depth_m, 2) + " m, the paper's "
+      "'recoverable range'); Cadzow = Algorithm 1 (15 iterations, rank P); polish = "
       "tof::PolishPaths with real amplitudes. IDFT lambda = " +
       Fmt(lambda, 0) + ". Paper values in parentheses. A path the IDFT "
       "did not report (fewer peaks than P) is counted under 'missed' and "

@@ -1,6 +1,7 @@
 #include "sim_common.h"
 
 #include <cmath>
+#include <numeric>
 
 #include "tof/crlb.h"
 
@@ -69,10 +70,16 @@ StatusOr<EvalResult> Evaluate(
       result.refine_s[s] += run->refine_s;
       const double range = sub.plan.unambiguous_range_m();
       for (int i = 0; i < count; ++i) {
-        std::vector<double> truth;
-        for (const auto& p : pixels[i]) truth.push_back(p.depth_m);
+        std::vector<double> truth, amps;
+        bool inside = true;
+        for (const auto& p : pixels[i]) {
+          truth.push_back(p.depth_m);
+          amps.push_back(p.amplitude);
+          inside = inside && p.depth_m < spec.max_truth_depth_m;
+        }
+        if (!inside) continue;
         const std::vector<double> errors =
-            MatchPaths(run->paths[i], truth, range);
+            MatchPaths(run->paths[i], truth, range, amps);
         for (std::size_t k = 0; k < truth.size(); ++k) {
           result.stats[s][k].Add(errors[k]);
           result.stats[s][k].AddBound(bounds[s][i][k]);

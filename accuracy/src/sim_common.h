@@ -17,6 +17,9 @@ struct EvalSpec {
   MethodSpec method;
   int frequencies = 16;
   int max_paths = 1;
+  // Pixels with a true path at or beyond this depth are not scored for this
+  // spec (the PDF compensation's support ends at 18.75 m).
+  double max_truth_depth_m = 1e300;
 };
 
 struct EvalResult {

@@ -57,8 +57,8 @@ StatusOr<std::vector<SnrPoint>> RunSnrSweepTrials(
           TOF_RETURN_IF_ERROR((*pencil)->Estimate(x, p, &est));
           PixelPaths polished = est;
           TOF_RETURN_IF_ERROR(PolishPaths(*plan, x, {}, &polished));
-          point.pencil.Add(MatchPaths(est, depths, range)[0]);
-          point.polished.Add(MatchPaths(polished, depths, range)[0]);
+          point.pencil.Add(MatchPaths(est, depths, range, amps)[0]);
+          point.polished.Add(MatchPaths(polished, depths, range, amps)[0]);
           point.pencil.AddBound((*bound)[0]);
           point.polished.AddBound((*bound)[0]);
         }

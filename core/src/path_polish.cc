@@ -23,6 +23,9 @@ constexpr double kMinGramReciprocalCondition = 1e-12;
 // accepted one (Levenberg-Marquardt).
 constexpr double kDampingFactor = 10.0;
 constexpr double kMaxDamping = 1e12;
+// Restart grid density: points per frequency per unambiguous range (4x
+// oversampled periodogram, then refined by the descent).
+constexpr int kRestartGridPerFrequency = 4;
 
 // Variable-projection kernel for P paths (PT, or Eigen::Dynamic) with MT
 // linear amplitude parameters (P for real, 2P for complex amplitudes).
@@ -107,6 +110,11 @@ class VarProKernel {
   }
 
   const VecM& amplitudes() const { return a_; }
+  // Reflectivities are non-negative: with real amplitudes, a_k < 0 is the
+  // same path shifted by half a period (exp(-j w (t + T/2)) = -exp(-j w t)
+  // when every harmonic is odd, e.g. N = 1), not a physical solution.
+  // True for complex amplitudes. Refers to the last Fit.
+  bool Physical() const { return complex_ || (a_.array() >= 0.0).all(); }
   const VecR& residual() const { return r_; }
   double signal_norm() const { return b_.norm(); }
 
@@ -146,6 +154,87 @@ double WrapDepth(double depth_m, double range_m) {
   return w;
 }
 
+// Levenberg-Marquardt on the depths from `*depths` (whose cost is
+// `start_cost`); returns the final cost and leaves the best depths in
+// `*depths`.
+template <typename Kernel>
+double LevenbergMarquardt(const PolishOptions& options,
+                          int p,
+                          Kernel* kernel,
+                          typename Kernel::VecP* depths,
+                          double start_cost) {
+  double cost = start_cost;
+  double damping = -1.0;  // set from J^T J on the first iteration
+  typename Kernel::MatJ jac;
+  typename Kernel::VecP best = *depths;
+  kernel->Fit(best);
+  for (int it = 0; it < options.max_iterations; ++it) {
+    kernel->Jacobian(best, &jac);
+    const typename Kernel::MatP jtj = jac.transpose() * jac;
+    const typename Kernel::VecP jtr = jac.transpose() * kernel->residual();
+    if (damping < 0.0) damping = options.initial_damping * jtj.trace() / p;
+    bool accepted = false;
+    while (!accepted && damping <= kMaxDamping * (1.0 + jtj.trace())) {
+      typename Kernel::MatP lhs = jtj;
+      lhs.diagonal().array() += damping;
+      const Eigen::LLT<typename Kernel::MatP> llt(lhs);
+      if (llt.info() != Eigen::Success) break;
+      const typename Kernel::VecP step = -llt.solve(jtr);
+      if (!step.allFinite()) break;
+      const typename Kernel::VecP trial = best + step;
+      const double trial_cost = kernel->Fit(trial);
+      if (trial_cost < cost) {
+        accepted = true;
+        best = trial;
+        cost = trial_cost;
+        damping /= kDampingFactor;
+        if (step.cwiseAbs().maxCoeff() < options.depth_tolerance_m) {
+          it = options.max_iterations;  // converged
+        }
+      } else {
+        damping = damping == 0.0 ? 1e-12 : damping * kDampingFactor;
+      }
+    }
+    if (!accepted) break;  // no descent direction left: at a minimum
+    kernel->Fit(best);     // Jacobian of the next iteration needs this fit
+  }
+  *depths = best;
+  return cost;
+}
+
+// Depth of the strongest peak of |sum_l r_l exp(+j w_l t)| over a grid of
+// kRestartGridPerFrequency * N points per unambiguous range; `residual` is
+// the stacked [Re; Im] residual.
+template <typename Vec>
+double ResidualPeakDepth(const FrequencyPlan& plan,
+                         const Vec& residual,
+                         double range_m) {
+  const int n = plan.size();
+  const int grid = kRestartGridPerFrequency * n;
+  double best_depth = 0.0;
+  double best_power = -1.0;
+  for (int g = 0; g < grid; ++g) {
+    const double d = range_m * g / grid;
+    const double t = DepthToDelay(d);
+    double re = 0.0;
+    double im = 0.0;
+    for (int l = 0; l < n; ++l) {
+      const double phase = plan.angular_frequency(l) * t;
+      const double c = std::cos(phase);
+      const double s = std::sin(phase);
+      // (r_re + j r_im) (c + j s)
+      re += residual(l) * c - residual(n + l) * s;
+      im += residual(l) * s + residual(n + l) * c;
+    }
+    const double power = re * re + im * im;
+    if (power > best_power) {
+      best_power = power;
+      best_depth = d;
+    }
+  }
+  return best_depth;
+}
+
 template <int PT, int MT, int MaxR>
 void Polish(const FrequencyPlan& plan,
             const Eigen::Ref<const PhasorVector>& x,
@@ -164,45 +253,43 @@ void Polish(const FrequencyPlan& plan,
   const double start_cost = kernel.Fit(depths);
   if (!std::isfinite(start_cost)) return;  // degenerate start: keep it
 
-  double cost = start_cost;
-  double damping = -1.0;  // set from J^T J on the first iteration
-  typename Kernel::MatJ jac;
   typename Kernel::VecP best = depths;
-  for (int it = 0; it < options.max_iterations; ++it) {
-    kernel.Jacobian(best, &jac);
-    const typename Kernel::MatP jtj = jac.transpose() * jac;
-    const typename Kernel::VecP jtr = jac.transpose() * kernel.residual();
-    if (damping < 0.0) damping = options.initial_damping * jtj.trace() / p;
-    bool accepted = false;
-    while (!accepted && damping <= kMaxDamping * (1.0 + jtj.trace())) {
-      typename Kernel::MatP lhs = jtj;
-      lhs.diagonal().array() += damping;
-      const Eigen::LLT<typename Kernel::MatP> llt(lhs);
-      if (llt.info() != Eigen::Success) break;
-      const typename Kernel::VecP step = -llt.solve(jtr);
-      if (!step.allFinite()) break;
-      const typename Kernel::VecP trial = best + step;
-      const double trial_cost = kernel.Fit(trial);
-      if (trial_cost < cost) {
-        accepted = true;
-        best = trial;
-        cost = trial_cost;
-        damping = std::max(damping / kDampingFactor, 0.0);
-        if (step.cwiseAbs().maxCoeff() < options.depth_tolerance_m) {
-          it = options.max_iterations;  // converged
-        }
-      } else {
-        damping = damping == 0.0 ? 1e-12 : damping * kDampingFactor;
+  double cost = LevenbergMarquardt(options, p, &kernel, &best, start_cost);
+  kernel.Fit(best);
+  if (!kernel.Physical()) cost = std::numeric_limits<double>::infinity();
+
+  // Restarts: a weak path the estimator misplaced sits in a different basin
+  // of the cost. Move each path in turn to the strongest peak of the
+  // residual's periodogram and descend again; keep the best physical fit.
+  const double range = plan.unambiguous_range_m();
+  for (int restart = 0; restart < options.residual_restarts; ++restart) {
+    kernel.Fit(best);
+    const double peak = ResidualPeakDepth(plan, kernel.residual(), range);
+    typename Kernel::VecP best_round = best;
+    double cost_round = cost;
+    for (int q = 0; q < p; ++q) {
+      typename Kernel::VecP trial = best;
+      trial(q) = peak;
+      const double trial_start = kernel.Fit(trial);
+      if (!std::isfinite(trial_start)) continue;
+      double trial_cost =
+          LevenbergMarquardt(options, p, &kernel, &trial, trial_start);
+      kernel.Fit(trial);
+      if (!kernel.Physical()) continue;
+      if (trial_cost < cost_round) {
+        cost_round = trial_cost;
+        best_round = trial;
       }
     }
-    if (!accepted) break;  // no descent direction left: at a minimum
+    if (!(cost_round < cost)) break;
+    cost = cost_round;
+    best = best_round;
   }
   if (!(cost < start_cost)) return;  // keep the estimator's answer
 
   // Refit at the accepted depths (the last Fit may have been a rejected
   // trial) and write the polished paths.
   cost = kernel.Fit(best);
-  const double range = plan.unambiguous_range_m();
   const auto& a = kernel.amplitudes();
   for (int q = 0; q < p; ++q) {
     inout->depth_m[q] = WrapDepth(best(q), range);
@@ -223,6 +310,10 @@ Status ValidatePolishOptions(const PolishOptions& options) {
   if (!(options.depth_tolerance_m >= 0.0) ||
       !std::isfinite(options.depth_tolerance_m)) {
     return InvalidArgument("polish depth_tolerance_m must be finite and >= 0");
+  }
+  if (options.residual_restarts < 0) {
+    return InvalidArgument("polish residual_restarts must be >= 0, got " +
+                           std::to_string(options.residual_restarts));
   }
   if (!(options.initial_damping >= 0.0) ||
       !std::isfinite(options.initial_damping)) {

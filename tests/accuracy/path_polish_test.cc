@@ -88,6 +88,22 @@ TEST(PathPolishTest, ExactStartStaysPut) {
   EXPECT_NEAR(paths.depth_m[1], 4.0, 1e-9);
 }
 
+TEST(PathPolishTest, ResidualRestartRecoversAMisplacedWeakPath) {
+  // The weak path's start is 14 m off, in another basin: plain descent
+  // cannot reach it, one restart round at the residual's peak does.
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  const PhasorVector x = Model(plan, {2.0, 6.0}, {1.0, 0.25});
+  PolishOptions local;
+  local.residual_restarts = 0;
+  PixelPaths plain = Start({2.03, 20.0});
+  ASSERT_TRUE(PolishPaths(plan, x, local, &plain).ok());
+  EXPECT_GT(std::abs(plain.depth_m[1] - 6.0), 1.0);
+  PixelPaths restarted = Start({2.03, 20.0});
+  ASSERT_TRUE(PolishPaths(plan, x, {}, &restarted).ok());
+  EXPECT_NEAR(restarted.depth_m[0], 2.0, 1e-6);
+  EXPECT_NEAR(restarted.depth_m[1], 6.0, 1e-6);
+}
+
 TEST(PathPolishTest, WrapsDepthsIntoTheUnambiguousRange) {
   const FrequencyPlan plan = FrequencyPlan::Default();
   const double range = plan.unambiguous_range_m();
@@ -196,6 +212,9 @@ TEST(PathPolishTest, RejectsMalformedInput) {
   options = {};
   options.depth_tolerance_m = -1.0;
   EXPECT_FALSE(PolishPaths(plan, x, options, &paths).ok());
+  options = {};
+  options.residual_restarts = -1;
+  EXPECT_FALSE(ValidatePolishOptions(options).ok());
   options = {};
   options.initial_damping = NAN;
   EXPECT_FALSE(ValidatePolishOptions(options).ok());

@@ -12,7 +12,11 @@
 // amplitudes solve a linear least-squares problem on the stacked real system
 // [Re V; Im V] a = [Re X; Im X] (real a_k) or its complex counterpart; the
 // projected residual is minimised over the delays alone by Levenberg-Marquardt
-// with Kaufman's Jacobian. Fixed-size Eigen kernels for P <= 3.
+// with Kaufman's Jacobian, followed by residual restarts (see
+// PolishOptions). Fixed-size Eigen kernels for P <= 3.
+//
+// With real amplitudes the answer must have a_k >= 0 (reflectivities): a
+// descent or restart ending with a negative amplitude is not accepted.
 //
 // Contract: the polished paths replace `inout` only if the fit's cost is
 // lower than the cost of the same amplitude model at the starting depths;
@@ -38,6 +42,11 @@ struct PolishOptions {
   double depth_tolerance_m = 1e-7;
   // Initial LM damping relative to the mean diagonal of J^T J.
   double initial_damping = 1e-3;
+  // Rounds of residual restarts after the first descent: each round moves
+  // each path in turn to the strongest peak of the residual's periodogram
+  // and descends again, keeping the lowest cost (recovers a weak path the
+  // estimator put in the wrong basin). 0 = plain local descent.
+  int residual_restarts = 1;
 };
 
 // Errors: invalid options (iterations < 1, negative tolerance or damping),

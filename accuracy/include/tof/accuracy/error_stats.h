@@ -3,10 +3,12 @@
 //
 // Errors are wrapped: depth is only defined modulo the unambiguous range R,
 // so an estimate of 37.46 m for a target at 0.01 m is 2 cm off, not 37 m.
-// Estimated paths are matched to the true ones by the assignment with the
-// smallest sum of squared wrapped errors (all permutations for P <= 4,
-// depth order beyond), so a pencil that returns the right depths in another
-// order is not penalised; a true path with no estimate left is "missed".
+// Estimated paths are matched to the true ones greedily in order of true
+// amplitude: the strongest true path is judged by the estimate nearest to
+// it, the next strongest by the nearest of those left, and so on (so a
+// spurious sidelobe cannot take the strongest path's estimate away, and a
+// path wrapped across 0 / R is still matched). A true path with no estimate
+// left is "missed".
 
 #include <span>
 #include <vector>
@@ -20,9 +22,11 @@ double WrappedDepthError(double estimate_m, double truth_m, double range_m);
 
 // One signed error per true path (truth order); NaN where the estimator
 // returned too few paths for that true path to get one.
+// Without amplitudes, truth order is the priority order.
 std::vector<double> MatchPaths(const PixelPaths& estimate,
                                std::span<const double> truth_m,
-                               double range_m);
+                               double range_m,
+                               std::span<const double> truth_amplitudes = {});
 
 // Running error statistics of one quantity (one path of one method).
 class ErrorStats final {
