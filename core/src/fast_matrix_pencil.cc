@@ -311,6 +311,7 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
     shape->coefficients = n;
     shape->pencil = pencil;
     shape->paths = max_paths;
+    shape->eigenvalues = options_.estimate_path_count;
     return true;
   }
 

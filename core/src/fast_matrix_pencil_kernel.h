@@ -24,6 +24,8 @@ struct FastMpShape {
   // kernel then solves for T y instead of y. Null: identity.
   const double* transform_re = nullptr;
   const double* transform_im = nullptr;
+  // Also output the top-P eigenvalues (for the path-count rule).
+  bool eigenvalues = false;
 };
 
 // Per-batch input and output, lane-minor: value[i][lane].
@@ -39,8 +41,8 @@ struct alignas(64) FastMpBatch {
   double root_im[kFastMpMaxPaths][kFastMpLanes];
   double amplitude[kFastMpMaxPaths][kFastMpLanes];
   double residual[kFastMpLanes];
-  // The P largest eigenvalues of S (descending); the forward-backward
-  // Hankel's singular values are sqrt(2 * eigenvalue).
+  // With shape.eigenvalues: the P largest eigenvalues of S (descending);
+  // the forward-backward Hankel's singular values are sqrt(2 * eigenvalue).
   double eigenvalue[kFastMpMaxPaths][kFastMpLanes];
   // 1 when the lane was solved; 0 when the lane is degenerate (no signal,
   // rank-deficient subspace, subspace iteration or root finder not converged,

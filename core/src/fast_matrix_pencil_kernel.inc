@@ -381,7 +381,8 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
   // Top-P eigenvalues of S (for the path-count rule): those of the Ritz
   // matrix, by the same Jacobi on the P x P problem.
   Vec values[kMaxP];
-  {
+  for (int k = 0; k < P; ++k) values[k] = Splat(0.0);
+  if (shape.eigenvalues) {
     Vec small[kMaxP * kMaxP];
     for (int j = 0; j < P; ++j) {
       for (int k = 0; k < P; ++k) {
