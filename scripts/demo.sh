@@ -1,7 +1,14 @@
 #!/usr/bin/env bash
-# The main job: installs what is missing, builds, and runs the demo.
+# The main job: installs what is missing, builds, starts a local tof-server
+# with a default calibration built from a simulated sweep, streams a
+# multipath scene through it and writes per-path depth maps to ./out/
+# (see scripts/demo-service.sh). `scripts/demo.sh --core` runs the
+# network-free core demo (tof-demo) instead.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/setup.sh
-BUILD_DIR=${TOF_BUILD_DIR:-build}
-"$BUILD_DIR"/core/tof-demo "$@"
+if [[ ${1:-} == --core ]]; then
+  shift
+  scripts/setup.sh
+  exec "${TOF_BUILD_DIR:-build}"/core/tof-demo "$@"
+fi
+exec scripts/demo-service.sh "$@"
