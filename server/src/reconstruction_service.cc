@@ -108,6 +108,9 @@ class ReconstructStream final
     if (!end_status_) end_status_ = std::move(status);
   }
 
+  // Validating the config and building the pipeline (an IDFT grid can take
+  // tens of milliseconds) runs on the pool, not in the reaction; no read is
+  // started until it is done.
   void HandleConfigLocked() {
     if (!reading_.has_config()) {
       EndLocked(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
@@ -115,16 +118,32 @@ class ReconstructStream final
                              "stream must carry the stream configuration"));
       return;
     }
-    Session session;
-    grpc::Status opened = OpenSession(reading_.config(), *service_->store_,
-                                      service_->limits_, &session);
+    auto config = std::make_shared<v1::StreamConfig>();
+    config->Swap(reading_.mutable_config());
     reading_.Clear();
-    if (!opened.ok()) {
-      EndLocked(std::move(opened));
-      return;
-    }
-    session_ = std::make_shared<const Session>(std::move(session));
-    configured_ = true;
+    configuring_ = true;
+    ++refs_;
+    service_->pool_->Submit([this, config] {
+      Session session;
+      grpc::Status opened = OpenSession(*config, *service_->store_,
+                                        service_->limits_, &session);
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        configuring_ = false;
+        if (!opened.ok()) {
+          EndLocked(std::move(opened));
+        } else {
+          session_ = std::make_shared<const Session>(std::move(session));
+          configured_ = true;
+          LogSessionLocked();
+        }
+      }
+      Pump();
+      Release();
+    });
+  }
+
+  void LogSessionLocked() const {
     const auto& s = session_->settings;
     spdlog::debug("stream {}: {}x{} subpixels, {}, max_paths {}, calibration "
                   "\"{}\" v{}, max_in_flight {}",
@@ -222,7 +241,7 @@ class ReconstructStream final
       }
     }
     const unsigned limit = configured_ ? session_->max_in_flight : 1;
-    if (!read_in_flight_ && !reads_done_ && in_flight_ < limit) {
+    if (!read_in_flight_ && !reads_done_ && !configuring_ && in_flight_ < limit) {
       read_in_flight_ = true;
       a.read = true;
     }
@@ -281,6 +300,7 @@ class ReconstructStream final
   unsigned in_flight_ = 0;        // accepted, not yet written
   int refs_ = 0;
   bool configured_ = false;
+  bool configuring_ = false;  // OpenSession running on the pool
   bool read_in_flight_ = false;
   bool write_in_flight_ = false;
   bool reads_done_ = false;
@@ -308,23 +328,23 @@ grpc::ServerUnaryReactor* ReconstructionService::ReconstructFrame(
     const v1::ReconstructFrameRequest* request,
     v1::DepthResult* response) {
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  Session session;
-  grpc::Status opened =
-      OpenSession(request->config(), *store_, limits_, &session);
-  if (!opened.ok()) {
-    metrics_->CountRpcError(kUnaryMethod, GrpcCodeName(opened.error_code()));
-    reactor->Finish(opened);
-    return reactor;
-  }
   const Clock::time_point received = Clock::now();
-  auto shared = std::make_shared<const Session>(std::move(session));
-  pool_->Submit([this, shared, request, response, reactor, received, context] {
+  // Everything, including building the pipeline, runs on the pool.
+  pool_->Submit([this, request, response, reactor, received, context] {
     if (context->IsCancelled()) {
       metrics_->CountRpcError(kUnaryMethod, "CANCELLED");
       reactor->Finish(grpc::Status(grpc::StatusCode::CANCELLED, "cancelled"));
       return;
     }
-    ProcessFrame(*shared, request->frame(), pool_, metrics_, received,
+    Session session;
+    grpc::Status opened =
+        OpenSession(request->config(), *store_, limits_, &session);
+    if (!opened.ok()) {
+      metrics_->CountRpcError(kUnaryMethod, GrpcCodeName(opened.error_code()));
+      reactor->Finish(opened);
+      return;
+    }
+    ProcessFrame(session, request->frame(), pool_, metrics_, received,
                  Clock::now(), response);
     reactor->Finish(grpc::Status::OK);
   });
