@@ -25,7 +25,13 @@ for experiment in efficiency snr frequencies multipath resolvability timing perc
   "$BIN" --out-dir "$OUT" "${EXTRA[@]}" "$experiment" >/dev/null
 done
 
-python3 scripts/plot_accuracy.py --csv-dir "$OUT" --out-dir docs/images
+# Debian's python3-matplotlib: prefer the interpreter that can import it
+# (a pyenv or venv python3 earlier on PATH may not have it).
+PYTHON=${PYTHON:-python3}
+if ! "$PYTHON" -c "import matplotlib" 2>/dev/null && [[ -x /usr/bin/python3 ]]; then
+  PYTHON=/usr/bin/python3
+fi
+"$PYTHON" scripts/plot_accuracy.py --csv-dir "$OUT" --out-dir docs/images
 
 {
   cat <<'HEADER'

@@ -49,6 +49,9 @@ def plot_frequencies(rows, out):
     plt.close(fig)
 
 
+COLORS = {2: "tab:purple", 4: "tab:blue", 8: "tab:orange", 16: "tab:green"}
+
+
 def plot_snr(rows, out):
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
     for ax, paths in zip(axes, ("1", "2")):
@@ -58,18 +61,19 @@ def plot_snr(rows, out):
             if not sel:
                 continue
             snr = [num(r["SNR dB"]) for r in sel]
-            line, = ax.plot(snr, [num(r["pencil cm"]) for r in sel], "o-",
-                            label=f"MP, N = {n}")
+            color = COLORS.get(n)
+            ax.plot(snr, [num(r["pencil cm"]) for r in sel], "o-",
+                    color=color, label=f"MP, N = {n}")
             ax.plot(snr, [num(r["polish cm"]) for r in sel], "^--",
-                    color=line.get_color(), alpha=0.7, label=f"polish, N = {n}")
+                    color=color, alpha=0.7, label=f"polish, N = {n}")
             ax.plot(snr, [num(r["CRLB cm"]) for r in sel], ":",
-                    color=line.get_color(), alpha=0.7)
+                    color=color, alpha=0.7)
         ax.set_yscale("log")
         ax.set_xlabel("SNR (dB)")
         ax.set_title("one path" if paths == "1" else "two paths (first path)")
         ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7, ncol=2)
     axes[0].set_ylabel("depth RMSE (cm); dotted: CRLB")
-    axes[1].legend(fontsize=7, ncol=2)
     fig.suptitle("Fig. 13: RMSE versus SNR (ideal model, white noise)")
     fig.tight_layout()
     fig.savefig(out, dpi=120)
