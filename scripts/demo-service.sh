@@ -77,14 +77,18 @@ for _ in $(seq 1 100); do
 done
 "$CLIENT" --target "$target" health
 
+# The simulated sensor: harmonic distortion, driver low-pass and routing
+# skew (a frequency-dependent IRF), shot/read noise, 12-bit ADC.
+SENSOR=(--correlation realistic)
 echo "demo: building calibration 'default' from a simulated sweep (sensor-sim)"
-"$CLIENT" --target "$target" --token-file "$work/token" calib build --id default
+"$CLIENT" --target "$target" --token-file "$work/token" calib build --id default \
+  "${SENSOR[@]}"
 
 echo "demo: streaming the two-bounce scene (matrix pencil + self-compensation)"
 mkdir -p "$OUT_DIR"
 "$CLIENT" --target "$target" stream --scene two-bounce --frames 10 --rate-hz 10 \
-  --method matrix-pencil --max-paths 2 --refine sc --calibration-id default \
-  --out-dir "$OUT_DIR" "$@"
+  "${SENSOR[@]}" --method matrix-pencil --max-paths 2 --refine sc \
+  --calibration-id default --out-dir "$OUT_DIR" "$@"
 
 stop_server
 echo "demo: per-path depth images are in $OUT_DIR/ (path1.png = nearest path," \

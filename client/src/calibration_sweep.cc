@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <initializer_list>
 #include <limits>
 
 #include "tof/io/npy.h"
@@ -22,12 +23,32 @@ struct LoadedSweep {
   std::vector<double> depth_pdf;  // may be empty
 };
 
+// The first of `names` that exists in `dir` (tof-sim writes the
+// "sweep_"-prefixed names), or "" when none does.
+std::string FindInDir(const std::string& dir,
+                      std::initializer_list<const char*> names) {
+  for (const char* name : names) {
+    const std::string path = dir + "/" + name;
+    if (std::filesystem::exists(path)) return path;
+  }
+  return "";
+}
+
 StatusOr<LoadedSweep> LoadSweepDir(const std::string& dir, int frequencies) {
   LoadedSweep out;
-  StatusOr<io::NpyArray> delays = io::ReadNpy(dir + "/delays_s.npy");
+  const std::string delays_path =
+      FindInDir(dir, {"sweep_delays_s.npy", "delays_s.npy"});
+  const std::string measured_path =
+      FindInDir(dir, {"sweep_measured.npy", "measured.npy"});
+  if (delays_path.empty() || measured_path.empty()) {
+    return InvalidArgument("--sweep-dir " + dir +
+                           ": needs sweep_delays_s.npy and sweep_measured.npy "
+                           "(as tof-sim sweep writes them)");
+  }
+  StatusOr<io::NpyArray> delays = io::ReadNpy(delays_path);
   if (!delays.ok()) return delays.status();
   if (delays->dtype != io::NpyDtype::kFloat64 || delays->shape.size() != 1) {
-    return InvalidArgument(dir + "/delays_s.npy: expected float64 [eta], got " +
+    return InvalidArgument(delays_path + ": expected float64 [eta], got " +
                            io::NpyDtypeName(delays->dtype) + " " +
                            io::ShapeToString(delays->shape));
   }
@@ -35,12 +56,12 @@ StatusOr<LoadedSweep> LoadSweepDir(const std::string& dir, int frequencies) {
   out.delays_s.assign(d.begin(), d.end());
   const auto eta = static_cast<std::int64_t>(out.delays_s.size());
 
-  StatusOr<io::NpyArray> measured = io::ReadNpy(dir + "/measured.npy");
+  StatusOr<io::NpyArray> measured = io::ReadNpy(measured_path);
   if (!measured.ok()) return measured.status();
   if (measured->dtype != io::NpyDtype::kComplex128 ||
       measured->shape.size() != 2 || measured->shape[0] != frequencies ||
       measured->shape[1] != eta) {
-    return InvalidArgument(dir + "/measured.npy: expected complex128 (" +
+    return InvalidArgument(measured_path + ": expected complex128 (" +
                            std::to_string(frequencies) + ", " +
                            std::to_string(eta) + "), got " +
                            io::NpyDtypeName(measured->dtype) + " " +
@@ -53,8 +74,9 @@ StatusOr<LoadedSweep> LoadSweepDir(const std::string& dir, int frequencies) {
       out.measured(l, k) = m[l * eta + k];
     }
   }
-  const std::string pdf_path = dir + "/depth_pdf.npy";
-  if (std::filesystem::exists(pdf_path)) {
+  const std::string pdf_path =
+      FindInDir(dir, {"sweep_depth_pdf.npy", "depth_pdf.npy"});
+  if (!pdf_path.empty()) {
     StatusOr<io::NpyArray> pdf = io::ReadNpy(pdf_path);
     if (!pdf.ok()) return pdf.status();
     StatusOr<std::vector<double>> values = io::NpyToFloat64(*pdf);

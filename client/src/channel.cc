@@ -1,5 +1,7 @@
 #include "tof/client/channel.h"
 
+#include "tof/client/target_policy.h"
+
 #include <cerrno>
 #include <chrono>
 #include <cstdlib>
@@ -58,6 +60,12 @@ StatusOr<std::string> ReadFileToString(const std::string& path) {
 StatusOr<std::shared_ptr<grpc::Channel>> MakeChannel(
     const ChannelOptions& options) {
   if (options.target.empty()) return InvalidArgument("--target is empty");
+  if (!options.target.starts_with("unix:")) {
+    StatusOr<HostPort> parsed = ParseHostPort(options.target);
+    if (!parsed.ok()) {
+      return InvalidArgument("--target: " + parsed.status().message());
+    }
+  }
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(kMaxClientMessageBytes);
   args.SetMaxSendMessageSize(kMaxClientMessageBytes);

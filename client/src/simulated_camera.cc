@@ -16,9 +16,10 @@ Status ValidateSimulationOptions(const SimulationOptions& o) {
                            known + ")");
   }
   if (o.correlation != "ideal" && o.correlation != "finite-pulse" &&
-      o.correlation != "distorted") {
-    return InvalidArgument("--correlation '" + o.correlation +
-                           "' is not one of ideal, finite-pulse, distorted");
+      o.correlation != "distorted" && o.correlation != "realistic") {
+    return InvalidArgument(
+        "--correlation '" + o.correlation +
+        "' is not one of ideal, finite-pulse, distorted, realistic");
   }
   if (o.noise != "sensor" && o.noise != "ideal") {
     return InvalidArgument("--noise '" + o.noise +
@@ -52,6 +53,8 @@ StatusOr<sim::SensorModel> MakeSensorModel(const SimulationOptions& o) {
                 sim::CorrelationModel::Ideal(config.plan))
       : o.correlation == "finite-pulse"
           ? sim::CorrelationModel::FinitePulse(config.plan, o.pulse_width_s)
+      : o.correlation == "realistic"
+          ? sim::CorrelationModel::Realistic(config.plan, o.pulse_width_s)
           : sim::CorrelationModel::DefaultDistorted(config.plan,
                                                     o.pulse_width_s);
   if (!correlation.ok()) return correlation.status();

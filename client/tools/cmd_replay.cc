@@ -18,7 +18,7 @@ void AddReplayCommand(CLI::App* app, ConnectionFlags* connection,
   auto* cmd = app->add_subcommand(
       "replay",
       "Stream recorded raw frames (length-delimited ReconstructRequest file "
-      "from `tof-client record` or tof-sim) to the server");
+      "from `tof-client record`) to the server");
   struct ReplayFlags {
     std::string file;
     OutputFlags output;

@@ -13,7 +13,8 @@ void AddSimulationFlags(CLI::App* app, SimulationOptions* o) {
   app->add_option("--cols", o->cols, "Sensor subpixel columns")
       ->capture_default_str();
   app->add_option("--correlation", o->correlation,
-                  "Instrument response: ideal, finite-pulse, distorted")
+                  "Instrument response: ideal, finite-pulse, distorted, "
+                  "realistic (distorted + driver low-pass and skew)")
       ->capture_default_str();
   app->add_option("--pulse-width-s", o->pulse_width_s,
                   "Light pulse width, s")
@@ -76,8 +77,9 @@ void AddSweepOptions(CLI::App* app, SweepRequestOptions* o) {
   app->add_flag("!--no-irf", o->irf_gains,
                 "Do not send IRF gains measured from the sweep");
   app->add_option("--sweep-dir", o->sweep_dir,
-                  "Load delays_s.npy, measured.npy [, depth_pdf.npy] from "
-                  "this directory instead of simulating the sweep")
+                  "Load sweep_delays_s.npy, sweep_measured.npy [, sweep_depth_pdf.npy] "
+                  "(tof-sim sweep output) from this directory instead of "
+                  "simulating the sweep")
       ->check(CLI::ExistingDirectory);
   app->add_option("--steps", o->steps, "Sweep delays over one period")
       ->capture_default_str();

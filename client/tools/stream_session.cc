@@ -157,7 +157,7 @@ int RunStreamSession(const ConnectionFlags& connection,
     StatusOr<DepthMaps> maps = wire::DepthMapsFromProto(last_ok);
     if (maps.ok()) save("", *maps);
   }
-  if (have_truth && output.save != "none") {
+  if (have_truth && output.save != "none" && report.ok > 0) {
     Status s = WriteDepthOutputs(output.out_dir, "truth_", truth, {}, png_range,
                                  png_scale(truth.rows, truth.cols), &written);
     if (!s.ok() && save_status.ok()) save_status = s;
@@ -190,7 +190,7 @@ int RunStreamSession(const ConnectionFlags& connection,
                   1e3 * lat.max_s);
     std::cout << line;
   }
-  if (have_truth) {
+  if (have_truth && report.ok > 0) {
     const RmseReport r = rmse.Report();
     std::cout << FormatRmseLines(r);
     for (const PathRmse& p : r.paths) {

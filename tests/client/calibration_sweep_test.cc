@@ -1,9 +1,12 @@
 #include "tof/client/calibration_sweep.h"
 
 #include <cmath>
+#include <cstring>
+#include <filesystem>
 
 #include <gtest/gtest.h>
 
+#include "tof/io/npy.h"
 #include "tof/self_compensation.h"
 #include "tof/units.h"
 
@@ -108,6 +111,64 @@ TEST(MakeBuildFromSweepRequestTest, SimulatedSweepFeedsSelfCompensation) {
   EXPECT_EQ(request->irf_gains().shape(0), 16u);
   EXPECT_EQ(request->metadata().at("site"), "lab");
   EXPECT_TRUE(request->depth_pdf().data().empty());
+}
+
+TEST(MakeBuildFromSweepRequestTest, LoadsTofSimSweepFiles) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("tof_sweep_dir_test_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const int n = 16, eta = 40;
+  std::vector<double> delays(eta);
+  std::vector<std::complex<double>> measured(n * eta);
+  for (int k = 0; k < eta; ++k) delays[k] = k * 250e-9 / eta;
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  for (int i = 0; i < n; ++i) {
+    for (int k = 0; k < eta; ++k) {
+      measured[i * eta + k] =
+          3.0 * std::exp(Complex(0, -plan.angular_frequency(i) * delays[k]));
+    }
+  }
+  const std::vector<std::int64_t> delay_shape = {eta};
+  const std::vector<std::int64_t> measured_shape = {n, eta};
+  ASSERT_TRUE(io::WriteNpyFloat64(dir / "sweep_delays_s.npy", delay_shape,
+                                  delays)
+                  .ok());
+  ASSERT_TRUE(io::WriteNpyComplex128(dir / "sweep_measured.npy",
+                                     measured_shape, measured)
+                  .ok());
+  SweepRequestOptions o;
+  o.id = "lab";
+  o.sweep_dir = dir;
+  auto request = MakeBuildFromSweepRequest(o);
+  ASSERT_TRUE(request.ok()) << request.status().ToString();
+  EXPECT_EQ(request->delays_s().shape(0), static_cast<std::uint64_t>(eta));
+  EXPECT_EQ(request->measured().shape(0), 16u);
+  EXPECT_EQ(request->measured().shape(1), static_cast<std::uint64_t>(eta));
+  // Row-major on the wire: element (2, 5) is at 2 * eta + 5.
+  std::complex<double> element;
+  std::memcpy(&element, request->measured().data().data() +
+                            (2 * eta + 5) * sizeof(element),
+              sizeof(element));
+  EXPECT_EQ(element, measured[2 * eta + 5]);
+  // IRF gains of a pure cosine sweep of amplitude 3 (target amplitude 1).
+  std::complex<double> gain;
+  std::memcpy(&gain, request->irf_gains().data().data() + 7 * sizeof(gain),
+              sizeof(gain));
+  EXPECT_NEAR(std::abs(gain - 3.0), 0.0, 1e-9);
+
+  // A sweep of the wrong shape is refused, naming the file.
+  const std::vector<std::int64_t> wrong_shape = {8, eta};
+  ASSERT_TRUE(io::WriteNpyComplex128(
+                  dir / "sweep_measured.npy", wrong_shape,
+                  std::span<const std::complex<double>>(measured).first(8 * eta))
+                  .ok());
+  Status s = MakeBuildFromSweepRequest(o).status();
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("sweep_measured.npy"), std::string::npos)
+      << s.message();
+  std::filesystem::remove_all(dir);
+  o.sweep_dir = dir;
+  EXPECT_FALSE(MakeBuildFromSweepRequest(o).ok());
 }
 
 }  // namespace

@@ -82,24 +82,21 @@ less_than() {  # less_than <a> <b> <what>
     fail "$3: $1 is not < $2"
 }
 
-calib_build_default() {
-  TOF_TOKEN=$(cat "$tmp/token") "$CLIENT" --target "$target" calib build \
-    --id default >"$tmp/build.out" || fail "calib build failed"
-  grep -q '^calibration id=default version=1 ' "$tmp/build.out" ||
-    fail "calib build printed: $(cat "$tmp/build.out")"
-}
-
 case $scenario in
   stream)
     start_server
-    calib_build_default
-    # The default (distorted, noisy) sensor on the two-bounce scene, matrix
-    # pencil with self-compensation from the simulated sweep. Measured on
-    # this set-up: path 1 RMSE 0.6 cm, path 2 4.0 cm (the paper's Table II
-    # gives 2.24 cm / 15.31 cm for the matrix pencil on two paths); the
-    # bounds leave a 3x margin for other seeds and platforms.
+    # The realistic sensor (harmonic distortion, driver low-pass and
+    # per-subpixel skew: a frequency-dependent IRF, plus shot/read noise and
+    # the ADC) on the two-bounce scene; the calibration is built from a
+    # simulated sweep of the same sensor.
+    TOF_TOKEN=$(cat "$tmp/token") "$CLIENT" --target "$target" calib build \
+      --id default --correlation realistic >"$tmp/build.out" ||
+      fail "calib build failed"
+    grep -q '^calibration id=default version=1 .* irf=1 sc=1 ' "$tmp/build.out" ||
+      fail "calib build printed: $(cat "$tmp/build.out")"
     "$CLIENT" --target "$target" stream --scene two-bounce --frames 5 \
-      --rate-hz 20 --refine sc --calibration-id default --max-paths 2 \
+      --rate-hz 20 --correlation realistic --refine sc \
+      --calibration-id default --max-paths 2 \
       --out-dir "$tmp/out" --progress never >"$tmp/stream.out" ||
       fail "stream (sc) failed: $(cat "$tmp/stream.out")"
     cat "$tmp/stream.out"
@@ -111,6 +108,10 @@ case $scenario in
     rmse2=$(field "$tmp/stream.out" "rmse path=2 " m)
     pixels1=$(field "$tmp/stream.out" "rmse path=1 " pixels)
     missing1=$(field "$tmp/stream.out" "rmse path=1 " missing)
+    # Measured on this set-up: path 1 RMSE 0.6 cm, path 2 4.1 cm with SC
+    # (11.4 cm / 11.4 cm without it); the paper's Table II gives 2.24 cm /
+    # 15.31 cm for the matrix pencil on two paths. The bounds leave a 3x
+    # margin for other seeds and platforms.
     less_than "$rmse1" "${TOF_E2E_SC_PATH1_MAX_M:-0.02}" "path 1 RMSE (sc)"
     less_than "$rmse2" "${TOF_E2E_SC_PATH2_MAX_M:-0.10}" "path 2 RMSE (sc)"
     # 128 x 128 subpixels = 32 x 32 macro-pixels, 5 frames, every pixel has
@@ -118,6 +119,12 @@ case $scenario in
     [[ $((pixels1 + missing1)) -eq 5120 ]] ||
       fail "path 1 counts $pixels1 + $missing1 != 5120"
     less_than "$missing1" 52 "path 1 missing pixel-frames"
+    # The same frames without self-compensation: the IRF biases every depth.
+    "$CLIENT" --target "$target" stream --scene two-bounce --frames 2 \
+      --rate-hz 0 --correlation realistic --max-paths 2 --save none \
+      --progress never >"$tmp/raw.out" || fail "stream (no sc) failed"
+    less_than 0.05 "$(field "$tmp/raw.out" "rmse path=1 " m)" \
+      "path 1 RMSE without SC should exceed 5 cm"
     for f in depth_m.npy amplitude.npy path1.png path2.png truth_depth_m.npy \
       truth_path1.png truth_path2.png; do
       [[ -s $tmp/out/$f ]] || fail "missing output $f"

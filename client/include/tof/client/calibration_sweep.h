@@ -21,11 +21,14 @@ struct SweepRequestOptions {
   std::string sensor_id;  // default: simulation.sensor_id
   std::string kind = "sc";  // sc | pdf-sc | both
   bool irf_gains = true;    // also send IRF gains measured from the sweep
-  // Load the sweep from this directory instead of simulating it:
-  //   delays_s.npy  float64 [eta]
-  //   measured.npy  complex128 [N][eta] (plan order, N = 16 for l = 1..16)
-  //   depth_pdf.npy float64 [eta] (optional; else the PDF comes from the
-  //                 simulated scene, see below)
+  // Load the sweep from this directory (as `tof-sim sweep` writes it)
+  // instead of simulating it:
+  //   sweep_delays_s.npy  float64 [eta]
+  //   sweep_measured.npy  complex128 [N][eta] (plan order, N = 16)
+  //   sweep_depth_pdf.npy float64 [eta] (optional; else the PDF comes from
+  //                       the simulated scene, see below)
+  // The names without the "sweep_" prefix are accepted too. The target
+  // amplitude is taken as 1 for the IRF gains.
   std::string sweep_dir;
   // The simulated sensor (sweep source) and scene (depth PDF source).
   SimulationOptions simulation;

@@ -16,7 +16,9 @@ namespace tof::client {
 inline constexpr int kMaxClientMessageBytes = 256 << 20;
 
 struct ChannelOptions {
-  std::string target = "127.0.0.1:50051";  // host:port
+  // host:port, [v6]:port (optionally dns:/// ipv4: ipv6: prefixed) or
+  // unix:path.
+  std::string target = "127.0.0.1:50051";
   // TLS: with tls_ca_file set the channel is TLS and verifies the server
   // against that CA bundle; tls_cert_file + tls_key_file (both or neither)
   // add a client certificate (mTLS). All empty = plaintext.
@@ -28,7 +30,8 @@ struct ChannelOptions {
   std::string tls_server_name;
 };
 
-// Builds the channel. Errors: unreadable PEM files (names the file), a
+// Builds the channel. Errors: a malformed target, unreadable PEM files
+// (names the file), a
 // client certificate without its key or the reverse, cert/key without a CA.
 StatusOr<std::shared_ptr<grpc::Channel>> MakeChannel(
     const ChannelOptions& options);

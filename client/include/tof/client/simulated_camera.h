@@ -23,7 +23,9 @@ struct SimulationOptions {
   int cols = 128;                    // subpixel cols (multiple of 4)
   // Instrument response: "ideal" (pure cosines), "finite-pulse" (cosines
   // attenuated by the pulse), "distorted" (the default low-distortion
-  // sensor: a few per cent of 2nd/3rd/5th harmonics, see sensor-sim).
+  // sensor: a few per cent of 2nd/3rd/5th harmonics, see sensor-sim),
+  // "realistic" (distorted, plus the demodulation driver's low-pass and a
+  // per-subpixel routing skew: the frequency-dependent IRF).
   std::string correlation = "distorted";
   double pulse_width_s = 5e-9;
   // Noise: "sensor" (shot, read, ambient, dark, FPN, 12-bit ADC: the
