@@ -85,17 +85,25 @@ std::string_view RefinementName(Refinement r) {
       return "pdf-sc";
     case Refinement::kCadzow:
       return "cadzow";
+    case Refinement::kPolish:
+      return "polish";
   }
   return "unknown";
 }
 
 StatusOr<Refinement> ParseRefinement(std::string_view name) {
   for (Refinement r : {Refinement::kIrf, Refinement::kSelfCompensation,
-                       Refinement::kPdfSelfCompensation, Refinement::kCadzow}) {
+                       Refinement::kPdfSelfCompensation, Refinement::kCadzow,
+                       Refinement::kPolish}) {
     if (name == RefinementName(r)) return r;
   }
   return InvalidArgument("unknown refinement '" + std::string(name) +
-                         "' (expected irf, sc, pdf-sc or cadzow)");
+                         "' (expected irf, sc, pdf-sc, cadzow or polish)");
+}
+
+bool RefinementNeedsCalibration(Refinement r) {
+  return r == Refinement::kIrf || r == Refinement::kSelfCompensation ||
+         r == Refinement::kPdfSelfCompensation;
 }
 
 Pipeline::Pipeline(PipelineConfig config,
@@ -147,6 +155,15 @@ StatusOr<std::unique_ptr<Pipeline>> Pipeline::Create(
     if (r == Refinement::kCadzow) {
       TOF_RETURN_IF_ERROR(ValidateCadzow(
           config.plan, {config.cadzow_iterations, config.max_paths}));
+      continue;
+    }
+    if (r == Refinement::kPolish) {
+      if (r != config.refinements.back()) {
+        return InvalidArgument(
+            "refinement 'polish' works on the estimated paths and must be the "
+            "last refinement");
+      }
+      TOF_RETURN_IF_ERROR(ValidatePolishOptions(config.polish));
       continue;
     }
     needs_calibration = true;
@@ -206,6 +223,8 @@ Status Pipeline::RunOnCube(PhasorCube cube,
   // fused with it, block by block, below.
   const auto* batch_estimator =
       dynamic_cast<const FastMatrixPencilEstimator*>(estimator_.get());
+  const bool polish = !config_.refinements.empty() &&
+                      config_.refinements.back() == Refinement::kPolish;
   auto start = Clock::now();
   for (Refinement r : batch_estimator != nullptr
                           ? std::vector<Refinement>{}
@@ -229,6 +248,8 @@ Status Pipeline::RunOnCube(PhasorCube cube,
         }));
         break;
       }
+      case Refinement::kPolish:
+        break;  // after estimation, below
     }
   }
   if (timings != nullptr) timings->refine_s = SecondsSince(start);
@@ -257,7 +278,9 @@ Status Pipeline::RunOnCube(PhasorCube cube,
     // A chain of linear refinements (IRF, SC, PDF-SC) is one N x N matrix,
     // which the batch kernel applies in registers.
     bool linear = true;
-    for (Refinement r : config_.refinements) linear = linear && r != Refinement::kCadzow;
+    for (Refinement r : config_.refinements) {
+      linear = linear && r != Refinement::kCadzow && r != Refinement::kPolish;
+    }
     PhasorMatrix transform;
     if (linear && !config_.refinements.empty()) {
       transform = PhasorMatrix::Identity(n, n);
@@ -317,11 +340,19 @@ Status Pipeline::RunOnCube(PhasorCube cube,
                     CadzowDenoise(cadzow, block.col(i));
                   }
                   break;
+                case Refinement::kPolish:
+                  break;  // after estimation, below
               }
             }
             const auto t1 = Clock::now();
             TOF_RETURN_IF_ERROR(batch_estimator->EstimateBatch(
                 block, config_.max_paths, std::span<PixelPaths>(paths, count)));
+            if (polish) {
+              for (int i = 0; i < count; ++i) {
+                TOF_RETURN_IF_ERROR(PolishPaths(config_.plan, block.col(i),
+                                                config_.polish, &paths[i]));
+              }
+            }
             for (int i = 0; i < count; ++i) store(b + i, paths[i]);
             const auto t2 = Clock::now();
             refine_ns += std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -345,6 +376,10 @@ Status Pipeline::RunOnCube(PhasorCube cube,
       PixelPaths paths;
       TOF_RETURN_IF_ERROR(
           estimator_->Estimate(cube.data.col(i), config_.max_paths, &paths));
+      if (polish) {
+        TOF_RETURN_IF_ERROR(
+            PolishPaths(config_.plan, cube.data.col(i), config_.polish, &paths));
+      }
       store(i, paths);
       return Status::Ok();
     }));

@@ -163,12 +163,62 @@ TEST(Pipeline, MalformedFrameIsAnErrorAndLeavesTheOutputAlone) {
   EXPECT_EQ(maps.rows, 42);
 }
 
+TEST(Pipeline, PolishingLowersTheNoisyDepthError) {
+  // 256 macro-pixels with two paths (1/4 amplitude), complex white noise at
+  // 30 dB per coefficient; RMSE of the pencil alone vs pencil + polish.
+  PipelineConfig config;
+  config.max_paths = 2;
+  PipelineConfig polished = config;
+  polished.refinements = {Refinement::kPolish};
+  auto plain = std::move(*Pipeline::Create(config, nullptr));
+  auto refined = Pipeline::Create(polished, nullptr);
+  ASSERT_TRUE(refined.ok()) << refined.status().ToString();
+  const int pixels = 256;
+  PhasorCube cube{16, 16, PhasorMatrix(16, pixels)};
+  std::mt19937_64 rng(5);
+  std::vector<std::vector<testing::Path>> truth;
+  for (int i = 0; i < pixels; ++i) {
+    truth.push_back({{1.0 + 0.02 * i, 1.0}, {20.0 - 0.02 * i, 0.25}});
+    PhasorVector x = testing::IdealPhasors(config.plan, truth.back());
+    testing::AddNoise(std::pow(10.0, -30.0 / 20.0), rng, &x);
+    cube.data.col(i) = x;
+  }
+  auto rmse = [&](const Pipeline& p) {
+    DepthMaps maps;
+    EXPECT_TRUE(p.RunOnCube(cube, nullptr, &maps).ok());
+    double sum = 0;
+    for (int i = 0; i < pixels; ++i) {
+      for (int k = 0; k < 2; ++k) {
+        const double e = maps.depth_m[k * maps.plane_size() + i] - truth[i][k].depth_m;
+        sum += e * e;
+      }
+    }
+    return std::sqrt(sum / (2 * pixels));
+  };
+  const double before = rmse(*plain);
+  const double after = rmse(**refined);
+  EXPECT_LT(after, 0.8 * before) << "pencil " << before << " m, polished " << after;
+}
+
+TEST(Pipeline, PolishMustBeLastAndNeedsNoCalibration) {
+  PipelineConfig config;
+  config.refinements = {Refinement::kPolish, Refinement::kCadzow};
+  auto wrong = Pipeline::Create(config, nullptr);
+  ASSERT_FALSE(wrong.ok());
+  EXPECT_NE(wrong.status().message().find("last"), std::string::npos);
+  config.refinements = {Refinement::kCadzow, Refinement::kPolish};
+  EXPECT_TRUE(Pipeline::Create(config, nullptr).ok());
+  EXPECT_FALSE(RefinementNeedsCalibration(Refinement::kPolish));
+  EXPECT_TRUE(RefinementNeedsCalibration(Refinement::kSelfCompensation));
+}
+
 TEST(Names, RoundTrip) {
   for (Method m : {Method::kBaseline, Method::kIdft, Method::kMatrixPencil}) {
     EXPECT_EQ(*ParseMethod(MethodName(m)), m);
   }
   for (Refinement r : {Refinement::kIrf, Refinement::kSelfCompensation,
-                       Refinement::kPdfSelfCompensation, Refinement::kCadzow}) {
+                       Refinement::kPdfSelfCompensation, Refinement::kCadzow,
+                       Refinement::kPolish}) {
     EXPECT_EQ(*ParseRefinement(RefinementName(r)), r);
   }
   EXPECT_FALSE(ParseMethod("music").ok());

@@ -243,7 +243,8 @@ TEST(StreamConfig, EnumConversionsRoundTrip) {
     EXPECT_EQ(*MethodFromProto(MethodToProto(m), "m"), m);
   }
   for (Refinement r : {Refinement::kIrf, Refinement::kSelfCompensation,
-                       Refinement::kPdfSelfCompensation, Refinement::kCadzow}) {
+                       Refinement::kPdfSelfCompensation, Refinement::kCadzow,
+                       Refinement::kPolish}) {
     EXPECT_EQ(*RefinementFromProto(RefinementToProto(r), "r"), r);
   }
   for (SampleLayout l : {SampleLayout::kFourTap, SampleLayout::kDifferential}) {

@@ -13,6 +13,7 @@
 #include "tof/idft_estimator.h"
 #include "tof/matrix_pencil.h"
 #include "tof/mosaic_tile.h"
+#include "tof/path_polish.h"
 #include "tof/raw_frame.h"
 #include "tof/status.h"
 #include "tof/worker_pool.h"
@@ -24,9 +25,16 @@ enum class Refinement {
   kSelfCompensation,       // multiply by the calibration's C (eq. 19)
   kPdfSelfCompensation,    // multiply by the calibration's PDF C (eq. 21)
   kCadzow,                 // Algorithm 1, rank = max_paths
+  // After estimation: nonlinear least-squares polishing of the estimated
+  // paths against the refined coefficients (path_polish.h, real amplitudes:
+  // use it on IRF-calibrated or self-compensated data). Must be last.
+  kPolish,
 };
-std::string_view RefinementName(Refinement r);  // "irf", "sc", "pdf-sc", "cadzow"
+// "irf", "sc", "pdf-sc", "cadzow", "polish"
+std::string_view RefinementName(Refinement r);
 StatusOr<Refinement> ParseRefinement(std::string_view name);
+// True for the refinements that read calibration data (IRF, SC, PDF-SC).
+bool RefinementNeedsCalibration(Refinement r);
 
 struct PipelineConfig {
   FrequencyPlan plan = FrequencyPlan::Default();
@@ -37,6 +45,7 @@ struct PipelineConfig {
   IdftOptions idft;
   MatrixPencilOptions matrix_pencil;
   int cadzow_iterations = 15;
+  PolishOptions polish;  // used when refinements end with kPolish
 };
 
 // Wall time spent per stage for one frame, seconds.

@@ -50,10 +50,13 @@ StatusOr<Refinement> RefinementFromProto(v1::Refinement refinement,
       return Refinement::kPdfSelfCompensation;
     case v1::REFINEMENT_CADZOW:
       return Refinement::kCadzow;
+    case v1::REFINEMENT_POLISH:
+      return Refinement::kPolish;
     default:
       return InvalidArgument(Unknown(field, refinement,
                                      "REFINEMENT_IRF, REFINEMENT_SC, "
-                                     "REFINEMENT_PDF_SC, REFINEMENT_CADZOW"));
+                                     "REFINEMENT_PDF_SC, REFINEMENT_CADZOW, "
+                                     "REFINEMENT_POLISH"));
   }
 }
 
@@ -67,6 +70,8 @@ v1::Refinement RefinementToProto(Refinement refinement) {
       return v1::REFINEMENT_PDF_SC;
     case Refinement::kCadzow:
       return v1::REFINEMENT_CADZOW;
+    case Refinement::kPolish:
+      return v1::REFINEMENT_POLISH;
   }
   return v1::REFINEMENT_UNSPECIFIED;
 }

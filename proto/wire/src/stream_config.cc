@@ -68,7 +68,7 @@ StatusOr<int> MaxSupportedPaths(const PipelineConfig& config,
 
 bool StreamSettings::needs_calibration() const {
   for (Refinement r : pipeline.refinements) {
-    if (r != Refinement::kCadzow) return true;
+    if (RefinementNeedsCalibration(r)) return true;
   }
   return false;
 }
@@ -298,6 +298,9 @@ StatusOr<StreamSettings> StreamSettingsFromProto(const v1::StreamConfig& config,
       Status ok = ValidateCadzow(p.plan, cadzow);
       if (!ok.ok()) return Field(name, "cadzow: " + ok.message());
     }
+    if (*r == Refinement::kPolish && i + 1 != config.refinements_size()) {
+      return Field(name, "polish works on the estimated paths and must be last");
+    }
     p.refinements.push_back(*r);
   }
 
@@ -309,7 +312,7 @@ StatusOr<StreamSettings> StreamSettingsFromProto(const v1::StreamConfig& config,
         ValidateCalibrationId(s.calibration_id, Join(field, "calibration_id")));
   } else if (s.needs_calibration()) {
     for (Refinement r : p.refinements) {
-      if (r != Refinement::kCadzow) {
+      if (RefinementNeedsCalibration(r)) {
         return Field(Join(field, "calibration_id"),
                      "required by refinement " + std::string(RefinementName(r)));
       }
