@@ -23,7 +23,7 @@ StatusOr<std::vector<Refinement>> ParseRefinementList(std::string_view list) {
     StatusOr<Refinement> r = ParseRefinement(item);
     if (!r.ok()) {
       return InvalidArgument("--refine: '" + std::string(item) +
-                             "' is not one of irf, sc, pdf-sc, cadzow");
+                             "' is not one of irf, sc, pdf-sc, cadzow, polish");
     }
     if (std::find(out.begin(), out.end(), *r) != out.end()) {
       return InvalidArgument("--refine: '" + std::string(item) +

@@ -43,7 +43,7 @@ void AddReconstructionFlags(CLI::App* app, ReconstructionOptions* o) {
       ->capture_default_str();
   app->add_option("--refine", o->refine,
                   "Refinements in order, comma separated: irf, sc, pdf-sc, "
-                  "cadzow");
+                  "cadzow, polish (polish last: it refits the estimated paths)");
   app->add_option("--calibration-id", o->calibration_id,
                   "Server calibration used by irf, sc, pdf-sc");
   app->add_option("--calibration-version", o->calibration_version,

@@ -18,7 +18,7 @@ namespace tof::client {
 struct ReconstructionOptions {
   std::string method = "matrix-pencil";  // baseline | idft | matrix-pencil
   int max_paths = 2;
-  std::string refine;  // comma list of irf, sc, pdf-sc, cadzow; "" = none
+  std::string refine;  // comma list of irf, sc, pdf-sc, cadzow, polish; "" = none
   std::string calibration_id;          // needed by irf, sc, pdf-sc
   std::uint32_t calibration_version = 0;  // 0 = latest
   bool estimate_path_count = true;     // matrix pencil per-pixel count
