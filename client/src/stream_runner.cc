@@ -1,5 +1,7 @@
 #include "tof/client/stream_runner.h"
 
+#include "tof/wire/enums.h"
+
 #include <chrono>
 #include <condition_variable>
 #include <deque>
@@ -22,28 +24,7 @@ struct InFlight {
 }  // namespace
 
 std::string RpcCodeName(int code) {
-  static constexpr const char* kNames[] = {
-      "OK",
-      "CANCELLED",
-      "UNKNOWN",
-      "INVALID_ARGUMENT",
-      "DEADLINE_EXCEEDED",
-      "NOT_FOUND",
-      "ALREADY_EXISTS",
-      "PERMISSION_DENIED",
-      "RESOURCE_EXHAUSTED",
-      "FAILED_PRECONDITION",
-      "ABORTED",
-      "OUT_OF_RANGE",
-      "UNIMPLEMENTED",
-      "INTERNAL",
-      "UNAVAILABLE",
-      "DATA_LOSS",
-      "UNAUTHENTICATED",
-  };
-  if (code >= 0 && code < static_cast<int>(std::size(kNames))) {
-    return kNames[code];
-  }
+  if (auto name = wire::GrpcCodeName(code)) return std::string(*name);
   return "CODE_" + std::to_string(code);
 }
 

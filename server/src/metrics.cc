@@ -1,5 +1,7 @@
 #include "tof/server/metrics.h"
 
+#include "tof/wire/enums.h"
+
 #include <exception>
 
 namespace tof::server {
@@ -108,27 +110,7 @@ void Metrics::CountRpcError(std::string_view method, std::string_view code) {
 }
 
 std::string_view GrpcCodeName(int code) {
-  static constexpr std::string_view kNames[] = {
-      "OK",
-      "CANCELLED",
-      "UNKNOWN",
-      "INVALID_ARGUMENT",
-      "DEADLINE_EXCEEDED",
-      "NOT_FOUND",
-      "ALREADY_EXISTS",
-      "PERMISSION_DENIED",
-      "RESOURCE_EXHAUSTED",
-      "FAILED_PRECONDITION",
-      "ABORTED",
-      "OUT_OF_RANGE",
-      "UNIMPLEMENTED",
-      "INTERNAL",
-      "UNAVAILABLE",
-      "DATA_LOSS",
-      "UNAUTHENTICATED",
-  };
-  if (code < 0 || code >= static_cast<int>(std::size(kNames))) return "UNKNOWN";
-  return kNames[code];
+  return wire::GrpcCodeName(code).value_or("UNKNOWN");
 }
 
 }  // namespace tof::server

@@ -497,3 +497,18 @@ TEST(CalibrationId, OnlySafePathComponents) {
 
 }  // namespace
 }  // namespace tof::wire
+
+namespace tof::wire {
+namespace {
+
+TEST(GrpcCodeName, CanonicalNamesAndNothingOutsideTheRange) {
+  EXPECT_EQ(GrpcCodeName(0), "OK");
+  EXPECT_EQ(GrpcCodeName(3), "INVALID_ARGUMENT");
+  EXPECT_EQ(GrpcCodeName(8), "RESOURCE_EXHAUSTED");
+  EXPECT_EQ(GrpcCodeName(16), "UNAUTHENTICATED");
+  EXPECT_FALSE(GrpcCodeName(-1).has_value());
+  EXPECT_FALSE(GrpcCodeName(17).has_value());
+}
+
+}  // namespace
+}  // namespace tof::wire

@@ -100,4 +100,30 @@ v1::SampleLayout SampleLayoutToProto(SampleLayout layout) {
   return v1::SAMPLE_LAYOUT_UNSPECIFIED;
 }
 
+std::optional<std::string_view> GrpcCodeName(int code) {
+  static constexpr std::string_view kNames[] = {
+      "OK",
+      "CANCELLED",
+      "UNKNOWN",
+      "INVALID_ARGUMENT",
+      "DEADLINE_EXCEEDED",
+      "NOT_FOUND",
+      "ALREADY_EXISTS",
+      "PERMISSION_DENIED",
+      "RESOURCE_EXHAUSTED",
+      "FAILED_PRECONDITION",
+      "ABORTED",
+      "OUT_OF_RANGE",
+      "UNIMPLEMENTED",
+      "INTERNAL",
+      "UNAVAILABLE",
+      "DATA_LOSS",
+      "UNAUTHENTICATED",
+  };
+  if (code < 0 || code >= static_cast<int>(std::size(kNames))) {
+    return std::nullopt;
+  }
+  return kNames[code];
+}
+
 }  // namespace tof::wire

@@ -3,6 +3,7 @@
 // *FromProto reject UNSPECIFIED and unknown values (proto3 enums are open)
 // with INVALID_ARGUMENT naming `field`.
 
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -25,5 +26,10 @@ v1::Refinement RefinementToProto(Refinement refinement);
 StatusOr<SampleLayout> SampleLayoutFromProto(v1::SampleLayout layout,
                                              std::string_view field);
 v1::SampleLayout SampleLayoutToProto(SampleLayout layout);
+
+// The canonical name of a gRPC status code (google.rpc.Code): "OK",
+// "INVALID_ARGUMENT", ... "UNAUTHENTICATED"; nullopt outside 0..16, so each
+// caller picks its own spelling for codes it does not know.
+std::optional<std::string_view> GrpcCodeName(int code);
 
 }  // namespace tof::wire
