@@ -7,6 +7,13 @@
 //   BM_Cadzow<P>                    Algorithm 1 per pixel (15 iterations)
 //   BM_PipelineRun/S/threads/P      decode + SC + matrix pencil, worker pool
 //                                   of `threads` (the caller thread helps)
+//   BM_PipelineScene/S/threads/estimate
+//                                   the same on a simulated frame of the
+//                                   three-bounce scene (sensor noise, the
+//                                   default distorted response), P = 3, path
+//                                   count estimated (1) or fixed (0): weak
+//                                   third paths, i.e. the clustered-eigenvalue
+//                                   case real scenes are full of
 //
 // Run: build-*/bench/tof-bench-pipeline [--benchmark_filter=...]
 
@@ -22,6 +29,8 @@
 #include "tof/decode.h"
 #include "tof/pipeline.h"
 #include "tof/self_compensation.h"
+#include "tof/sim/builtin_scenes.h"
+#include "tof/sim/sensor_model.h"
 #include "tof/worker_pool.h"
 
 namespace tof::bench {
@@ -182,6 +191,79 @@ BENCHMARK(BM_PipelineRun)
     ->Args({1024, 1, 3})
     ->Args({1024, 1, 1})
     ->Args({1024, 1, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// One noisy frame of a built-in sensor-sim scene (as tof-loadgen sends).
+StatusOr<sim::Frame> RenderScene(const std::string& scene_name, int subpixels) {
+  sim::SensorConfig sensor_config;
+  sensor_config.rows = subpixels;
+  sensor_config.cols = subpixels;
+  StatusOr<sim::CorrelationModel> correlation =
+      sim::CorrelationModel::DefaultDistorted(sensor_config.plan,
+                                              sensor_config.pulse_width_s);
+  if (!correlation.ok()) return correlation.status();
+  sim::NoiseConfig noise;
+  noise.seed = 1;
+  StatusOr<sim::SensorModel> sensor =
+      sim::SensorModel::Create(sensor_config, std::move(*correlation), noise);
+  if (!sensor.ok()) return sensor.status();
+  sim::SceneOptions scene_options;
+  scene_options.macro_rows = sensor->config().macro_rows();
+  scene_options.macro_cols = sensor->config().macro_cols();
+  scene_options.base_frequency_hz = sensor->config().base_frequency_hz();
+  StatusOr<sim::Scene> scene = sim::MakeBuiltinScene(scene_name, scene_options);
+  if (!scene.ok()) return scene.status();
+  return sensor->Render(*scene, 0);
+}
+
+void BM_PipelineScene(benchmark::State& state) {
+  const int subpixels = static_cast<int>(state.range(0));
+  const unsigned threads = static_cast<unsigned>(state.range(1));
+  StatusOr<sim::Frame> frame = RenderScene("three-bounce", subpixels);
+  if (!frame.ok()) {
+    state.SkipWithError(frame.status().ToString().c_str());
+    return;
+  }
+  auto calibration = std::make_shared<CalibrationData>();
+  calibration->id = "bench";
+  calibration->version = 1;
+  calibration->compensation =
+      NearIdentityCompensation(calibration->plan.size());
+  PipelineConfig config;
+  config.method = Method::kMatrixPencil;
+  config.max_paths = 3;
+  config.matrix_pencil.estimate_path_count = state.range(2) != 0;
+  config.refinements = {Refinement::kSelfCompensation};
+  auto pipeline = Pipeline::Create(config, calibration);
+  if (!pipeline.ok()) {
+    state.SkipWithError(pipeline.status().ToString().c_str());
+    return;
+  }
+  std::unique_ptr<WorkerPool> pool;
+  if (threads > 0) pool = std::make_unique<WorkerPool>(threads);
+  DepthMaps out;
+  for (auto _ : state) {
+    Status s = (*pipeline)->Run(frame->view(), pool.get(), &out, nullptr);
+    if (!s.ok()) {
+      state.SkipWithError(s.ToString().c_str());
+      return;
+    }
+    benchmark::DoNotOptimize(out.depth_m.data());
+  }
+  const std::int64_t macro = (subpixels / kTile) * (subpixels / kTile);
+  state.SetItemsProcessed(state.iterations() * macro);
+  state.counters["frames_per_second"] = benchmark::Counter(
+      static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_PipelineScene)
+    ->ArgNames({"S", "threads", "estimate"})
+    ->Args({128, 0, 1})
+    ->Args({128, 0, 0})
+    ->Args({1024, 0, 1})
+    ->Args({1024, 0, 0})
+    ->Args({1024, 1, 1})
+    ->Args({1024, 1, 0})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

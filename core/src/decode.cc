@@ -2,21 +2,35 @@
 
 #include <cmath>
 #include <string>
-#include <vector>
 
 namespace tof {
 
-StatusOr<PhasorCube> Decode(const RawFrameView& frame,
-                            const MosaicTile& tile,
-                            const FrequencyPlan& plan) {
+StatusOr<FrameDecoder> FrameDecoder::Create(const MosaicTile& tile,
+                                            const FrequencyPlan& plan) {
   TOF_RETURN_IF_ERROR(tile.Validate(plan));
-  if (frame.rows <= 0 || frame.cols <= 0 || frame.rows % tile.height() != 0 ||
-      frame.cols % tile.width() != 0) {
+  FrameDecoder d;
+  d.tile_height_ = tile.height();
+  d.tile_width_ = tile.width();
+  const int n = plan.size();
+  d.index_of_entry_.resize(tile.subpixel_count());
+  std::vector<int> multiplicity(n, 0);
+  for (int i = 0; i < tile.subpixel_count(); ++i) {
+    d.index_of_entry_[i] = plan.IndexOf(tile.harmonics()[i]);
+    ++multiplicity[d.index_of_entry_[i]];
+  }
+  d.weight_.resize(n);
+  for (int k = 0; k < n; ++k) d.weight_[k] = 1.0 / multiplicity[k];
+  return d;
+}
+
+Status FrameDecoder::CheckFrame(const RawFrameView& frame) const {
+  if (frame.rows <= 0 || frame.cols <= 0 || frame.rows % tile_height_ != 0 ||
+      frame.cols % tile_width_ != 0) {
     return InvalidArgument(
         "frame: " + std::to_string(frame.rows) + "x" +
         std::to_string(frame.cols) +
         " subpixels is not a positive multiple of the " +
-        std::to_string(tile.height()) + "x" + std::to_string(tile.width()) +
+        std::to_string(tile_height_) + "x" + std::to_string(tile_width_) +
         " mosaic tile");
   }
   const int spp = SamplesPerSubpixel(frame.layout);
@@ -29,49 +43,63 @@ StatusOr<PhasorCube> Decode(const RawFrameView& frame,
                            std::to_string(spp) + "), got " +
                            std::to_string(frame.samples.size()));
   }
+  return Status::Ok();
+}
 
-  // Tile entry -> plan index, and 1 / (number of subpixels per harmonic).
-  const int n = plan.size();
-  std::vector<int> index_of_entry(tile.subpixel_count());
-  std::vector<int> multiplicity(n, 0);
-  for (int i = 0; i < tile.subpixel_count(); ++i) {
-    index_of_entry[i] = plan.IndexOf(tile.harmonics()[i]);
-    ++multiplicity[index_of_entry[i]];
+Status FrameDecoder::DecodeRange(const RawFrameView& frame,
+                                 int first,
+                                 Eigen::Ref<PhasorMatrix> out) const {
+  const int macro_cols = frame.cols / tile_width_;
+  const int spp = SamplesPerSubpixel(frame.layout);
+  const bool four_tap = frame.layout == SampleLayout::kFourTap;
+  const float* samples = frame.samples.data();
+  out.setZero();
+  for (int p = 0; p < out.cols(); ++p) {
+    const int mr = (first + p) / macro_cols;
+    const int mc = (first + p) % macro_cols;
+    Complex* x = out.col(p).data();
+    for (int tr = 0; tr < tile_height_; ++tr) {
+      const int r = mr * tile_height_ + tr;
+      const float* row =
+          samples + (static_cast<std::size_t>(r) * frame.cols +
+                     static_cast<std::size_t>(mc) * tile_width_) * spp;
+      for (int tc = 0; tc < tile_width_; ++tc) {
+        const float* v = row + tc * spp;
+        double re, im;
+        if (four_tap) {
+          // X = (m(0) - m(pi)) + j (m(3pi/2) - m(pi/2))
+          re = static_cast<double>(v[0]) - v[1];
+          im = static_cast<double>(v[3]) - v[2];
+        } else {
+          // d1 = m(0) - m(pi), d2 = m(pi/2) - m(3pi/2)  ->  X = d1 - j d2
+          re = v[0];
+          im = -static_cast<double>(v[1]);
+        }
+        if (!std::isfinite(re) || !std::isfinite(im)) {
+          return InvalidArgument("frame: non-finite sample (NaN or Inf) at "
+                                 "subpixel row " +
+                                 std::to_string(r) + ", column " +
+                                 std::to_string(mc * tile_width_ + tc));
+        }
+        const int k = index_of_entry_[tr * tile_width_ + tc];
+        x[k] += Complex(re * weight_[k], im * weight_[k]);
+      }
+    }
   }
-  std::vector<double> weight(n);
-  for (int k = 0; k < n; ++k) weight[k] = 1.0 / multiplicity[k];
+  return Status::Ok();
+}
 
+StatusOr<PhasorCube> Decode(const RawFrameView& frame,
+                            const MosaicTile& tile,
+                            const FrequencyPlan& plan) {
+  StatusOr<FrameDecoder> decoder = FrameDecoder::Create(tile, plan);
+  if (!decoder.ok()) return decoder.status();
+  TOF_RETURN_IF_ERROR(decoder->CheckFrame(frame));
   PhasorCube cube;
   cube.rows = frame.rows / tile.height();
   cube.cols = frame.cols / tile.width();
-  cube.data = PhasorMatrix::Zero(n, cube.pixel_count());
-  const float* s = frame.samples.data();
-  for (int r = 0; r < frame.rows; ++r) {
-    const int mr = r / tile.height();
-    const int tr = r % tile.height();
-    for (int c = 0; c < frame.cols; ++c) {
-      const float* v = s + (static_cast<std::size_t>(r) * frame.cols + c) * spp;
-      double re, im;
-      if (frame.layout == SampleLayout::kFourTap) {
-        // X = (m(0) - m(pi)) + j (m(3pi/2) - m(pi/2))
-        re = static_cast<double>(v[0]) - v[1];
-        im = static_cast<double>(v[3]) - v[2];
-      } else {
-        // d1 = m(0) - m(pi), d2 = m(pi/2) - m(3pi/2)  ->  X = d1 - j d2
-        re = v[0];
-        im = -static_cast<double>(v[1]);
-      }
-      if (!std::isfinite(re) || !std::isfinite(im)) {
-        return InvalidArgument("frame: non-finite sample (NaN or Inf) at "
-                               "subpixel row " +
-                               std::to_string(r) + ", column " +
-                               std::to_string(c));
-      }
-      const int k = index_of_entry[tr * tile.width() + c % tile.width()];
-      cube.data(k, mr * cube.cols + c / tile.width()) +=
-          Complex(re, im) * weight[k];
-    }
-  }
+  cube.data.resize(plan.size(), cube.pixel_count());
+  TOF_RETURN_IF_ERROR(decoder->DecodeRange(frame, 0, cube.data));
   return cube;
 }
 

@@ -88,35 +88,10 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
                   PixelPaths* out) const override {
     TOF_RETURN_IF_ERROR(internal::CheckEstimateInput(
         name(), x, plan_.size(), max_paths, max_supported_paths()));
-    pixels_.fetch_add(1, std::memory_order_relaxed);
-    FastMpShape shape;
-    if (!KernelShape(max_paths, &shape)) {
-      reference_pixels_.fetch_add(1, std::memory_order_relaxed);
-      return reference_->Estimate(x, max_paths, out);
-    }
-    // One pixel in every lane (a batch costs the same as one lane).
-    FastMpBatch batch;
-    for (int i = 0; i < shape.coefficients; ++i) {
-      for (int lane = 0; lane < kFastMpLanes; ++lane) {
-        batch.y_re[i][lane] = x[i].real();
-        batch.y_im[i][lane] = x[i].imag();
-      }
-    }
-    kernel_(shape, &batch);
-    jacobi_batches_.fetch_add(batch.jacobi_batches, std::memory_order_relaxed);
-    const int p = batch.solved[0] != 0 ? PathCount(batch, 0, max_paths) : 0;
-    if (p > 0 && p < max_paths) {
-      FastMpShape sub = shape;
-      sub.paths = p;
-      kernel_(sub, &batch);
-      jacobi_batches_.fetch_add(batch.jacobi_batches, std::memory_order_relaxed);
-    }
-    if (batch.solved[0] == 0) {
-      reference_pixels_.fetch_add(1, std::memory_order_relaxed);
-      return reference_->Estimate(x, max_paths, out);
-    }
-    Unpack(batch, 0, p, out);
-    return Status::Ok();
+    // One pixel costs a whole batch (the lanes repeat it).
+    const PhasorVector column = x;
+    const Eigen::Map<const PhasorMatrix> one(column.data(), column.size(), 1);
+    return Batch(nullptr, one, max_paths, std::span<PixelPaths>(out, 1));
   }
 
   Status EstimateBatch(const Eigen::Ref<const PhasorMatrix>& x,
@@ -191,24 +166,16 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
       shape.transform_re = transform_re;
       shape.transform_im = transform_im;
     }
+    Passes passes(this, shape, transform, x, max_paths, out);
     FastMpBatch batch;
-    std::uint64_t jacobi_batches = 0;
-    std::uint64_t reference_pixels = 0;
-    struct Flush {  // counters are added however the loop exits
-      const FastMatrixPencil* self;
-      const std::uint64_t* jacobi;
-      const std::uint64_t* reference;
-      ~Flush() {
-        self->jacobi_batches_.fetch_add(*jacobi, std::memory_order_relaxed);
-        self->reference_pixels_.fetch_add(*reference, std::memory_order_relaxed);
-      }
-    } flush{this, &jacobi_batches, &reference_pixels};
     for (int begin = 0; begin < count; begin += kFastMpLanes) {
       const int used = std::min(kFastMpLanes, count - begin);
       // Gather to lane-minor layout; unused lanes repeat the last pixel.
       double sum = 0;
+      int pixel[kFastMpLanes];
       for (int lane = 0; lane < kFastMpLanes; ++lane) {
-        const Complex* column = x.col(begin + std::min(lane, used - 1)).data();
+        pixel[lane] = begin + std::min(lane, used - 1);
+        const Complex* column = x.col(pixel[lane]).data();
         for (int i = 0; i < n; ++i) {
           batch.y_re[i][lane] = column[i].real();
           batch.y_im[i][lane] = column[i].imag();
@@ -223,56 +190,168 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
         }
       }
       kernel_(shape, &batch);
-      jacobi_batches += batch.jacobi_batches;
-      // Pixels whose estimated path count is below max_paths, by count.
-      int pending[internal::kFastMpMaxPaths][kFastMpLanes];
-      int pending_count[internal::kFastMpMaxPaths] = {};
-      for (int lane = 0; lane < used; ++lane) {
-        PixelPaths* paths = &out[begin + lane];
-        const int p = batch.solved[lane] != 0 ? PathCount(batch, lane, max_paths)
-                                              : max_paths;
-        if (batch.solved[lane] != 0 && p < max_paths) {
-          pending[p][pending_count[p]++] = begin + lane;
-        } else if (batch.solved[lane] != 0) {
-          Unpack(batch, lane, shape.paths, paths);
-        } else {
-          ++reference_pixels;
-          Status s = ReferenceEstimate(transform, x.col(begin + lane),
-                                       max_paths, paths);
-          if (!s.ok()) return PixelError(begin + lane, s);
-        }
-      }
-      // Re-solve those with their own count from the same Hankel (same L).
-      for (int p = 1; p < max_paths; ++p) {
-        if (pending_count[p] == 0) continue;
-        FastMpShape sub = shape;
-        sub.paths = p;
-        FastMpBatch batch2;
-        for (int lane = 0; lane < kFastMpLanes; ++lane) {
-          const int pixel = pending[p][std::min(lane, pending_count[p] - 1)];
-          const Complex* column = x.col(pixel).data();
-          for (int i = 0; i < n; ++i) {
-            batch2.y_re[i][lane] = column[i].real();
-            batch2.y_im[i][lane] = column[i].imag();
-          }
-        }
-        kernel_(sub, &batch2);
-        jacobi_batches += batch2.jacobi_batches;
-        for (int lane = 0; lane < pending_count[p]; ++lane) {
-          const int pixel = pending[p][lane];
-          if (batch2.solved[lane] != 0) {
-            Unpack(batch2, lane, p, &out[pixel]);
-          } else {
-            ++reference_pixels;
-            Status s =
-                ReferenceEstimate(transform, x.col(pixel), max_paths, &out[pixel]);
-            if (!s.ok()) return PixelError(pixel, s);
-          }
+      TOF_RETURN_IF_ERROR(passes.Dispatch(batch, max_paths, pixel, used));
+    }
+    return passes.Drain();
+  }
+
+  // The kernel passes after the first one, for the pixels it left: those
+  // whose path count is below the P solved for (re-solved with their count
+  // on the same Hankel, same L, as the reference does), and those whose
+  // subspace iteration did not converge (the iteration resumed from where it
+  // stopped, then, if still unconverged, the exact eigensolver). Pixels are
+  // gathered by kind across the whole call, so the extra passes run on full
+  // 8-lane batches; they carry the coefficients the first pass solved for
+  // (transform already applied).
+  class Passes {
+   public:
+    Passes(const FastMatrixPencil* self,
+           const FastMpShape& first,
+           const PhasorMatrix* transform,
+           const Eigen::Ref<const PhasorMatrix>& x,
+           int max_paths,
+           std::span<PixelPaths> out)
+        : self_(self),
+          shape_(first),
+          transform_(transform),
+          x_(x),
+          max_paths_(max_paths),
+          out_(out) {
+      shape_.transform_re = nullptr;
+      shape_.transform_im = nullptr;
+      for (int p = 1; p <= internal::kFastMpMaxPaths; ++p) {
+        for (Kind kind : {Kind::kIterate, Kind::kResume, Kind::kExact}) {
+          queue(p, kind).paths = p;
+          queue(p, kind).kind = kind;
         }
       }
     }
-    return Status::Ok();
-  }
+    ~Passes() {
+      self_->jacobi_batches_.fetch_add(exact_batches_, std::memory_order_relaxed);
+      self_->reference_pixels_.fetch_add(reference_pixels_,
+                                         std::memory_order_relaxed);
+    }
+
+    // Takes the results of a kernel call of `kind` with `paths` paths on the
+    // pixels pixel[0..used).
+    Status Dispatch(const FastMpBatch& batch,
+                    int paths,
+                    const int* pixel,
+                    int used,
+                    bool resumed = false) {
+      for (int lane = 0; lane < used; ++lane) {
+        const int p = pixel[lane];
+        if (batch.solved[lane] != 0) {
+          const int found = self_->PathCount(batch, lane, paths);
+          if (found < paths) {
+            TOF_RETURN_IF_ERROR(Enqueue(found, Kind::kIterate, p, batch, lane));
+          } else {
+            self_->Unpack(batch, lane, paths, &out_[p]);
+          }
+        } else if (batch.count_bound[lane] < paths) {
+          const int bound = static_cast<int>(batch.count_bound[lane]);
+          TOF_RETURN_IF_ERROR(Enqueue(bound, Kind::kIterate, p, batch, lane));
+        } else if (batch.unconverged[lane] != 0) {
+          // Resumed only with the path count on: the lane then has P paths by
+          // the rule, just a small eigen-gap (a weak last path), which more
+          // iterations close. With a fixed P an unconverged lane typically
+          // has fewer paths than P: clustered noise eigenvalues, where only
+          // the exact eigensolver gives the reference's subspace.
+          const bool resume = !resumed && self_->options_.estimate_path_count;
+          TOF_RETURN_IF_ERROR(Enqueue(paths, resume ? Kind::kResume : Kind::kExact,
+                                      p, batch, lane));
+        } else {
+          ++reference_pixels_;
+          Status s = self_->ReferenceEstimate(transform_, x_.col(p),
+                                              max_paths_, &out_[p]);
+          if (!s.ok()) return self_->PixelError(p, s);
+        }
+      }
+      return Status::Ok();
+    }
+
+    // Runs every partly filled pass. A pass only feeds passes with fewer
+    // paths, or a later kind (iterate -> resume -> exact) with the same
+    // paths, so one sweep in this order leaves nothing behind.
+    Status Drain() {
+      for (int p = max_paths_; p >= 1; --p) {
+        for (Kind kind : {Kind::kIterate, Kind::kResume, Kind::kExact}) {
+          Queue& q = queue(p, kind);
+          if (q.size > 0) TOF_RETURN_IF_ERROR(Run(q));
+        }
+      }
+      return Status::Ok();
+    }
+
+   private:
+    enum class Kind { kIterate, kResume, kExact };
+    struct Queue {
+      int paths = 0;
+      Kind kind = Kind::kIterate;
+      int size = 0;
+      int pixel[kFastMpLanes];
+      FastMpBatch batch;
+    };
+
+    Queue& queue(int paths, Kind kind) {
+      return queues_[paths - 1][static_cast<int>(kind)];
+    }
+
+    Status Enqueue(int paths, Kind kind, int pixel,
+                   const FastMpBatch& from, int lane) {
+      Queue& q = queue(paths, kind);
+      const int n = shape_.coefficients;
+      for (int i = 0; i < n; ++i) {
+        q.batch.y_re[i][q.size] = from.y_re[i][lane];
+        q.batch.y_im[i][q.size] = from.y_im[i][lane];
+      }
+      if (kind == Kind::kResume) {
+        for (int k = 0; k < paths; ++k) {
+          for (int i = 0; i <= shape_.pencil; ++i) {
+            q.batch.basis[k][i][q.size] = from.basis[k][i][lane];
+          }
+        }
+      }
+      q.pixel[q.size++] = pixel;
+      return q.size == kFastMpLanes ? Run(q) : Status::Ok();
+    }
+
+    Status Run(Queue& q) {
+      const int used = q.size;
+      const int n = shape_.coefficients;
+      for (int lane = used; lane < kFastMpLanes; ++lane) {
+        for (int i = 0; i < n; ++i) {
+          q.batch.y_re[i][lane] = q.batch.y_re[i][used - 1];
+          q.batch.y_im[i][lane] = q.batch.y_im[i][used - 1];
+        }
+        for (int k = 0; q.kind == Kind::kResume && k < q.paths; ++k) {
+          for (int i = 0; i <= shape_.pencil; ++i) {
+            q.batch.basis[k][i][lane] = q.batch.basis[k][i][used - 1];
+          }
+        }
+      }
+      FastMpShape shape = shape_;
+      shape.paths = q.paths;
+      shape.resume = q.kind == Kind::kResume;
+      shape.exact = q.kind == Kind::kExact;
+      self_->kernel_(shape, &q.batch);
+      exact_batches_ += shape.exact ? 1 : 0;
+      // Dispatch never feeds q itself (see Drain), so q is reset after.
+      Status s = Dispatch(q.batch, q.paths, q.pixel, used, shape.resume);
+      q.size = 0;
+      return s;
+    }
+
+    const FastMatrixPencil* self_;
+    FastMpShape shape_;  // of the first pass, without the transform
+    const PhasorMatrix* transform_;
+    const Eigen::Ref<const PhasorMatrix>& x_;
+    const int max_paths_;
+    std::span<PixelPaths> out_;
+    Queue queues_[internal::kFastMpMaxPaths][3];
+    std::uint64_t exact_batches_ = 0;
+    std::uint64_t reference_pixels_ = 0;
+  };
 
   // The path-count rule (path_count.h) on the kernel's singular values
   // sqrt(2 lambda_k) of the forward-backward Hankel; max_paths when the
@@ -312,6 +391,7 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
     shape->pencil = pencil;
     shape->paths = max_paths;
     shape->eigenvalues = options_.estimate_path_count;
+    shape->count_threshold = options_.path_count_threshold;
     return true;
   }
 
@@ -319,7 +399,12 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
               int lane,
               int paths,
               PixelPaths* out) const {
-    *out = PixelPaths{};
+    // Writes the entries this estimator can use (kFastMpMaxPaths) and leaves
+    // the rest of *out alone (a 272-byte clear per pixel showed in profiles).
+    for (int k = paths; k < internal::kFastMpMaxPaths; ++k) {
+      out->depth_m[k] = 0;
+      out->amplitude[k] = 0;
+    }
     out->count = paths;
     for (int k = 0; k < paths; ++k) {
       const double phase =

@@ -15,6 +15,9 @@ namespace tof::internal {
 inline constexpr int kFastMpLanes = 8;      // pixels per batch
 inline constexpr int kFastMpMaxCoefficients = 32;  // N
 inline constexpr int kFastMpMaxPaths = 3;   // P solved in closed form
+// Subspace iterations of a first call, and of a resumed one.
+inline constexpr int kFastMpMaxSubspaceIterations = 6;
+inline constexpr int kFastMpMaxResumeIterations = 12;
 
 struct FastMpShape {
   int coefficients = 0;  // N (uniform plan), 2 <= N <= kFastMpMaxCoefficients
@@ -26,11 +29,23 @@ struct FastMpShape {
   const double* transform_im = nullptr;
   // Also output the top-P eigenvalues (for the path-count rule).
   bool eigenvalues = false;
+  // With eigenvalues: the path-count rule's threshold on singular-value
+  // ratios s_k / s_1 (path_count.h); the iteration stops early on lanes it
+  // can prove to have fewer than P paths by that rule (fewer_paths).
+  double count_threshold = 0;
+  // Skip the subspace iteration: the exact top-P eigenvectors of S by cyclic
+  // Jacobi, for pixels whose iteration did not converge in an earlier call.
+  bool exact = false;
+  // Start the iteration from batch->basis (where an earlier call left an
+  // unconverged lane) and allow kFastMpMaxResumeIterations more iterations.
+  bool resume = false;
 };
 
 // Per-batch input and output, lane-minor: value[i][lane].
 struct alignas(64) FastMpBatch {
   // Input: the coefficients y_i = X_{l_i}, i = 0..N-1 (plan order).
+  // Output: the coefficients solved for (T y with a transform), so a later
+  // call on the same pixels can run without the transform.
   double y_re[kFastMpMaxCoefficients][kFastMpLanes];
   double y_im[kFastMpMaxCoefficients][kFastMpLanes];
   // Output per path k: the unit-modulus shift-invariance eigenvalue
@@ -44,14 +59,24 @@ struct alignas(64) FastMpBatch {
   // With shape.eigenvalues: the P largest eigenvalues of S (descending);
   // the forward-backward Hankel's singular values are sqrt(2 * eigenvalue).
   double eigenvalue[kFastMpMaxPaths][kFastMpLanes];
-  // 1 when the lane was solved; 0 when the lane is degenerate (no signal,
-  // rank-deficient subspace, subspace iteration or root finder not converged,
-  // coinciding roots) and must be solved by the reference implementation.
+  // 1 when the lane was solved. 0 when it was not, because:
+  //  - count_bound < P: the path-count rule gives at most count_bound
+  //    paths for certain (its iterate's Rayleigh quotients bound the
+  //    eigenvalues: see the kernel); re-solve with that P (and count again);
+  //  - unconverged = 1: the subspace iteration did not converge (clustered
+  //    eigenvalues, e.g. fewer paths than P with a fixed P); re-solve with
+  //    shape.exact;
+  //  - otherwise the lane is degenerate (no signal, rank-deficient subspace,
+  //    root finder not converged, coinciding roots) and must be solved by
+  //    the reference.
   double solved[kFastMpLanes];
-  // Diagnostics: subspace iterations the batch ran, and 1 when some lane
-  // did not converge and the batch ran the exact Jacobi eigensolver.
+  double count_bound[kFastMpLanes];  // P when nothing was proven
+  double unconverged[kFastMpLanes];
+  // In/out: the orthonormal iterate, P columns of L + 1 entries: written for
+  // calls that leave some lane unconverged, read with shape.resume.
+  double basis[kFastMpMaxPaths][kFastMpMaxCoefficients][kFastMpLanes];
+  // Diagnostics: subspace iterations the batch ran.
   int subspace_iterations;
-  int jacobi_batches;
 };
 
 using FastMpKernel = void (*)(const FastMpShape& shape, FastMpBatch* batch);

@@ -15,7 +15,12 @@
 //     from a fixed start; converged when the Rayleigh-Ritz residual
 //     ||S E - E B||_F is below 1e-3 of the mean non-signal eigenvalue (or
 //     1e-13 of trace S). V = Q E spans the same subspace as the reference's
-//     top-P right singular vectors of Z.
+//     top-P right singular vectors of Z. Lanes not converged after
+//     kFastMpMaxSubspaceIterations are returned unconverged with their
+//     iterate; the caller gathers them into full batches that resume the
+//     iteration (shape.resume) or run the exact cyclic Jacobi on S
+//     (shape.exact). With the path count on, lanes whose iterate proves that
+//     they have fewer than P paths stop early (count_bound).
 //  3. V is conjugate-centro (V_{n-1-i} = conj V_i), so the shift-invariance
 //     least-squares Phi = (V1^H V1)^-1 V1^H V2 needs half the products and
 //     V1^H V1 = I - w w^H is inverted in closed form (Sherman-Morrison).
@@ -45,7 +50,6 @@ typedef long long Mask __attribute__((vector_size(W * sizeof(long long))));
 // Convergence and degeneracy thresholds (dimensionless, see the header).
 constexpr double kSubspaceKappa = 1e-3;      // residual vs noise eigenvalue
 constexpr double kSubspaceFloor = 1e-13;     // residual vs trace S
-constexpr int kMaxSubspaceIterations = 6;  // then exact Jacobi
 constexpr int kMaxJacobiSweeps = 12;
 constexpr double kJacobiTolerance = 1e-10;   // off-diagonal vs ||S||
 constexpr double kRankFloor = 1e-9;          // basis norm vs trace S
@@ -281,7 +285,11 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
       }
       t[i] = acc;
     }
-    for (int i = 0; i < N; ++i) y[i] = t[i];
+    for (int i = 0; i < N; ++i) {
+      y[i] = t[i];
+      Store(batch->y_re[i], y[i].re);
+      Store(batch->y_im[i], y[i].im);
+    }
   }
   Vec y2 = Splat(0.0);
   for (int i = 0; i < N; ++i) y2 += Abs2(y[i]);
@@ -324,8 +332,12 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
   Vec x[kMaxP][kMaxN];
   Vec yk[kMaxP][kMaxN];
   for (int k = 0; k < P; ++k) {
-    for (int i = 0; i < n; ++i) x[k][i] = Splat(StartEntry(i, k));
+    for (int i = 0; i < n; ++i) {
+      x[k][i] = shape.resume ? Load(batch->basis[k][i]) : Splat(StartEntry(i, k));
+    }
   }
+  const int max_iterations = shape.resume ? kFastMpMaxResumeIterations
+                                          : kFastMpMaxSubspaceIterations;
   Mask converged = Mask{} != Mask{};  // all false
   Vec ritz[kMaxP][kMaxP];  // last Rayleigh-Ritz matrix X^T S X
   for (int j = 0; j < P; ++j) {
@@ -334,8 +346,16 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
   const Vec noise_scale =
       Splat(kSubspaceKappa * kSubspaceKappa / ((n - P) * double(n - P)));
   const Vec floor2 = Splat(kSubspaceFloor * kSubspaceFloor) * trace * trace;
+  // Path-count certificate (P > 1, count wanted): for orthonormal x with
+  // B = x^T S x and d_1 >= d_2 >= ... its sorted diagonal, lambda_1 >= d_1,
+  // and the sum of the top m eigenvalues >= d_1 + ... + d_m (Ky Fan), so
+  // lambda_{m+1} <= trace S - (d_1 + ... + d_m). When that is
+  // <= threshold^2 d_1, s_{m+1} <= threshold s_1: at most m paths.
+  const bool count_paths = shape.eigenvalues && P > 1;
+  const Vec threshold2 = Splat(shape.count_threshold * shape.count_threshold);
+  Vec count_bound = Splat(static_cast<double>(P));
   int iteration = 0;
-  for (; iteration < kMaxSubspaceIterations; ++iteration) {
+  for (; !shape.exact && iteration < max_iterations; ++iteration) {
     for (int k = 0; k < P; ++k) {
       for (int i = 0; i < n; ++i) {
         const Vec* row = S + i * n;
@@ -369,20 +389,53 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
       }
       const Vec rest = Max(trace - trace_b, Splat(0.0));
       converged |= residual2 <= noise_scale * rest * rest + floor2;
+      if (count_paths) {
+        Vec d[kMaxP];  // diagonal of B, sorted descending (P <= 3)
+        for (int j = 0; j < P; ++j) d[j] = b[j][j];
+        for (int j = 1; j < P; ++j) {
+          for (int i = j; i > 0; --i) {
+            const Vec hi = Max(d[i - 1], d[i]);
+            const Vec lo = d[i - 1] < d[i] ? d[i - 1] : d[i];
+            d[i - 1] = hi;
+            d[i] = lo;
+          }
+        }
+        const Vec limit = threshold2 * d[0];
+        Vec bound = Splat(static_cast<double>(P));
+        Vec upper = trace;
+        for (int m = 1; m < P; ++m) {
+          upper -= d[m - 1];
+          const Mask proven = (upper <= limit) & (bound == Splat(double(P)));
+          bound = proven ? Splat(static_cast<double>(m)) : bound;
+        }
+        const Mask open = ~converged & (d[0] > Splat(0.0)) & (bound < count_bound);
+        count_bound = open ? bound : count_bound;
+      }
     }
     Orthonormalize<P>(n, yk, rank_floor2, x, &degenerate);
-    if (All(converged | degenerate)) {
+    const Mask fewer = count_bound < Splat(static_cast<double>(P));
+    if (All(converged | degenerate | fewer)) {
       ++iteration;
       break;
     }
   }
   batch->subspace_iterations = iteration;
-  batch->jacobi_batches = 0;
+  const Mask fewer = (count_bound < Splat(static_cast<double>(P))) &
+                     ~converged & ~degenerate;
+  Store(batch->count_bound,
+        fewer ? count_bound : Splat(static_cast<double>(P)));
+  if (!shape.exact && All(degenerate | fewer)) {
+    // Nothing left to solve in this call (e.g. every lane has fewer paths).
+    for (int k = 0; k < P; ++k) Store(batch->eigenvalue[k], Splat(0.0));
+    Store(batch->solved, Splat(0.0));
+    Store(batch->unconverged, Splat(0.0));
+    return;
+  }
   // Top-P eigenvalues of S (for the path-count rule): those of the Ritz
   // matrix, by the same Jacobi on the P x P problem.
   Vec values[kMaxP];
   for (int k = 0; k < P; ++k) values[k] = Splat(0.0);
-  if (shape.eigenvalues) {
+  if (shape.eigenvalues && !shape.exact) {
     Vec small[kMaxP * kMaxP];
     for (int j = 0; j < P; ++j) {
       for (int k = 0; k < P; ++k) {
@@ -392,20 +445,23 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
     Vec unused[kMaxP][kMaxN];
     JacobiTopEigenvectors<P>(P, small, unused, values);
   }
-  const Mask unconverged = ~converged & ~degenerate;
-  if (!All(~unconverged)) {
-    // Clustered eigenvalues (fewer paths in the scene than P, or model
-    // mismatch): the exact top-P eigenvectors by cyclic Jacobi.
-    Vec exact[kMaxP][kMaxN];
+  Mask unconverged = Mask{} != Mask{};  // all false
+  if (shape.exact) {
+    // Lanes the iteration did not converge on in an earlier call (clustered
+    // eigenvalues: fewer paths in the scene than P, or model mismatch): the
+    // exact top-P eigenvectors by cyclic Jacobi. The caller gathers such
+    // lanes from many batches, so this costly solver runs on full batches.
     Vec exact_values[kMaxP];
-    JacobiTopEigenvectors<P>(n, S, exact, exact_values);
-    for (int k = 0; k < P; ++k) {
-      for (int i = 0; i < n; ++i) {
-        x[k][i] = unconverged ? exact[k][i] : x[k][i];
+    JacobiTopEigenvectors<P>(n, S, x, exact_values);
+    for (int k = 0; k < P; ++k) values[k] = exact_values[k];
+  } else {
+    unconverged = ~converged & ~degenerate & ~fewer;
+    degenerate |= unconverged | fewer;
+    if (!All(~unconverged)) {
+      for (int k = 0; k < P; ++k) {
+        for (int i = 0; i < n; ++i) Store(batch->basis[k][i], x[k][i]);
       }
-      values[k] = unconverged ? exact_values[k] : values[k];
     }
-    batch->jacobi_batches = 1;
   }
 
   // 3. V = Q E (rows 0..L) and the shift-invariance matrix Phi.
@@ -580,6 +636,7 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
   Store(batch->residual, residual);
   for (int k = 0; k < P; ++k) Store(batch->eigenvalue[k], values[k]);
   Store(batch->solved, degenerate ? Splat(0.0) : Splat(1.0));
+  Store(batch->unconverged, unconverged ? Splat(1.0) : Splat(0.0));
 }
 
 }  // namespace

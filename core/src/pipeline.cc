@@ -53,6 +53,7 @@ Status ForEachPixel(int pixels,
 // is one. Returns the first error a block reported.
 Status ForEachPixelBlock(int pixels,
                          WorkerPool* pool,
+                         int min_block,
                          const std::function<Status(int, int)>& body) {
   std::mutex mutex;
   Status first_error;
@@ -67,10 +68,26 @@ Status ForEachPixelBlock(int pixels,
     run(0, static_cast<std::size_t>(pixels));
   } else {
     const std::size_t grain = std::max<std::size_t>(
-        64, static_cast<std::size_t>(pixels) / (8 * std::max(1u, pool->size())));
+        min_block,
+        static_cast<std::size_t>(pixels) / (8 * std::max(1u, pool->size())));
     pool->ParallelFor(static_cast<std::size_t>(pixels), grain, run);
   }
   return first_error;
+}
+
+// Writes pixel i's paths into the maps (float32; unused paths stay NaN).
+void StorePaths(int i, const PixelPaths& paths, DepthMaps* maps) {
+  const std::size_t plane = maps->plane_size();
+  for (int k = 0; k < paths.count; ++k) {
+    maps->depth_m[k * plane + i] = static_cast<float>(paths.depth_m[k]);
+    maps->amplitude[k * plane + i] = static_cast<float>(paths.amplitude[k]);
+  }
+  maps->path_count[i] = static_cast<std::uint8_t>(paths.count);
+  maps->residual[i] = static_cast<float>(paths.residual);
+}
+
+std::int64_t NanosecondsBetween(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(b - a).count();
 }
 
 }  // namespace
@@ -108,15 +125,18 @@ bool RefinementNeedsCalibration(Refinement r) {
 
 Pipeline::Pipeline(PipelineConfig config,
                    std::shared_ptr<const CalibrationData> calibration,
-                   std::unique_ptr<Estimator> estimator)
+                   std::unique_ptr<Estimator> estimator,
+                   FrameDecoder decoder)
     : config_(std::move(config)),
+      decoder_(std::move(decoder)),
       calibration_(std::move(calibration)),
       estimator_(std::move(estimator)) {}
 
 StatusOr<std::unique_ptr<Pipeline>> Pipeline::Create(
     PipelineConfig config,
     std::shared_ptr<const CalibrationData> calibration) {
-  TOF_RETURN_IF_ERROR(config.tile.Validate(config.plan));
+  StatusOr<FrameDecoder> decoder = FrameDecoder::Create(config.tile, config.plan);
+  if (!decoder.ok()) return decoder.status();
 
   StatusOr<std::unique_ptr<Estimator>> estimator =
       InvalidArgument("pipeline: unknown method");
@@ -194,14 +214,26 @@ StatusOr<std::unique_ptr<Pipeline>> Pipeline::Create(
                                 "' was made for a different frequency plan");
     }
   }
-  return std::unique_ptr<Pipeline>(new Pipeline(
-      std::move(config), std::move(calibration), std::move(*estimator)));
+  return std::unique_ptr<Pipeline>(
+      new Pipeline(std::move(config), std::move(calibration),
+                   std::move(*estimator), std::move(*decoder)));
 }
 
 Status Pipeline::Run(const RawFrameView& frame,
                      WorkerPool* pool,
                      DepthMaps* out,
                      StageTimings* timings) const {
+  if (dynamic_cast<const FastMatrixPencilEstimator*>(estimator_.get()) !=
+      nullptr) {
+    // Decoded block by block, on every core, into the estimator's input.
+    TOF_RETURN_IF_ERROR(decoder_.CheckFrame(frame));
+    return RunFused(
+        frame.rows / decoder_.tile_height(), frame.cols / decoder_.tile_width(),
+        [&](int first, Eigen::Ref<PhasorMatrix> block) {
+          return decoder_.DecodeRange(frame, first, block);
+        },
+        pool, out, timings);
+  }
   const auto start = Clock::now();
   StatusOr<PhasorCube> cube = Decode(frame, config_.tile, config_.plan);
   if (!cube.ok()) return cube.status();
@@ -219,16 +251,20 @@ Status Pipeline::RunOnCube(PhasorCube cube,
                            " frequencies, plan has " +
                            std::to_string(config_.plan.size()));
   }
-  // With the batch estimator the refinements (all per-pixel operations) run
-  // fused with it, block by block, below.
-  const auto* batch_estimator =
-      dynamic_cast<const FastMatrixPencilEstimator*>(estimator_.get());
+  if (dynamic_cast<const FastMatrixPencilEstimator*>(estimator_.get()) !=
+      nullptr) {
+    return RunFused(
+        cube.rows, cube.cols,
+        [&](int first, Eigen::Ref<PhasorMatrix> block) {
+          block = cube.data.middleCols(first, block.cols());
+          return Status::Ok();
+        },
+        pool, out, timings);
+  }
   const bool polish = !config_.refinements.empty() &&
                       config_.refinements.back() == Refinement::kPolish;
   auto start = Clock::now();
-  for (Refinement r : batch_estimator != nullptr
-                          ? std::vector<Refinement>{}
-                          : config_.refinements) {
+  for (Refinement r : config_.refinements) {
     switch (r) {
       case Refinement::kIrf:
         TOF_RETURN_IF_ERROR(ApplyIrfGains(calibration_->irf_gains, &cube));
@@ -257,134 +293,140 @@ Status Pipeline::RunOnCube(PhasorCube cube,
   start = Clock::now();
   DepthMaps maps;
   maps.Resize(cube.rows, cube.cols, config_.max_paths);
-  const std::size_t plane = maps.plane_size();
-  auto store = [&](int i, const PixelPaths& paths) {
-    for (int k = 0; k < paths.count; ++k) {
-      maps.depth_m[k * plane + i] = static_cast<float>(paths.depth_m[k]);
-      maps.amplitude[k * plane + i] = static_cast<float>(paths.amplitude[k]);
-    }
-    maps.path_count[i] = static_cast<std::uint8_t>(paths.count);
-    maps.residual[i] = static_cast<float>(paths.residual);
-  };
-  if (batch_estimator != nullptr) {
-    // Refinements + estimation fused per block of pixels on the pool: no
-    // full-frame pass per refinement, every stage on every core, each block
-    // hot in cache. Stage times are the fused wall time split by the CPU
-    // time each stage took.
-    std::atomic<std::int64_t> refine_ns{0};
-    std::atomic<std::int64_t> estimate_ns{0};
-    const CadzowOptions cadzow{config_.cadzow_iterations, config_.max_paths};
-    const int n = config_.plan.size();
-    // A chain of linear refinements (IRF, SC, PDF-SC) is one N x N matrix,
-    // which the batch kernel applies in registers.
-    bool linear = true;
-    for (Refinement r : config_.refinements) {
-      linear = linear && r != Refinement::kCadzow && r != Refinement::kPolish;
-    }
-    PhasorMatrix transform;
-    if (linear && !config_.refinements.empty()) {
-      transform = PhasorMatrix::Identity(n, n);
-      for (Refinement r : config_.refinements) {
-        if (r == Refinement::kIrf) {
-          transform.array().colwise() /= calibration_->irf_gains.array();
-        } else if (r == Refinement::kSelfCompensation) {
-          transform = calibration_->compensation * transform;
-        } else if (r == Refinement::kPdfSelfCompensation) {
-          transform = calibration_->pdf_compensation * transform;
-        }
-      }
-    }
-    TOF_RETURN_IF_ERROR(ForEachPixelBlock(
-        cube.pixel_count(), pool, [&](int begin, int end) -> Status {
-          constexpr int kBlock = 64;
-          PixelPaths paths[kBlock];
-          PhasorMatrix work(n, kBlock);
-          PhasorMatrix product(n, kBlock);
-          for (int b = begin; b < end; b += kBlock) {
-            const int count = std::min(kBlock, end - b);
-            if (linear) {
-              const auto t0 = Clock::now();
-              const auto input = cube.data.middleCols(b, count);
-              const std::span<PixelPaths> results(paths, count);
-              TOF_RETURN_IF_ERROR(
-                  transform.size() > 0
-                      ? batch_estimator->EstimateBatchTransformed(
-                            transform, input, config_.max_paths, results)
-                      : batch_estimator->EstimateBatch(
-                            input, config_.max_paths, results));
-              for (int i = 0; i < count; ++i) store(b + i, paths[i]);
-              estimate_ns += std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                 Clock::now() - t0).count();
-              continue;
-            }
-            const auto t0 = Clock::now();
-            auto block = work.leftCols(count);
-            block = cube.data.middleCols(b, count);
-            for (Refinement r : config_.refinements) {
-              switch (r) {
-                case Refinement::kIrf:
-                  block.array().colwise() /= calibration_->irf_gains.array();
-                  break;
-                case Refinement::kSelfCompensation:
-                  product.leftCols(count).noalias() =
-                      calibration_->compensation * block;
-                  block = product.leftCols(count);
-                  break;
-                case Refinement::kPdfSelfCompensation:
-                  product.leftCols(count).noalias() =
-                      calibration_->pdf_compensation * block;
-                  block = product.leftCols(count);
-                  break;
-                case Refinement::kCadzow:
-                  for (int i = 0; i < count; ++i) {
-                    CadzowDenoise(cadzow, block.col(i));
-                  }
-                  break;
-                case Refinement::kPolish:
-                  break;  // after estimation, below
-              }
-            }
-            const auto t1 = Clock::now();
-            TOF_RETURN_IF_ERROR(batch_estimator->EstimateBatch(
-                block, config_.max_paths, std::span<PixelPaths>(paths, count)));
-            if (polish) {
-              for (int i = 0; i < count; ++i) {
-                TOF_RETURN_IF_ERROR(PolishPaths(config_.plan, block.col(i),
-                                                config_.polish, &paths[i]));
-              }
-            }
-            for (int i = 0; i < count; ++i) store(b + i, paths[i]);
-            const auto t2 = Clock::now();
-            refine_ns += std::chrono::duration_cast<std::chrono::nanoseconds>(
-                             t1 - t0).count();
-            estimate_ns += std::chrono::duration_cast<std::chrono::nanoseconds>(
-                               t2 - t1).count();
-          }
-          return Status::Ok();
-        }));
-    if (timings != nullptr) {
-      const double wall = SecondsSince(start);
-      const double total = static_cast<double>(refine_ns + estimate_ns);
-      const double refine_share = total > 0 ? refine_ns / total : 0.0;
-      timings->refine_s = wall * refine_share;
-      timings->estimate_s = wall - timings->refine_s;
-    }
-    *out = std::move(maps);
-    return Status::Ok();
-  } else {
-    TOF_RETURN_IF_ERROR(ForEachPixel(cube.pixel_count(), pool, [&](int i) {
-      PixelPaths paths;
+  TOF_RETURN_IF_ERROR(ForEachPixel(cube.pixel_count(), pool, [&](int i) {
+    PixelPaths paths;
+    TOF_RETURN_IF_ERROR(
+        estimator_->Estimate(cube.data.col(i), config_.max_paths, &paths));
+    if (polish) {
       TOF_RETURN_IF_ERROR(
-          estimator_->Estimate(cube.data.col(i), config_.max_paths, &paths));
-      if (polish) {
-        TOF_RETURN_IF_ERROR(
-            PolishPaths(config_.plan, cube.data.col(i), config_.polish, &paths));
-      }
-      store(i, paths);
-      return Status::Ok();
-    }));
-  }
+          PolishPaths(config_.plan, cube.data.col(i), config_.polish, &paths));
+    }
+    StorePaths(i, paths, &maps);
+    return Status::Ok();
+  }));
   if (timings != nullptr) timings->estimate_s = SecondsSince(start);
+  *out = std::move(maps);
+  return Status::Ok();
+}
+
+Status Pipeline::RunFused(int rows,
+                          int cols,
+                          const BlockSource& source,
+                          WorkerPool* pool,
+                          DepthMaps* out,
+                          StageTimings* timings) const {
+  const auto* batch_estimator =
+      static_cast<const FastMatrixPencilEstimator*>(estimator_.get());
+  const bool polish = !config_.refinements.empty() &&
+                      config_.refinements.back() == Refinement::kPolish;
+  const auto start = Clock::now();
+  DepthMaps maps;
+  maps.Resize(rows, cols, config_.max_paths);
+  // Stage times are the fused wall time split by the CPU time each stage
+  // took.
+  std::atomic<std::int64_t> decode_ns{0};
+  std::atomic<std::int64_t> refine_ns{0};
+  std::atomic<std::int64_t> estimate_ns{0};
+  const CadzowOptions cadzow{config_.cadzow_iterations, config_.max_paths};
+  const int n = config_.plan.size();
+  // A chain of linear refinements (IRF, SC, PDF-SC) is one N x N matrix,
+  // which the batch kernel applies in registers.
+  bool linear = true;
+  for (Refinement r : config_.refinements) {
+    linear = linear && r != Refinement::kCadzow && r != Refinement::kPolish;
+  }
+  PhasorMatrix transform;
+  if (linear && !config_.refinements.empty()) {
+    transform = PhasorMatrix::Identity(n, n);
+    for (Refinement r : config_.refinements) {
+      if (r == Refinement::kIrf) {
+        transform.array().colwise() /= calibration_->irf_gains.array();
+      } else if (r == Refinement::kSelfCompensation) {
+        transform = calibration_->compensation * transform;
+      } else if (r == Refinement::kPdfSelfCompensation) {
+        transform = calibration_->pdf_compensation * transform;
+      }
+    }
+  }
+  // Blocks of kBlock macro-pixels: large enough that the estimator's extra
+  // passes (pixels with fewer paths, unconverged ones) fill whole batches,
+  // small enough to stay in cache.
+  constexpr int kBlock = 256;
+  TOF_RETURN_IF_ERROR(ForEachPixelBlock(
+      rows * cols, pool, kBlock, [&](int begin, int end) -> Status {
+        PixelPaths paths[kBlock];
+        PhasorMatrix work(n, kBlock);
+        PhasorMatrix product(n, kBlock);
+        for (int b = begin; b < end; b += kBlock) {
+          const int count = std::min(kBlock, end - b);
+          const auto t0 = Clock::now();
+          auto block = work.leftCols(count);
+          TOF_RETURN_IF_ERROR(source(b, block));
+          const auto t1 = Clock::now();
+          const std::span<PixelPaths> results(paths, count);
+          if (linear) {
+            TOF_RETURN_IF_ERROR(
+                transform.size() > 0
+                    ? batch_estimator->EstimateBatchTransformed(
+                          transform, block, config_.max_paths, results)
+                    : batch_estimator->EstimateBatch(block, config_.max_paths,
+                                                     results));
+            for (int i = 0; i < count; ++i) StorePaths(b + i, paths[i], &maps);
+            const auto t2 = Clock::now();
+            decode_ns += NanosecondsBetween(t0, t1);
+            estimate_ns += NanosecondsBetween(t1, t2);
+            continue;
+          }
+          for (Refinement r : config_.refinements) {
+            switch (r) {
+              case Refinement::kIrf:
+                block.array().colwise() /= calibration_->irf_gains.array();
+                break;
+              case Refinement::kSelfCompensation:
+                product.leftCols(count).noalias() =
+                    calibration_->compensation * block;
+                block = product.leftCols(count);
+                break;
+              case Refinement::kPdfSelfCompensation:
+                product.leftCols(count).noalias() =
+                    calibration_->pdf_compensation * block;
+                block = product.leftCols(count);
+                break;
+              case Refinement::kCadzow:
+                for (int i = 0; i < count; ++i) {
+                  CadzowDenoise(cadzow, block.col(i));
+                }
+                break;
+              case Refinement::kPolish:
+                break;  // after estimation, below
+            }
+          }
+          const auto t2 = Clock::now();
+          TOF_RETURN_IF_ERROR(
+              batch_estimator->EstimateBatch(block, config_.max_paths, results));
+          if (polish) {
+            for (int i = 0; i < count; ++i) {
+              TOF_RETURN_IF_ERROR(PolishPaths(config_.plan, block.col(i),
+                                              config_.polish, &paths[i]));
+            }
+          }
+          for (int i = 0; i < count; ++i) StorePaths(b + i, paths[i], &maps);
+          const auto t3 = Clock::now();
+          decode_ns += NanosecondsBetween(t0, t1);
+          refine_ns += NanosecondsBetween(t1, t2);
+          estimate_ns += NanosecondsBetween(t2, t3);
+        }
+        return Status::Ok();
+      }));
+  if (timings != nullptr) {
+    const double wall = SecondsSince(start);
+    const double total =
+        static_cast<double>(decode_ns + refine_ns + estimate_ns);
+    const double scale = total > 0 ? wall / total : 0.0;
+    timings->decode_s = scale * static_cast<double>(decode_ns);
+    timings->refine_s = scale * static_cast<double>(refine_ns);
+    timings->estimate_s = wall - timings->decode_s - timings->refine_s;
+  }
   *out = std::move(maps);
   return Status::Ok();
 }

@@ -6,18 +6,18 @@
 namespace tof {
 
 void SortPathsByDepth(PixelPaths* paths) {
-  const int n = paths->count;
-  std::array<int, kMaxPaths> order;
-  std::iota(order.begin(), order.begin() + n, 0);
-  std::sort(order.begin(), order.begin() + n, [&](int a, int b) {
-    return paths->depth_m[a] < paths->depth_m[b];
-  });
-  PixelPaths sorted = *paths;
-  for (int i = 0; i < n; ++i) {
-    sorted.depth_m[i] = paths->depth_m[order[i]];
-    sorted.amplitude[i] = paths->amplitude[order[i]];
+  // Insertion sort in place: counts are small (<= kMaxPaths, mostly 1..3).
+  for (int i = 1; i < paths->count; ++i) {
+    const double depth = paths->depth_m[i];
+    const double amplitude = paths->amplitude[i];
+    int j = i;
+    for (; j > 0 && paths->depth_m[j - 1] > depth; --j) {
+      paths->depth_m[j] = paths->depth_m[j - 1];
+      paths->amplitude[j] = paths->amplitude[j - 1];
+    }
+    paths->depth_m[j] = depth;
+    paths->amplitude[j] = amplitude;
   }
-  *paths = sorted;
 }
 
 }  // namespace tof

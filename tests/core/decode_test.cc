@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -118,6 +119,50 @@ TEST(Decode, RejectsBadFrames) {
   auto uncovered = Decode({8, 8, SampleLayout::kFourTap, ok_samples}, small, plan);
   ASSERT_FALSE(uncovered.ok());
   EXPECT_NE(uncovered.status().message().find("harmonic 5"), std::string::npos);
+}
+
+// Decoding in blocks (as the pipeline does on its pool) gives the same
+// columns as the whole-frame decode, for ranges that start and end inside a
+// macro-pixel row, with a tile that averages a duplicated harmonic.
+TEST(FrameDecoder, AnyRangeEqualsTheWholeFrameDecode) {
+  const FrequencyPlan plan = *FrequencyPlan::FirstHarmonics(3);
+  const MosaicTile tile = *MosaicTile::Create(2, 2, {1, 2, 3, 1});
+  for (SampleLayout layout : {SampleLayout::kFourTap, SampleLayout::kDifferential}) {
+    Synthesized s = Synthesize(8, 12, tile, plan, layout);  // 4 x 6 macro-pixels
+    const RawFrameView frame{8, 12, layout, s.samples};
+    auto cube = Decode(frame, tile, plan);
+    ASSERT_TRUE(cube.ok()) << cube.status().ToString();
+    auto decoder = FrameDecoder::Create(tile, plan);
+    ASSERT_TRUE(decoder.ok());
+    ASSERT_TRUE(decoder->CheckFrame(frame).ok());
+    for (int first : {0, 4, 7, 23}) {
+      const int count = std::min(9, 24 - first);
+      PhasorMatrix block(plan.size(), count);
+      ASSERT_TRUE(decoder->DecodeRange(frame, first, block).ok());
+      for (int p = 0; p < count; ++p) {
+        EXPECT_TRUE(testing::VectorsNear(block.col(p), cube->data.col(first + p), 0))
+            << "first " << first << " pixel " << p;
+        EXPECT_TRUE(testing::VectorsNear(block.col(p), s.truth[first + p], 1e-3));
+      }
+    }
+  }
+}
+
+TEST(FrameDecoder, NonFiniteSampleInARangeNamesItsSubpixel) {
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  const MosaicTile tile = MosaicTile::Default();
+  std::vector<float> samples(8 * 16 * 4, 1.0f);
+  samples[(6 * 16 + 13) * 4 + 3] = std::numeric_limits<float>::infinity();
+  const RawFrameView frame{8, 16, SampleLayout::kFourTap, samples};
+  auto decoder = FrameDecoder::Create(tile, plan);
+  ASSERT_TRUE(decoder.ok());
+  PhasorMatrix block(plan.size(), 3);
+  // Macro-pixels 4..6 hold macro row 1 (subpixel rows 4-7), columns 0..2.
+  EXPECT_TRUE(decoder->DecodeRange(frame, 4, block.leftCols(3)).ok());
+  PhasorMatrix last(plan.size(), 1);
+  Status s = decoder->DecodeRange(frame, 7, last);  // macro (1, 3): columns 12-15
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("row 6, column 13"), std::string::npos) << s.message();
 }
 
 }  // namespace

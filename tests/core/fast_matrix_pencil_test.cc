@@ -238,6 +238,50 @@ TEST_P(FastMatrixPencilTest, OnePathSceneAskedForThreeMatchesReference) {
   EXPECT_LT(stats.reference_pixels, kPixels / 20u);
 }
 
+// The extra kernel passes (pixels left unconverged, pixels with fewer paths)
+// are gathered across the whole call: with one one-path pixel in every
+// 8-pixel stretch of a 3-path frame, fixed P = 3, the exact eigensolver runs
+// on about one batch per 8 such pixels, not once per stretch; and the
+// results still match pixel-by-pixel calls, which solve each pixel alone
+// (depths within 1e-5 m: a batch iterates until its slowest lane converged,
+// so the iterate a lane ends with depends on its batch mates).
+TEST_P(FastMatrixPencilTest, ExtraPassesAreGatheredAcrossTheCall) {
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  auto fast = MakeFast(plan);
+  auto single = MakeFast(plan);
+  if (!KernelAvailable(*fast)) GTEST_SKIP() << GetParam() << " not on this CPU";
+  const double range = plan.unambiguous_range_m();
+  std::mt19937_64 rng(77);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  constexpr int kPixels = 803;  // not a multiple of 8
+  PhasorMatrix x(plan.size(), kPixels);
+  int one_path = 0;
+  for (int i = 0; i < kPixels; ++i) {
+    const bool single_path = i % 8 == 3;
+    one_path += single_path;
+    PhasorVector v =
+        Synthesize(plan, RandomScene(rng, single_path ? 1 : 3, range, 2.0));
+    for (int l = 0; l < plan.size(); ++l) v[l] += Complex(noise(rng), noise(rng));
+    x.col(i) = v;
+  }
+  std::vector<PixelPaths> out(kPixels);
+  ASSERT_TRUE(fast->EstimateBatch(x, 3, out).ok());
+  const FastMatrixPencilStats stats = fast->stats();
+  // Old behaviour: one exact batch per 8-pixel stretch (about 100 here).
+  EXPECT_LE(stats.exact_eigensolver_batches,
+            static_cast<std::uint64_t>(kPixels - one_path) / 8 / 4 + one_path / 8 + 2);
+  for (int i = 0; i < kPixels; ++i) {
+    PixelPaths one;
+    ASSERT_TRUE(single->Estimate(x.col(i), 3, &one).ok());
+    ASSERT_EQ(out[i].count, one.count) << i;
+    for (int k = 0; k < one.count; ++k) {
+      EXPECT_LT(CircularError(out[i].depth_m[k], one.depth_m[k], range), 1e-5)
+          << "pixel " << i << " path " << k;
+    }
+    EXPECT_NEAR(out[i].residual, one.residual, 1e-6) << i;
+  }
+}
+
 // Automatic path count: scenes of 1, 2 or 3 paths (amplitudes 0.3-1, so
 // every path is above the 5 % rule), max_paths 3. Same count as the
 // reference in >= 99 % of pixels; where the counts agree, the nearest

@@ -1,6 +1,8 @@
 #pragma once
 // Four-bucket decode of a raw frame into a phasor cube (paper eq. 12).
 
+#include <vector>
+
 #include "tof/frequency_plan.h"
 #include "tof/mosaic_tile.h"
 #include "tof/phasor_cube.h"
@@ -9,12 +11,44 @@
 
 namespace tof {
 
+// Decoding prepared once for a tile and plan. It decodes any range of
+// macro-pixels, so a frame can be decoded block by block on a worker pool,
+// straight into the estimator's input, without a whole-frame cube.
+class FrameDecoder final {
+ public:
+  // Errors: the tile does not cover the plan (MosaicTile::Validate).
+  static StatusOr<FrameDecoder> Create(const MosaicTile& tile,
+                                       const FrequencyPlan& plan);
+
+  // Errors (INVALID_ARGUMENT) when rows/cols are not positive multiples of
+  // the tile size, or the sample count is not
+  // rows * cols * SamplesPerSubpixel(layout).
+  Status CheckFrame(const RawFrameView& frame) const;
+
+  // Decodes macro-pixels first, first + 1, ..., first + out.cols() - 1
+  // (row-major macro-pixel order) of a frame that passed CheckFrame into the
+  // columns of `out` (plan.size() rows). Error (INVALID_ARGUMENT): a sample
+  // is NaN/Inf (the message gives its subpixel row and column).
+  Status DecodeRange(const RawFrameView& frame,
+                     int first,
+                     Eigen::Ref<PhasorMatrix> out) const;
+
+  int frequency_count() const { return static_cast<int>(weight_.size()); }
+  int tile_height() const { return tile_height_; }
+  int tile_width() const { return tile_width_; }
+
+ private:
+  FrameDecoder() = default;
+  int tile_height_ = 0;
+  int tile_width_ = 0;
+  std::vector<int> index_of_entry_;  // tile entry -> plan index
+  std::vector<double> weight_;       // 1 / subpixels per harmonic
+};
+
 // Decodes `frame` with the repeating `tile` into one X_l vector per
 // macro-pixel, ordered as `plan`. Subpixels of a tile that demodulate the same
-// harmonic are averaged. Errors (INVALID_ARGUMENT) when: rows/cols are not
-// positive multiples of the tile size, the sample count is not
-// rows * cols * SamplesPerSubpixel(layout), the tile does not cover the plan,
-// or a sample is NaN/Inf (the message gives its subpixel row and column).
+// harmonic are averaged. Errors: those of FrameDecoder (Create, CheckFrame,
+// DecodeRange).
 StatusOr<PhasorCube> Decode(const RawFrameView& frame,
                             const MosaicTile& tile,
                             const FrequencyPlan& plan);

@@ -39,8 +39,9 @@ namespace tof {
 struct FastMatrixPencilStats {
   std::uint64_t pixels = 0;            // pixels estimated
   std::uint64_t reference_pixels = 0;  // of those, solved by the reference
-  // 8-pixel batches in which some pixel's subspace iteration did not
-  // converge (clustered eigenvalues) and the exact Jacobi solver ran.
+  // 8-pixel batches run with the exact Jacobi eigensolver: pixels whose
+  // subspace iteration did not converge (clustered eigenvalues), gathered
+  // across each EstimateBatch call.
   std::uint64_t exact_eigensolver_batches = 0;
 };
 

@@ -2,12 +2,14 @@
 // The frame pipeline: decode -> refinements (in the configured order) ->
 // estimator, over every macro-pixel of a frame, on a worker pool.
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "tof/calibration.h"
 #include "tof/cadzow.h"
+#include "tof/decode.h"
 #include "tof/depth_maps.h"
 #include "tof/estimator.h"
 #include "tof/idft_estimator.h"
@@ -83,10 +85,25 @@ class Pipeline final {
                    StageTimings* timings = nullptr) const;
 
  private:
+  // Fills `block` (N x block.cols()) with macro-pixels first, first + 1, ...
+  using BlockSource =
+      std::function<Status(int first, Eigen::Ref<PhasorMatrix> block)>;
+
   Pipeline(PipelineConfig config,
            std::shared_ptr<const CalibrationData> calibration,
-           std::unique_ptr<Estimator> estimator);
+           std::unique_ptr<Estimator> estimator,
+           FrameDecoder decoder);
+  // With the batch estimator: loading (decode), refinements and estimation
+  // fused block by block on the pool, for a rows x cols macro-pixel frame.
+  Status RunFused(int rows,
+                  int cols,
+                  const BlockSource& source,
+                  WorkerPool* pool,
+                  DepthMaps* out,
+                  StageTimings* timings) const;
+
   PipelineConfig config_;
+  FrameDecoder decoder_;
   std::shared_ptr<const CalibrationData> calibration_;
   std::unique_ptr<Estimator> estimator_;
 };
