@@ -1,5 +1,8 @@
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -17,6 +20,35 @@ TEST(Cadzow, LeavesAnExactLowRankSignalUnchanged) {
   PhasorVector x = clean;
   CadzowDenoise({.iterations = 15, .rank = 2}, x);
   EXPECT_TRUE(testing::VectorsNear(x, clean, 2e-2));
+}
+
+// The warm-started rank-P iteration gives the reference's answer (full
+// eigendecomposition every iteration): noisy scenes of 1-3 paths, ranks
+// 1-3 (also above the scene's path count: clustered noise eigenvalues),
+// 10-40 dB per coefficient.
+TEST(Cadzow, MatchesTheFullEigendecompositionReference) {
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> depth(1.0, 30.0);
+  std::uniform_real_distribution<double> amplitude(0.2, 1.0);
+  double worst = 0;
+  for (int t = 0; t < 120; ++t) {
+    const int paths = 1 + t % 3;
+    const int rank = 1 + (t / 3) % 3;
+    std::vector<testing::Path> spec;
+    for (int k = 0; k < paths; ++k) spec.push_back({depth(rng), amplitude(rng)});
+    PhasorVector x = testing::IdealPhasors(plan, spec);
+    testing::AddNoise(std::pow(10.0, -(10.0 + 10.0 * (t % 4)) / 20.0), rng, &x);
+    PhasorVector fast = x;
+    PhasorVector reference = x;
+    CadzowDenoise({.iterations = 15, .rank = rank}, fast);
+    CadzowDenoiseReference({.iterations = 15, .rank = rank}, reference);
+    const double error = (fast - reference).norm() / reference.norm();
+    worst = std::max(worst, error);
+    EXPECT_LT(error, 1e-8) << "trial " << t << ": " << paths << " paths, rank "
+                           << rank;
+  }
+  std::printf("worst relative difference %.2e\n", worst);
 }
 
 TEST(Cadzow, NoiseDropsOnTheCoefficientsAndTheDepths) {

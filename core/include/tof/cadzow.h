@@ -26,7 +26,16 @@ struct CadzowOptions {
 Status ValidateCadzow(const FrequencyPlan& plan, const CadzowOptions& options);
 
 // Denoises one pixel's coefficients in place (x has N entries, plan order).
+// The rank-P projection of each iteration is computed by a few orthogonal
+// iterations warm-started from the previous iteration's eigenvectors, not a
+// full eigendecomposition; the result equals CadzowDenoiseReference's to
+// ~1e-9 relative (tests/core/cadzow_test.cc).
 void CadzowDenoise(const CadzowOptions& options,
                    Eigen::Ref<PhasorVector> x);
+
+// The straightforward Algorithm 1 (full eigendecomposition of T in every
+// iteration), kept as the reference the tests compare CadzowDenoise with.
+void CadzowDenoiseReference(const CadzowOptions& options,
+                            Eigen::Ref<PhasorVector> x);
 
 }  // namespace tof
