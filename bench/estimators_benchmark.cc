@@ -9,6 +9,8 @@
 //   BM_MatrixPencil<P, N>              fast matrix pencil, batch entry point
 //   BM_MatrixPencilPerPixel<P, N>      fast matrix pencil, Estimate() per pixel
 //   BM_MatrixPencilOnePathData<P, N>   fast, P asked for on one-path data
+//   BM_PolishReference<P, N>           PolishPaths per pixel, default options
+//   BM_Polish<P, N>                    PolishBatch, default options
 //
 // Run: build-*/bench/tof-bench-estimators [--benchmark_filter=...]
 // The fast kernel's instruction set is printed in the context
@@ -22,6 +24,7 @@
 #include "bench_inputs.h"
 #include "tof/baseline_estimator.h"
 #include "tof/fast_matrix_pencil.h"
+#include "tof/fast_polish.h"
 #include "tof/idft_estimator.h"
 #include "tof/matrix_pencil.h"
 
@@ -158,6 +161,55 @@ void BM_MatrixPencilReferenceOnePathData(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * x.cols());
 }
 
+// Polishing of the reference pencil's paths (computed once, outside the
+// timing) with the default options (real amplitudes, 1 residual restart);
+// each iteration restores the starts, then polishes every pixel.
+template <int P, int N>
+void RunPolish(benchmark::State& state, bool batch, int pixels) {
+  const FrequencyPlan plan = Plan(N);
+  auto pencil = MakeMatrixPencilEstimator(plan);
+  const PhasorMatrix x = NoisyPhasors(plan, P, pixels);
+  std::vector<PixelPaths> start(pixels);
+  for (int p = 0; p < pixels; ++p) {
+    if (!(*pencil)->Estimate(x.col(p), P, &start[p]).ok()) {
+      state.SkipWithError("Estimate failed");
+      return;
+    }
+  }
+  const PolishOptions options;
+  std::vector<PixelPaths> out(pixels);
+  for (auto _ : state) {
+    out = start;
+    if (batch) {
+      if (!PolishBatch(plan, x, options, out).ok()) {
+        state.SkipWithError("PolishBatch failed");
+        return;
+      }
+    } else {
+      for (int p = 0; p < pixels; ++p) {
+        if (!PolishPaths(plan, x.col(p), options, &out[p]).ok()) {
+          state.SkipWithError("PolishPaths failed");
+          return;
+        }
+      }
+    }
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * pixels);
+  if (batch) state.SetLabel(std::string(PolishBatchKernelIsa()));
+}
+
+template <int P, int N>
+void BM_PolishReference(benchmark::State& state) {
+  RunPolish<P, N>(state, false, 256);
+}
+
+template <int P, int N>
+void BM_Polish(benchmark::State& state) {
+  RunPolish<P, N>(state, true, 4096);
+}
+
 #define TOF_BENCH_SIZES(bm)   \
   BENCHMARK_TEMPLATE(bm, 1, 4);  \
   BENCHMARK_TEMPLATE(bm, 2, 4);  \
@@ -192,6 +244,12 @@ TOF_BENCH_SIZES(BM_MatrixPencilPerPixel);
 BENCHMARK_TEMPLATE(BM_MatrixPencilOnePathData, 2, 16);
 BENCHMARK_TEMPLATE(BM_MatrixPencilOnePathData, 3, 16);
 BENCHMARK_TEMPLATE(BM_MatrixPencilReferenceOnePathData, 3, 16);
+BENCHMARK_TEMPLATE(BM_PolishReference, 1, 16);
+BENCHMARK_TEMPLATE(BM_PolishReference, 2, 16);
+BENCHMARK_TEMPLATE(BM_PolishReference, 3, 16);
+BENCHMARK_TEMPLATE(BM_Polish, 1, 16);
+BENCHMARK_TEMPLATE(BM_Polish, 2, 16);
+BENCHMARK_TEMPLATE(BM_Polish, 3, 16);
 
 }  // namespace
 }  // namespace tof::bench

@@ -56,3 +56,24 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64"
   set_source_files_properties(src/fast_matrix_pencil.cc
     PROPERTIES COMPILE_DEFINITIONS TOF_FAST_MP_X86_VARIANTS)
 endif()
+
+# Performance work: batched polishing (same per-ISA compilation and run-time
+# dispatch as the fast matrix pencil kernel).
+target_sources(tof_core PRIVATE
+  src/fast_polish.cc
+  src/fast_polish_kernel_generic.cc
+  src/fast_polish_kernel_avx2.cc
+  src/fast_polish_kernel_avx512.cc
+)
+set_source_files_properties(src/fast_polish_kernel_generic.cc
+  PROPERTIES COMPILE_OPTIONS "${TOF_FAST_KERNEL_FLAGS}")
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64"
+   AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties(src/fast_polish_kernel_avx2.cc
+    PROPERTIES COMPILE_OPTIONS "${TOF_FAST_KERNEL_FLAGS};-mavx2;-mfma")
+  set_source_files_properties(src/fast_polish_kernel_avx512.cc
+    PROPERTIES COMPILE_OPTIONS
+    "${TOF_FAST_KERNEL_FLAGS};-mavx512f;-mavx512dq;-mavx512vl;-mavx2;-mfma")
+  set_source_files_properties(src/fast_polish.cc
+    PROPERTIES COMPILE_DEFINITIONS TOF_FAST_POLISH_X86_VARIANTS)
+endif()

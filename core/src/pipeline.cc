@@ -10,6 +10,7 @@
 #include "tof/cadzow.h"
 #include "tof/decode.h"
 #include "tof/fast_matrix_pencil.h"
+#include "tof/fast_polish.h"
 #include "tof/irf_calibration.h"
 #include "tof/self_compensation.h"
 
@@ -405,10 +406,9 @@ Status Pipeline::RunFused(int rows,
           TOF_RETURN_IF_ERROR(
               batch_estimator->EstimateBatch(block, config_.max_paths, results));
           if (polish) {
-            for (int i = 0; i < count; ++i) {
-              TOF_RETURN_IF_ERROR(PolishPaths(config_.plan, block.col(i),
-                                              config_.polish, &paths[i]));
-            }
+            TOF_RETURN_IF_ERROR(
+                PolishBatch(config_.plan, block, config_.polish,
+                            std::span<PixelPaths>(paths, count)));
           }
           for (int i = 0; i < count; ++i) StorePaths(b + i, paths[i], &maps);
           const auto t3 = Clock::now();

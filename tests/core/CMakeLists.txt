@@ -9,3 +9,4 @@ tof_add_test(core_pipeline_test SOURCES pipeline_test.cc LIBS tof_core)
 # Performance work: fast-path equivalence tests (append below).
 tof_add_test(core_fast_matrix_pencil_test SOURCES fast_matrix_pencil_test.cc LIBS tof_core)
 tof_add_test(core_fast_pipeline_test SOURCES fast_pipeline_test.cc LIBS tof_core)
+tof_add_test(core_fast_polish_test SOURCES fast_polish_test.cc LIBS tof_core)

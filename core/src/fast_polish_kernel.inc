@@ -1,0 +1,541 @@
+// The batched polishing kernel, kFastPolishLanes pixels at a time.
+// Included by fast_polish_kernel_<isa>.cc, which defines
+// TOF_FAST_POLISH_NAMESPACE (a namespace unique to the instruction set) and
+// TOF_FAST_POLISH_ENTRY (the entry point declared in fast_polish_kernel.h).
+// GCC/Clang vector extensions only (no Eigen, no std templates), so code
+// compiled with wide-ISA flags cannot leak into other translation units.
+//
+// The algorithm is PolishPaths' (path_polish.cc) step for step, with real
+// amplitudes; per pixel, with z_{iq} = exp(-j k_i d_q), k_i = (l0 + i h) k_1:
+//  - Fit at depths d: A = [Re z; Im z] (2N x P), the Gram matrix
+//    G_qr = sum_i Re(conj z_iq z_ir) and A^T b = Re sum_i conj(z_iq) X_i,
+//    a = G^-1 A^T b by Cholesky (rejected, cost +inf, when a pivot is <= 0
+//    or below 1e-12 of the largest, as the reference), then the explicit
+//    residual r = X - sum_q a_q z_q and the cost ||r||^2.
+//  - Kaufman's Jacobian J = A C - D with D_q = a_q dz_q/dd = -j k a_q z_q
+//    and C = G^-1 A^T D, never formed: with M = A^T D,
+//      M_qr = a_r sum_i k_i Im(conj z_iq z_ir),
+//      (D^T D)_qr = a_q a_r sum_i k_i^2 Re(conj z_iq z_ir),
+//      J^T J = D^T D - M^T G^-1 M,   J^T r = C^T A^T r - D^T r,
+//      (D^T r)_q = -a_q sum_i k_i Im(conj z_iq r_i),
+//    all from the same per-frequency products as G (P x P, no 2N x P
+//    matrices). Every fit computes them, so an accepted trial is ready for
+//    the next LM iteration.
+//  - z_iq by the power recurrence z_{i+1,q} = z_iq w_q^h from
+//    w_q = exp(-j k_1 d_q): one vector sincos per path per fit.
+//  - Levenberg-Marquardt as the reference (same damping schedule, same
+//    acceptance, same stopping rules), each lane running its own state
+//    machine under masks; the batch loops until every lane has stopped.
+//  - Restarts: the residual periodogram on the reference's grid as a
+//    zero-padded DFT with tabulated twiddles (see FastPolishShape).
+// Lanes whose phase exceeds the sincos argument reduction's range are
+// returned with outcome -1 for the reference.
+
+#include <cstring>
+
+#include "fast_polish_kernel.h"
+
+namespace tof::internal {
+namespace TOF_FAST_POLISH_NAMESPACE {
+namespace {
+
+#define TOF_FPK_INLINE inline __attribute__((always_inline))
+
+constexpr int W = kFastPolishLanes;
+constexpr int kMaxN = kFastPolishMaxCoefficients;
+
+typedef double Vec __attribute__((vector_size(W * sizeof(double))));
+typedef long long Mask __attribute__((vector_size(W * sizeof(long long))));
+
+// Same constants as path_polish.cc.
+constexpr double kMinGramReciprocalCondition = 1e-12;
+constexpr double kDampingFactor = 10.0;
+constexpr double kMaxDamping = 1e12;
+constexpr double kInf = __builtin_inf();
+// Phases k_1 d beyond this (|d| > ~6e6 m) leave the two-term Cody-Waite
+// reduction's exact range: the lane goes to the reference.
+constexpr double kMaxPhase = 1e6;
+
+TOF_FPK_INLINE Vec Splat(double s) { return Vec{} + s; }
+TOF_FPK_INLINE Vec Load(const double* p) {
+  Vec v;
+  std::memcpy(&v, p, sizeof(Vec));
+  return v;
+}
+TOF_FPK_INLINE void Store(double* p, Vec v) { std::memcpy(p, &v, sizeof(Vec)); }
+TOF_FPK_INLINE Vec Sqrt(Vec v) {
+  Vec r;
+  for (int i = 0; i < W; ++i) r[i] = __builtin_sqrt(v[i]);
+  return r;
+}
+TOF_FPK_INLINE Vec Abs(Vec v) { return v < Splat(0.0) ? -v : v; }
+TOF_FPK_INLINE Vec Max(Vec a, Vec b) { return a > b ? a : b; }
+TOF_FPK_INLINE Vec Min(Vec a, Vec b) { return a < b ? a : b; }
+TOF_FPK_INLINE bool Any(Mask m) {
+  long long acc = 0;
+  for (int i = 0; i < W; ++i) acc |= m[i];
+  return acc != 0;
+}
+TOF_FPK_INLINE Mask None() { return Mask{} != Mask{}; }
+// All-ones where v is finite (NaN and Inf give v - v != 0).
+TOF_FPK_INLINE Mask Finite(Vec v) { return (v - v) == Splat(0.0); }
+
+struct CVec {
+  Vec re;
+  Vec im;
+};
+TOF_FPK_INLINE CVec Mul(CVec a, CVec b) {
+  return {a.re * b.re - a.im * b.im, a.re * b.im + a.im * b.re};
+}
+// conj(a) * b
+TOF_FPK_INLINE CVec ConjMul(CVec a, CVec b) {
+  return {a.re * b.re + a.im * b.im, a.re * b.im - a.im * b.re};
+}
+// w^e for a small integer e >= 1 (square and multiply).
+TOF_FPK_INLINE CVec Power(CVec w, int e) {
+  CVec result = w;
+  CVec base = w;
+  --e;
+  while (e > 0) {
+    if (e & 1) result = Mul(result, base);
+    e >>= 1;
+    if (e > 0) base = Mul(base, base);
+  }
+  return result;
+}
+
+// sin and cos of x (|x| < kMaxPhase), ~1 ulp: x = n pi/2 + r with a
+// two-term Cody-Waite reduction (pi/2 = kPio2Hi + kPio2Lo, kPio2Hi with 33
+// significant bits, so n kPio2Hi is exact), then the fdlibm minimax
+// polynomials for sin and cos on |r| <= pi/4 and the quadrant n mod 4.
+// Lanes outside the range are flagged in *bad.
+TOF_FPK_INLINE void SinCos(Vec x, Vec* sin_x, Vec* cos_x, Mask* bad) {
+  constexpr double kTwoOverPi = 0.63661977236758134308;
+  constexpr double kShifter = 6755399441055744.0;  // 1.5 * 2^52: rounds
+  constexpr double kPio2Hi = 1.57079632673412561417e+00;
+  constexpr double kPio2Lo = 6.07710050650619224932e-11;
+  constexpr double kS1 = -1.66666666666666324348e-01;
+  constexpr double kS2 = 8.33333333332248946124e-03;
+  constexpr double kS3 = -1.98412698298579493134e-04;
+  constexpr double kS4 = 2.75573137070700676789e-06;
+  constexpr double kS5 = -2.50507602534068634195e-08;
+  constexpr double kS6 = 1.58969099521155010221e-10;
+  constexpr double kC1 = 4.16666666666666019037e-02;
+  constexpr double kC2 = -1.38888888888741095749e-03;
+  constexpr double kC3 = 2.48015872894767294178e-05;
+  constexpr double kC4 = -2.75573143513906633035e-07;
+  constexpr double kC5 = 2.08757232129817482790e-09;
+  constexpr double kC6 = -1.13596475577881948265e-11;
+  *bad |= ~(Abs(x) < Splat(kMaxPhase));
+  const Vec safe = Abs(x) < Splat(kMaxPhase) ? x : Splat(0.0);
+  const Vec shifted = safe * Splat(kTwoOverPi) + Splat(kShifter);
+  const Vec n = shifted - Splat(kShifter);
+  // The low mantissa bits of `shifted` hold n (two's complement).
+  Mask quadrant;
+  std::memcpy(&quadrant, &shifted, sizeof(Mask));
+  const Vec r = (safe - n * Splat(kPio2Hi)) - n * Splat(kPio2Lo);
+  const Vec z = r * r;
+  const Vec sin_r =
+      r + r * z *
+              (Splat(kS1) +
+               z * (Splat(kS2) +
+                    z * (Splat(kS3) +
+                         z * (Splat(kS4) + z * (Splat(kS5) + z * kS6)))));
+  const Vec cos_r =
+      Splat(1.0) - Splat(0.5) * z +
+      z * z *
+          (Splat(kC1) +
+           z * (Splat(kC2) +
+                z * (Splat(kC3) +
+                     z * (Splat(kC4) + z * (Splat(kC5) + z * kC6)))));
+  const Mask one = Mask{} + 1;
+  const Mask two = Mask{} + 2;
+  const Mask swap = (quadrant & one) != Mask{};
+  const Vec s = swap ? cos_r : sin_r;
+  const Vec c = swap ? sin_r : cos_r;
+  *sin_x = (quadrant & two) != Mask{} ? -s : s;
+  *cos_x = ((quadrant + one) & two) != Mask{} ? -c : c;
+}
+
+struct Context {
+  int n = 0;
+  int first_harmonic = 0;
+  int harmonic_step = 0;
+  double base_wavenumber = 0;
+  double k[kMaxN];    // k_i = (l0 + i h) k_1, rad/m
+  double k2_sum = 0;  // sum_i k_i^2
+  Vec x_re[kMaxN];
+  Vec x_im[kMaxN];
+};
+
+// A fit at depths d with what the next LM iteration needs.
+template <int P>
+struct Fit {
+  Vec d[P];
+  Vec cost;  // ||r||^2, +inf when the columns are dependent
+  Vec a[P];
+  Vec jtj[P][P];
+  Vec jtr[P];
+};
+
+template <int P>
+TOF_FPK_INLINE void Select(Mask m, const Fit<P>& from, Fit<P>* to) {
+  for (int q = 0; q < P; ++q) {
+    to->d[q] = m ? from.d[q] : to->d[q];
+    to->a[q] = m ? from.a[q] : to->a[q];
+    to->jtr[q] = m ? from.jtr[q] : to->jtr[q];
+    for (int s = 0; s < P; ++s) {
+      to->jtj[q][s] = m ? from.jtj[q][s] : to->jtj[q][s];
+    }
+  }
+  to->cost = m ? from.cost : to->cost;
+}
+
+// Reflectivities are non-negative (path_polish.h).
+template <int P>
+TOF_FPK_INLINE Mask Physical(const Fit<P>& f) {
+  Mask m = f.a[0] >= Splat(0.0);
+  for (int q = 1; q < P; ++q) m &= f.a[q] >= Splat(0.0);
+  return m;
+}
+
+// Cholesky of the symmetric P x P `m` (upper triangle read): lower factor
+// in l, reciprocal diagonal in inv, pivots (squared diagonal) in pivot.
+template <int P>
+TOF_FPK_INLINE void Cholesky(const Vec (&m)[P][P],
+                             Vec (&l)[P][P],
+                             Vec (&inv)[P],
+                             Vec (&pivot)[P]) {
+  for (int j = 0; j < P; ++j) {
+    Vec d = m[j][j];
+    for (int k = 0; k < j; ++k) d -= l[j][k] * l[j][k];
+    pivot[j] = d;
+    inv[j] = Splat(1.0) / Sqrt(Max(d, Splat(1e-300)));
+    for (int i = j + 1; i < P; ++i) {
+      Vec s = m[j][i];
+      for (int k = 0; k < j; ++k) s -= l[i][k] * l[j][k];
+      l[i][j] = s * inv[j];
+    }
+  }
+}
+
+// Solves L L^T x = b in place.
+template <int P>
+TOF_FPK_INLINE void CholeskySolve(const Vec (&l)[P][P],
+                                  const Vec (&inv)[P],
+                                  Vec (&b)[P]) {
+  for (int i = 0; i < P; ++i) {
+    Vec s = b[i];
+    for (int k = 0; k < i; ++k) s -= l[i][k] * b[k];
+    b[i] = s * inv[i];
+  }
+  for (int i = P - 1; i >= 0; --i) {
+    Vec s = b[i];
+    for (int k = i + 1; k < P; ++k) s -= l[k][i] * b[k];
+    b[i] = s * inv[i];
+  }
+}
+
+// The fit at f->d (see the file comment). With r_re/r_im, also writes the
+// residual r_i.
+template <int P>
+__attribute__((noinline)) void Evaluate(const Context& ctx,
+                                        Fit<P>* f,
+                                        Mask* bad,
+                                        Vec* r_re = nullptr,
+                                        Vec* r_im = nullptr) {
+  const int n = ctx.n;
+  CVec z[kMaxN][P];
+  for (int q = 0; q < P; ++q) {
+    Vec s;
+    Vec c;
+    SinCos(Splat(ctx.base_wavenumber) * f->d[q], &s, &c, bad);
+    const CVec w = {c, -s};  // exp(-j k_1 d)
+    const CVec first = Power(w, ctx.first_harmonic);
+    const CVec step = ctx.harmonic_step == ctx.first_harmonic
+                          ? first
+                          : Power(w, ctx.harmonic_step);
+    z[0][q] = first;
+    for (int i = 1; i < n; ++i) z[i][q] = Mul(z[i - 1][q], step);
+  }
+  // Upper triangles (q < r) of G, S1 = sum k Im(conj z_q z_r) and
+  // S2 = sum k^2 Re(conj z_q z_r); A^T b.
+  Vec gram[P][P];
+  Vec s1[P][P];
+  Vec s2[P][P];
+  Vec atb[P];
+  for (int q = 0; q < P; ++q) {
+    atb[q] = Splat(0.0);
+    for (int r = q + 1; r < P; ++r) {
+      gram[q][r] = Splat(0.0);
+      s1[q][r] = Splat(0.0);
+      s2[q][r] = Splat(0.0);
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    const Vec k = Splat(ctx.k[i]);
+    const Vec k2 = Splat(ctx.k[i] * ctx.k[i]);
+    for (int q = 0; q < P; ++q) {
+      atb[q] += z[i][q].re * ctx.x_re[i] + z[i][q].im * ctx.x_im[i];
+      for (int r = q + 1; r < P; ++r) {
+        const CVec p = ConjMul(z[i][q], z[i][r]);
+        gram[q][r] += p.re;
+        s1[q][r] += k * p.im;
+        s2[q][r] += k2 * p.re;
+      }
+    }
+  }
+  for (int q = 0; q < P; ++q) {
+    gram[q][q] = Splat(static_cast<double>(n));
+    s2[q][q] = Splat(ctx.k2_sum);
+  }
+  Vec l[P][P];
+  Vec inv[P];
+  Vec pivot[P];
+  Cholesky<P>(gram, l, inv, pivot);
+  // Eigen's LLT fails on a pivot <= 0; the reference then also rejects a
+  // pivot below kMinGramReciprocalCondition of the largest.
+  Mask dependent = None();
+  Vec max_pivot = pivot[0];
+  Vec min_pivot = pivot[0];
+  for (int q = 0; q < P; ++q) {
+    dependent |= ~(pivot[q] > Splat(0.0));
+    max_pivot = Max(max_pivot, pivot[q]);
+    min_pivot = Min(min_pivot, pivot[q]);
+  }
+  dependent |= ~(min_pivot > Splat(kMinGramReciprocalCondition) * max_pivot);
+  Vec a[P];
+  for (int q = 0; q < P; ++q) a[q] = atb[q];
+  CholeskySolve<P>(l, inv, a);
+
+  Vec cost = Splat(0.0);
+  Vec atr[P];
+  Vec dtr[P];  // sum_i k_i Im(conj z_iq r_i)
+  for (int q = 0; q < P; ++q) {
+    atr[q] = Splat(0.0);
+    dtr[q] = Splat(0.0);
+  }
+  for (int i = 0; i < n; ++i) {
+    CVec r = {ctx.x_re[i], ctx.x_im[i]};
+    for (int q = 0; q < P; ++q) {
+      r.re -= a[q] * z[i][q].re;
+      r.im -= a[q] * z[i][q].im;
+    }
+    cost += r.re * r.re + r.im * r.im;
+    const Vec k = Splat(ctx.k[i]);
+    for (int q = 0; q < P; ++q) {
+      atr[q] += z[i][q].re * r.re + z[i][q].im * r.im;
+      dtr[q] += k * (z[i][q].re * r.im - z[i][q].im * r.re);
+    }
+    if (r_re != nullptr) {
+      r_re[i] = r.re;
+      r_im[i] = r.im;
+    }
+  }
+  // C = G^-1 M column by column; J^T J = D^T D - M^T C; J^T r.
+  Vec m[P][P];
+  for (int q = 0; q < P; ++q) {
+    m[q][q] = Splat(0.0);
+    for (int r = q + 1; r < P; ++r) {
+      m[q][r] = a[r] * s1[q][r];
+      m[r][q] = -a[q] * s1[q][r];
+    }
+  }
+  Vec c[P][P];  // c[column][row]
+  for (int r = 0; r < P; ++r) {
+    for (int s = 0; s < P; ++s) c[r][s] = m[s][r];
+    CholeskySolve<P>(l, inv, c[r]);
+  }
+  for (int q = 0; q < P; ++q) {
+    for (int r = q; r < P; ++r) {
+      Vec v = a[q] * a[r] * s2[q][r];
+      for (int s = 0; s < P; ++s) v -= m[s][q] * c[r][s];
+      f->jtj[q][r] = v;
+      f->jtj[r][q] = v;
+    }
+    Vec g = a[q] * dtr[q];
+    for (int r = 0; r < P; ++r) g += c[q][r] * atr[r];
+    f->jtr[q] = g;
+    f->a[q] = a[q];
+  }
+  f->cost = (dependent | ~Finite(cost)) ? Splat(kInf) : cost;
+}
+
+// Levenberg-Marquardt from *best (a fit) on the lanes of `active`, as
+// LevenbergMarquardt in path_polish.cc; leaves the best fit in *best.
+template <int P>
+__attribute__((noinline)) void Descend(const Context& ctx,
+                                       const FastPolishShape& shape,
+                                       Fit<P>* best,
+                                       Mask active,
+                                       Mask* bad) {
+  active &= best->cost < Splat(kInf);
+  Vec damping = Splat(-1.0);  // set from J^T J on the first iteration
+  Vec iterations = Splat(0.0);
+  const Vec max_iterations = Splat(static_cast<double>(shape.max_iterations));
+  Fit<P> trial;
+  while (Any(active)) {
+    Vec trace = best->jtj[0][0];
+    for (int q = 1; q < P; ++q) trace += best->jtj[q][q];
+    damping = damping < Splat(0.0)
+                  ? Splat(shape.initial_damping) * trace / Splat(double{P})
+                  : damping;
+    // The damping loop's bound: a lane past it had no accepted step.
+    active &= damping <= Splat(kMaxDamping) * (Splat(1.0) + trace);
+    Vec lhs[P][P];
+    for (int q = 0; q < P; ++q) {
+      for (int r = 0; r < P; ++r) lhs[q][r] = best->jtj[q][r];
+      lhs[q][q] += damping;
+    }
+    Vec l[P][P];
+    Vec inv[P];
+    Vec pivot[P];
+    Cholesky<P>(lhs, l, inv, pivot);
+    Vec step[P];
+    for (int q = 0; q < P; ++q) step[q] = -best->jtr[q];
+    CholeskySolve<P>(l, inv, step);
+    Vec max_step = Splat(0.0);
+    for (int q = 0; q < P; ++q) {
+      active &= pivot[q] > Splat(0.0);  // LLT failed: stop
+      active &= Finite(step[q]);
+      max_step = Max(max_step, Abs(step[q]));
+    }
+    if (!Any(active)) break;
+    for (int q = 0; q < P; ++q) {
+      trial.d[q] = active ? best->d[q] + step[q] : best->d[q];
+    }
+    Evaluate<P>(ctx, &trial, bad);
+    const Mask accept = active & (trial.cost < best->cost);
+    Select<P>(accept, trial, best);
+    const Vec rejected_damping =
+        damping == Splat(0.0) ? Splat(1e-12) : damping * kDampingFactor;
+    damping = accept ? damping / kDampingFactor
+                     : (active ? rejected_damping : damping);
+    iterations = accept ? iterations + 1.0 : iterations;
+    active &= ~(accept & ((max_step < Splat(shape.depth_tolerance_m)) |
+                          (iterations >= max_iterations)));
+  }
+}
+
+// Depth of the strongest peak of the residual's periodogram on the
+// reference's grid (first maximum in grid order, as the reference).
+TOF_FPK_INLINE Vec PeakDepth(const Context& ctx,
+                             const FastPolishShape& shape,
+                             const Vec* r_re,
+                             const Vec* r_im) {
+  const int grid = shape.grid;
+  Vec best_power = Splat(-1.0);
+  Vec best_g = Splat(0.0);
+  for (int g = 0; g < grid; ++g) {
+    const int advance = (shape.grid_stride * g) % grid;
+    int u = 0;
+    Vec re = Splat(0.0);
+    Vec im = Splat(0.0);
+    for (int i = 0; i < ctx.n; ++i) {
+      const Vec c = Splat(shape.twiddle_re[u]);
+      const Vec s = Splat(shape.twiddle_im[u]);
+      // (r_re + j r_im) (c + j s)
+      re += r_re[i] * c - r_im[i] * s;
+      im += r_re[i] * s + r_im[i] * c;
+      u += advance;
+      if (u >= grid) u -= grid;
+    }
+    const Vec power = re * re + im * im;
+    const Mask better = power > best_power;
+    best_power = better ? power : best_power;
+    best_g = better ? Splat(static_cast<double>(g)) : best_g;
+  }
+  return Splat(shape.range_m) * best_g / Splat(static_cast<double>(grid));
+}
+
+template <int P>
+void Solve(const FastPolishShape& shape, FastPolishBatch* batch) {
+  Context ctx;
+  ctx.n = shape.coefficients;
+  ctx.first_harmonic = shape.first_harmonic;
+  ctx.harmonic_step = shape.harmonic_step;
+  ctx.base_wavenumber = shape.base_wavenumber;
+  Vec norm2 = Splat(0.0);
+  for (int i = 0; i < ctx.n; ++i) {
+    ctx.k[i] = shape.base_wavenumber *
+               (shape.first_harmonic + i * shape.harmonic_step);
+    ctx.k2_sum += ctx.k[i] * ctx.k[i];
+    ctx.x_re[i] = Load(batch->x_re[i]);
+    ctx.x_im[i] = Load(batch->x_im[i]);
+    norm2 += ctx.x_re[i] * ctx.x_re[i] + ctx.x_im[i] * ctx.x_im[i];
+  }
+  const Vec norm = Sqrt(norm2);
+  Mask bad = None();
+
+  Fit<P> start;
+  for (int q = 0; q < P; ++q) start.d[q] = Load(batch->depth[q]);
+  Evaluate<P>(ctx, &start, &bad);
+  // No signal, or a degenerate start: keep the start.
+  const Mask valid = (norm > Splat(0.0)) & (start.cost < Splat(kInf));
+
+  Fit<P> best = start;
+  Descend<P>(ctx, shape, &best, valid, &bad);
+  Vec cost = Physical<P>(best) ? best.cost : Splat(kInf);
+
+  // Residual restarts (path_polish.cc): each path in turn moved to the
+  // residual periodogram's peak, descended again; the best physical fit.
+  Mask going = valid;
+  for (int round = 0; round < shape.residual_restarts && Any(going); ++round) {
+    Vec r_re[kMaxN];
+    Vec r_im[kMaxN];
+    Fit<P> at_best = best;
+    Evaluate<P>(ctx, &at_best, &bad, r_re, r_im);
+    const Vec peak = PeakDepth(ctx, shape, r_re, r_im);
+    Fit<P> best_round = best;
+    Vec cost_round = cost;
+    for (int q = 0; q < P; ++q) {
+      Fit<P> trial = best;
+      trial.d[q] = going ? peak : trial.d[q];
+      Evaluate<P>(ctx, &trial, &bad);
+      const Mask started = going & (trial.cost < Splat(kInf));
+      Descend<P>(ctx, shape, &trial, started, &bad);
+      const Mask better =
+          started & Physical<P>(trial) & (trial.cost < cost_round);
+      Select<P>(better, trial, &best_round);
+      cost_round = better ? trial.cost : cost_round;
+    }
+    const Mask improved = going & (cost_round < cost);
+    Select<P>(improved, best_round, &best);
+    cost = improved ? cost_round : cost;
+    going = improved;
+  }
+
+  const Mask replaced = valid & (cost < start.cost);
+  const Vec outcome = bad ? Splat(-1.0) : (replaced ? Splat(1.0) : Splat(0.0));
+  Store(batch->outcome, outcome);
+  for (int q = 0; q < P; ++q) {
+    Store(batch->depth[q], best.d[q]);
+    Store(batch->amplitude[q], Abs(best.a[q]));
+  }
+  Store(batch->residual, Sqrt(best.cost) / Max(norm, Splat(1e-300)));
+}
+
+}  // namespace
+}  // namespace TOF_FAST_POLISH_NAMESPACE
+
+void TOF_FAST_POLISH_ENTRY(const FastPolishShape& shape,
+                           FastPolishBatch* batch) {
+  switch (shape.paths) {
+    case 1:
+      TOF_FAST_POLISH_NAMESPACE::Solve<1>(shape, batch);
+      break;
+    case 2:
+      TOF_FAST_POLISH_NAMESPACE::Solve<2>(shape, batch);
+      break;
+    case 3:
+      TOF_FAST_POLISH_NAMESPACE::Solve<3>(shape, batch);
+      break;
+    default:
+      for (int lane = 0; lane < kFastPolishLanes; ++lane) {
+        batch->outcome[lane] = -1;
+      }
+      break;
+  }
+}
+
+}  // namespace tof::internal
