@@ -166,6 +166,7 @@ struct Context {
   double k2_sum = 0;  // sum_i k_i^2
   Vec x_re[kMaxN];
   Vec x_im[kMaxN];
+  Vec norm2;  // ||X||^2
 };
 
 // A fit at depths d with what the next LM iteration needs.
@@ -237,7 +238,7 @@ TOF_FPK_INLINE void CholeskySolve(const Vec (&l)[P][P],
 }
 
 // The fit at f->d (see the file comment). With r_re/r_im, also writes the
-// residual r_i.
+// residual r_i and takes the cost from it (explicit, as the reference).
 template <int P>
 __attribute__((noinline)) void Evaluate(const Context& ctx,
                                         Fit<P>* f,
@@ -246,37 +247,45 @@ __attribute__((noinline)) void Evaluate(const Context& ctx,
                                         Vec* r_im = nullptr) {
   const int n = ctx.n;
   CVec z[kMaxN][P];
+  CVec step[P];
   for (int q = 0; q < P; ++q) {
     Vec s;
     Vec c;
     SinCos(Splat(ctx.base_wavenumber) * f->d[q], &s, &c, bad);
     const CVec w = {c, -s};  // exp(-j k_1 d)
-    const CVec first = Power(w, ctx.first_harmonic);
-    const CVec step = ctx.harmonic_step == ctx.first_harmonic
-                          ? first
-                          : Power(w, ctx.harmonic_step);
-    z[0][q] = first;
-    for (int i = 1; i < n; ++i) z[i][q] = Mul(z[i - 1][q], step);
+    z[0][q] = Power(w, ctx.first_harmonic);
+    step[q] = ctx.harmonic_step == ctx.first_harmonic
+                  ? z[0][q]
+                  : Power(w, ctx.harmonic_step);
   }
   // Upper triangles (q < r) of G, S1 = sum k Im(conj z_q z_r) and
-  // S2 = sum k^2 Re(conj z_q z_r); A^T b.
+  // S2 = sum k^2 Re(conj z_q z_r); A^T b = Re sum conj(z_q) X and
+  // t_q = sum k Im(conj z_q X).
   Vec gram[P][P];
   Vec s1[P][P];
   Vec s2[P][P];
   Vec atb[P];
+  Vec t[P];
   for (int q = 0; q < P; ++q) {
     atb[q] = Splat(0.0);
+    t[q] = Splat(0.0);
     for (int r = q + 1; r < P; ++r) {
       gram[q][r] = Splat(0.0);
       s1[q][r] = Splat(0.0);
       s2[q][r] = Splat(0.0);
     }
   }
+  // The recurrence runs inside this loop, so the P multiplication chains
+  // (each step waits on the previous) overlap with the accumulations.
   for (int i = 0; i < n; ++i) {
     const Vec k = Splat(ctx.k[i]);
     const Vec k2 = Splat(ctx.k[i] * ctx.k[i]);
+    if (i > 0) {
+      for (int q = 0; q < P; ++q) z[i][q] = Mul(z[i - 1][q], step[q]);
+    }
     for (int q = 0; q < P; ++q) {
       atb[q] += z[i][q].re * ctx.x_re[i] + z[i][q].im * ctx.x_im[i];
+      t[q] += k * (z[i][q].re * ctx.x_im[i] - z[i][q].im * ctx.x_re[i]);
       for (int r = q + 1; r < P; ++r) {
         const CVec p = ConjMul(z[i][q], z[i][r]);
         gram[q][r] += p.re;
@@ -288,6 +297,11 @@ __attribute__((noinline)) void Evaluate(const Context& ctx,
   for (int q = 0; q < P; ++q) {
     gram[q][q] = Splat(static_cast<double>(n));
     s2[q][q] = Splat(ctx.k2_sum);
+    s1[q][q] = Splat(0.0);
+    for (int r = q + 1; r < P; ++r) {
+      gram[r][q] = gram[q][r];
+      s1[r][q] = -s1[q][r];
+    }
   }
   Vec l[P][P];
   Vec inv[P];
@@ -308,26 +322,34 @@ __attribute__((noinline)) void Evaluate(const Context& ctx,
   for (int q = 0; q < P; ++q) a[q] = atb[q];
   CholeskySolve<P>(l, inv, a);
 
-  Vec cost = Splat(0.0);
+  // Without a second pass over the frequencies (r = X - sum_s a_s z_s):
+  //   ||r||^2 = ||X||^2 - a^T A^T b            (a solves G a = A^T b),
+  //   A^T r = A^T b - G a,
+  //   sum_i k_i Im(conj z_iq r_i) = t_q - sum_s a_s S1_qs.
+  // The first is exact up to rounding of order eps ||X||^2, far below the
+  // noise; the explicit residual is computed where it is an output.
+  Vec cost = ctx.norm2;
   Vec atr[P];
-  Vec dtr[P];  // sum_i k_i Im(conj z_iq r_i)
+  Vec dtr[P];
   for (int q = 0; q < P; ++q) {
-    atr[q] = Splat(0.0);
-    dtr[q] = Splat(0.0);
+    cost -= a[q] * atb[q];
+    atr[q] = atb[q];
+    dtr[q] = t[q];
+    for (int s = 0; s < P; ++s) {
+      atr[q] -= gram[q][s] * a[s];
+      dtr[q] -= s1[q][s] * a[s];
+    }
   }
-  for (int i = 0; i < n; ++i) {
-    CVec r = {ctx.x_re[i], ctx.x_im[i]};
-    for (int q = 0; q < P; ++q) {
-      r.re -= a[q] * z[i][q].re;
-      r.im -= a[q] * z[i][q].im;
-    }
-    cost += r.re * r.re + r.im * r.im;
-    const Vec k = Splat(ctx.k[i]);
-    for (int q = 0; q < P; ++q) {
-      atr[q] += z[i][q].re * r.re + z[i][q].im * r.im;
-      dtr[q] += k * (z[i][q].re * r.im - z[i][q].im * r.re);
-    }
-    if (r_re != nullptr) {
+  cost = Max(cost, Splat(0.0));
+  if (r_re != nullptr) {
+    cost = Splat(0.0);
+    for (int i = 0; i < n; ++i) {
+      CVec r = {ctx.x_re[i], ctx.x_im[i]};
+      for (int q = 0; q < P; ++q) {
+        r.re -= a[q] * z[i][q].re;
+        r.im -= a[q] * z[i][q].im;
+      }
+      cost += r.re * r.re + r.im * r.im;
       r_re[i] = r.re;
       r_im[i] = r.im;
     }
@@ -464,6 +486,7 @@ void Solve(const FastPolishShape& shape, FastPolishBatch* batch) {
     ctx.x_im[i] = Load(batch->x_im[i]);
     norm2 += ctx.x_re[i] * ctx.x_re[i] + ctx.x_im[i] * ctx.x_im[i];
   }
+  ctx.norm2 = norm2;
   const Vec norm = Sqrt(norm2);
   Mask bad = None();
 
@@ -506,13 +529,18 @@ void Solve(const FastPolishShape& shape, FastPolishBatch* batch) {
   }
 
   const Mask replaced = valid & (cost < start.cost);
+  // The output residual from the explicit fit (as the reference's refit).
+  Vec r_re[kMaxN];
+  Vec r_im[kMaxN];
+  Fit<P> final_fit = best;
+  Evaluate<P>(ctx, &final_fit, &bad, r_re, r_im);
   const Vec outcome = bad ? Splat(-1.0) : (replaced ? Splat(1.0) : Splat(0.0));
   Store(batch->outcome, outcome);
   for (int q = 0; q < P; ++q) {
     Store(batch->depth[q], best.d[q]);
     Store(batch->amplitude[q], Abs(best.a[q]));
   }
-  Store(batch->residual, Sqrt(best.cost) / Max(norm, Splat(1e-300)));
+  Store(batch->residual, Sqrt(final_fit.cost) / Max(norm, Splat(1e-300)));
 }
 
 }  // namespace

@@ -289,7 +289,7 @@ void CompareNoisy(const FrequencyPlan& plan,
 }
 
 TEST_P(FastPolishTest, NoisyMatchesReference) {
-  CompareNoisy(FrequencyPlan::Default(), 400, 7);
+  CompareNoisy(FrequencyPlan::Default(), 800, 7);
 }
 
 // Step 2 with odd harmonics (gcd 1): the periodogram's twiddle stride. The
