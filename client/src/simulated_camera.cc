@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
 
 #include "tof/wire/raw_frame_codec.h"
 
@@ -27,6 +30,16 @@ Status ValidateSimulationOptions(const SimulationOptions& o) {
   }
   if (std::isinf(o.snr_db)) {
     return InvalidArgument("--snr-db must be finite");
+  }
+  if (o.sample_type != "float32" && o.sample_type != "uint16") {
+    return InvalidArgument("--sample-type '" + o.sample_type +
+                           "' is not one of float32, uint16");
+  }
+  if (o.sample_type == "uint16" &&
+      (o.noise != "sensor" || std::isfinite(o.snr_db) || o.layout != "four-tap")) {
+    return InvalidArgument(
+        "--sample-type uint16 sends the sensor's ADC codes: it needs --noise "
+        "sensor (no --snr-db) and --layout four-tap");
   }
   StatusOr<SampleLayout> layout = sim::ParseLayout(o.layout);
   if (!layout.ok()) return InvalidArgument("--layout: " + layout.status().message());
@@ -92,8 +105,25 @@ Status SimulatedCamera::RenderFrame(std::uint64_t index,
                                     tof::v1::RawFrame* out) const {
   std::vector<float> samples;
   TOF_RETURN_IF_ERROR(sensor_.Finish(clean_, index, &samples));
-  const RawFrameView view{sensor_.config().rows, sensor_.config().cols,
-                          sensor_.config().layout, samples};
+  RawFrameView view{sensor_.config().rows, sensor_.config().cols,
+                    sensor_.config().layout, samples};
+  std::vector<std::uint16_t> codes;
+  if (options_.sample_type == "uint16") {
+    // The ADC output is integral codes in [0, 2^bits - 1]; anything else
+    // would be silently changed by the conversion, so it is an error.
+    codes.resize(samples.size());
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      const float v = samples[i];
+      if (!(v >= 0.0f && v <= 65535.0f) || v != std::nearbyint(v)) {
+        return Internal("--sample-type uint16: sample " + std::to_string(i) +
+                        " = " + std::to_string(v) +
+                        " is not a 16-bit ADC code");
+      }
+      codes[i] = static_cast<std::uint16_t>(v);
+    }
+    view.samples = {};
+    view.codes = codes;
+  }
   const std::int64_t capture_time_ns =
       frame_rate_hz > 0
           ? static_cast<std::int64_t>(std::llround(index * 1e9 / frame_rate_hz))

@@ -31,6 +31,11 @@ void AddSimulationFlags(CLI::App* app, SimulationOptions* o) {
   app->add_option("--layout", o->layout,
                   "Raw sample layout: four-tap or differential")
       ->capture_default_str();
+  app->add_option("--sample-type", o->sample_type,
+                  "Samples on the wire: float32, or uint16 (the 12-bit ADC "
+                  "codes as read out: half the bytes; four-tap, --noise "
+                  "sensor)")
+      ->capture_default_str();
   app->add_option("--sensor-id", o->sensor_id, "Sensor id sent to the server")
       ->capture_default_str();
 }

@@ -33,26 +33,35 @@ Status FrameDecoder::CheckFrame(const RawFrameView& frame) const {
         std::to_string(tile_height_) + "x" + std::to_string(tile_width_) +
         " mosaic tile");
   }
+  if (frame.has_codes() && !frame.samples.empty()) {
+    return InvalidArgument("frame: holds both float32 samples and uint16 codes");
+  }
+  if (frame.has_codes() && frame.layout != SampleLayout::kFourTap) {
+    return InvalidArgument(
+        "frame: uint16 ADC codes need the four-tap layout (differential "
+        "samples are signed)");
+  }
   const int spp = SamplesPerSubpixel(frame.layout);
   const std::size_t expected =
       static_cast<std::size_t>(frame.rows) * frame.cols * spp;
-  if (frame.samples.size() != expected) {
+  if (frame.sample_count() != expected) {
     return InvalidArgument("frame: expected " + std::to_string(expected) +
                            " samples (" + std::to_string(frame.rows) + " x " +
                            std::to_string(frame.cols) + " x " +
                            std::to_string(spp) + "), got " +
-                           std::to_string(frame.samples.size()));
+                           std::to_string(frame.sample_count()));
   }
   return Status::Ok();
 }
 
-Status FrameDecoder::DecodeRange(const RawFrameView& frame,
-                                 int first,
-                                 Eigen::Ref<PhasorMatrix> out) const {
+template <typename Sample>
+Status FrameDecoder::DecodeSamples(const RawFrameView& frame,
+                                   const Sample* samples,
+                                   int first,
+                                   Eigen::Ref<PhasorMatrix> out) const {
   const int macro_cols = frame.cols / tile_width_;
   const int spp = SamplesPerSubpixel(frame.layout);
   const bool four_tap = frame.layout == SampleLayout::kFourTap;
-  const float* samples = frame.samples.data();
   out.setZero();
   for (int p = 0; p < out.cols(); ++p) {
     const int mr = (first + p) / macro_cols;
@@ -60,11 +69,11 @@ Status FrameDecoder::DecodeRange(const RawFrameView& frame,
     Complex* x = out.col(p).data();
     for (int tr = 0; tr < tile_height_; ++tr) {
       const int r = mr * tile_height_ + tr;
-      const float* row =
+      const Sample* row =
           samples + (static_cast<std::size_t>(r) * frame.cols +
                      static_cast<std::size_t>(mc) * tile_width_) * spp;
       for (int tc = 0; tc < tile_width_; ++tc) {
-        const float* v = row + tc * spp;
+        const Sample* v = row + tc * spp;
         double re, im;
         if (four_tap) {
           // X = (m(0) - m(pi)) + j (m(3pi/2) - m(pi/2))
@@ -87,6 +96,14 @@ Status FrameDecoder::DecodeRange(const RawFrameView& frame,
     }
   }
   return Status::Ok();
+}
+
+Status FrameDecoder::DecodeRange(const RawFrameView& frame,
+                                 int first,
+                                 Eigen::Ref<PhasorMatrix> out) const {
+  return frame.has_codes()
+             ? DecodeSamples(frame, frame.codes.data(), first, out)
+             : DecodeSamples(frame, frame.samples.data(), first, out);
 }
 
 StatusOr<PhasorCube> Decode(const RawFrameView& frame,

@@ -83,6 +83,47 @@ TEST(ClientPipelineTest, NoiseFreeTwoBounceIsRecoveredExactly) {
   EXPECT_LT(out.rmse.paths[1].rmse_m, 1e-2);
 }
 
+// uint16 ADC codes on the wire carry exactly what float32 carries for the
+// sensor model's ADC output: the same depths, half the bytes.
+TEST(ClientPipelineTest, Uint16CodesGiveTheSameDepthsAsFloat32) {
+  SimulationOptions sim_options;
+  sim_options.rows = 32;
+  sim_options.cols = 32;
+  sim_options.scene = "two-bounce";
+  auto as_float = SimulatedCamera::Create(sim_options);
+  sim_options.sample_type = "uint16";
+  auto as_codes = SimulatedCamera::Create(sim_options);
+  ASSERT_TRUE(as_float.ok() && as_codes.ok());
+  tof::v1::RawFrame f32, u16;
+  ASSERT_TRUE(as_float->RenderFrame(2, 0, &f32).ok());
+  Status rendered = as_codes->RenderFrame(2, 0, &u16);
+  ASSERT_TRUE(rendered.ok()) << rendered.ToString();
+  EXPECT_EQ(u16.samples().dtype(), tof::v1::DTYPE_UINT16);
+  EXPECT_EQ(2 * u16.samples().data().size(), f32.samples().data().size());
+  const wire::FrameGeometry geometry{32, 32, SampleLayout::kFourTap, ""};
+  auto a = wire::RawFrameFromProto(f32, geometry);
+  auto b = wire::RawFrameFromProto(u16, geometry);
+  ASSERT_TRUE(a.ok() && b.ok());
+  PipelineConfig config;
+  config.max_paths = 2;
+  auto pipeline = Pipeline::Create(config, nullptr);
+  ASSERT_TRUE(pipeline.ok());
+  DepthMaps from_float, from_codes;
+  ASSERT_TRUE((*pipeline)->Run(a->view(), nullptr, &from_float).ok());
+  ASSERT_TRUE((*pipeline)->Run(b->view(), nullptr, &from_codes).ok());
+  ASSERT_EQ(from_float.depth_m.size(), from_codes.depth_m.size());
+  for (std::size_t i = 0; i < from_float.depth_m.size(); ++i) {
+    if (std::isnan(from_float.depth_m[i])) {
+      EXPECT_TRUE(std::isnan(from_codes.depth_m[i])) << i;
+    } else {
+      EXPECT_EQ(from_float.depth_m[i], from_codes.depth_m[i]) << i;
+    }
+  }
+  // Codes need the ADC output: electrons (--noise ideal) are refused.
+  sim_options.noise = "ideal";
+  EXPECT_FALSE(SimulatedCamera::Create(sim_options).ok());
+}
+
 TEST(ClientPipelineTest, HarmonicDistortionShowsUpWithoutCompensation) {
   // The default distorted sensor without self-compensation: a bias that
   // the RMSE must see (the reason `calib build` and --refine sc exist).

@@ -142,6 +142,14 @@ TEST(SimulationOptionsTest, ValidatesEachFlag) {
   EXPECT_FALSE(with([](SimulationOptions& o) { o.noise = "loud"; }).ok());
   EXPECT_FALSE(with([](SimulationOptions& o) { o.snr_db = INFINITY; }).ok());
   EXPECT_FALSE(with([](SimulationOptions& o) { o.layout = "three-tap"; }).ok());
+  EXPECT_FALSE(with([](SimulationOptions& o) { o.sample_type = "int8"; }).ok());
+  EXPECT_TRUE(with([](SimulationOptions& o) { o.sample_type = "uint16"; }).ok());
+  Status codes_differential = with([](SimulationOptions& o) {
+    o.sample_type = "uint16";
+    o.layout = "differential";
+  });
+  ASSERT_FALSE(codes_differential.ok());
+  EXPECT_NE(codes_differential.message().find("four-tap"), std::string::npos);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <vector>
 
@@ -146,6 +147,32 @@ TEST(FrameDecoder, AnyRangeEqualsTheWholeFrameDecode) {
       }
     }
   }
+}
+
+// uint16 ADC codes decode exactly like the same values as float32.
+TEST(FrameDecoder, Uint16CodesDecodeLikeTheirFloatValues) {
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  const MosaicTile tile = MosaicTile::Default();
+  std::vector<std::uint16_t> codes(8 * 8 * 4);
+  std::vector<float> values(codes.size());
+  for (std::size_t i = 0; i < codes.size(); ++i) {
+    codes[i] = static_cast<std::uint16_t>((i * 2654435761u) % 4096);
+    values[i] = static_cast<float>(codes[i]);
+  }
+  auto from_codes = Decode({8, 8, SampleLayout::kFourTap, {}, codes}, tile, plan);
+  auto from_floats = Decode({8, 8, SampleLayout::kFourTap, values}, tile, plan);
+  ASSERT_TRUE(from_codes.ok()) << from_codes.status().ToString();
+  ASSERT_TRUE(from_floats.ok());
+  EXPECT_EQ(from_codes->data, from_floats->data);
+  // Codes are unsigned, so not differential samples; and one kind at a time.
+  auto differential = Decode({8, 8, SampleLayout::kDifferential, {},
+                              std::span<const std::uint16_t>(codes).first(128)},
+                             tile, plan);
+  ASSERT_FALSE(differential.ok());
+  EXPECT_NE(differential.status().message().find("four-tap"), std::string::npos);
+  auto both = Decode({8, 8, SampleLayout::kFourTap, values, codes}, tile, plan);
+  ASSERT_FALSE(both.ok());
+  EXPECT_NE(both.status().message().find("both"), std::string::npos);
 }
 
 TEST(FrameDecoder, NonFiniteSampleInARangeNamesItsSubpixel) {

@@ -302,6 +302,39 @@ TEST(RawFrameCodec, MisalignedBytesAreCopied) {
   }
 }
 
+TEST(RawFrameCodec, Uint16CodesRoundTripZeroCopy) {
+  const FrameGeometry g{4, 8, SampleLayout::kFourTap, ""};
+  std::vector<std::uint16_t> codes(4 * 8 * 4);
+  for (std::size_t i = 0; i < codes.size(); ++i) {
+    codes[i] = static_cast<std::uint16_t>(i * 37 % 4096);
+  }
+  RawFrameView view{4, 8, SampleLayout::kFourTap, {}, codes};
+  v1::RawFrame frame;
+  ASSERT_TRUE(RawFrameToProto(view, 3, 0, &frame).ok());
+  EXPECT_EQ(frame.samples().dtype(), v1::DTYPE_UINT16);
+  EXPECT_EQ(frame.samples().data().size(), codes.size() * 2);
+  StatusOr<DecodedRawFrame> decoded = RawFrameFromProto(frame, g);
+  ASSERT_TRUE(decoded.ok()) << decoded.status().ToString();
+  EXPECT_TRUE(decoded->zero_copy());
+  EXPECT_TRUE(decoded->view().samples.empty());
+  ASSERT_EQ(decoded->view().codes.size(), codes.size());
+  for (std::size_t i = 0; i < codes.size(); ++i) {
+    ASSERT_EQ(decoded->view().codes[i], codes[i]) << i;
+  }
+  // Codes are unsigned: the differential layout cannot carry them.
+  const FrameGeometry differential{4, 8, SampleLayout::kDifferential, ""};
+  ASSERT_TRUE(PackUint16(std::vector<std::uint16_t>(4 * 8 * 2), {4, 8, 2},
+                         frame.mutable_samples())
+                  .ok());
+  EXPECT_ERROR_HAS(RawFrameFromProto(frame, differential).status(),
+                   "frame.samples: UINT16 codes need the FOUR_TAP layout");
+  EXPECT_ERROR_HAS(
+      RawFrameToProto({4, 8, SampleLayout::kDifferential, {},
+                       std::span<const std::uint16_t>(codes).first(64)},
+                      0, 0, &frame),
+      "four-tap");
+}
+
 TEST(RawFrameCodec, ErrorsNameFrameSamples) {
   const FrameGeometry g{8, 8, SampleLayout::kFourTap, ""};
   v1::RawFrame frame;
@@ -309,7 +342,7 @@ TEST(RawFrameCodec, ErrorsNameFrameSamples) {
                         frame.mutable_samples())
                   .ok());
   EXPECT_ERROR_HAS(RawFrameFromProto(frame, g).status(),
-                   "frame.samples: expected dtype FLOAT32, got UINT8");
+                   "frame.samples: expected dtype FLOAT32 (or UINT16 ADC codes), got UINT8");
   ASSERT_TRUE(PackFloat32(std::vector<float>(8 * 8 * 2), {8, 8, 2},
                           frame.mutable_samples())
                   .ok());
@@ -322,7 +355,8 @@ TEST(RawFrameCodec, ErrorsNameFrameSamples) {
                    "frame.samples: expected rank 3, got rank 1");
   frame.clear_samples();
   EXPECT_ERROR_HAS(RawFrameFromProto(frame, g).status(),
-                   "frame.samples: expected dtype FLOAT32, got UNSPECIFIED");
+                   "frame.samples: expected dtype FLOAT32 (or UINT16 ADC codes), got "
+                   "UNSPECIFIED");
   EXPECT_ERROR_HAS(RawFrameToProto({8, 8, SampleLayout::kFourTap,
                                     std::span<const float>()},
                                    0, 0, &frame),

@@ -21,8 +21,9 @@ class FrameDecoder final {
                                        const FrequencyPlan& plan);
 
   // Errors (INVALID_ARGUMENT) when rows/cols are not positive multiples of
-  // the tile size, or the sample count is not
-  // rows * cols * SamplesPerSubpixel(layout).
+  // the tile size, the sample count is not
+  // rows * cols * SamplesPerSubpixel(layout), or uint16 codes come with the
+  // differential layout or together with float samples.
   Status CheckFrame(const RawFrameView& frame) const;
 
   // Decodes macro-pixels first, first + 1, ..., first + out.cols() - 1
@@ -39,6 +40,11 @@ class FrameDecoder final {
 
  private:
   FrameDecoder() = default;
+  template <typename Sample>  // float or std::uint16_t
+  Status DecodeSamples(const RawFrameView& frame,
+                       const Sample* samples,
+                       int first,
+                       Eigen::Ref<PhasorMatrix> out) const;
   int tile_height_ = 0;
   int tile_width_ = 0;
   std::vector<int> index_of_entry_;  // tile entry -> plan index

@@ -11,7 +11,12 @@
 // outputs COL_A - COL_B per subframe:
 //   k = 0: m(0) - m(pi), k = 1: m(pi/2) - m(3pi/2).
 // Units are arbitrary (electrons, volts or ADC codes); the phasor inherits them.
+//
+// Samples come as float32, or as unsigned 16-bit ADC codes (what a capture
+// gateway reads off a 12-bit sensor: half the bytes of float32, exact).
+// Codes are four-tap only: differential samples are signed.
 
+#include <cstddef>
 #include <cstdint>
 #include <span>
 
@@ -23,12 +28,20 @@ constexpr int SamplesPerSubpixel(SampleLayout layout) {
   return layout == SampleLayout::kFourTap ? 4 : 2;
 }
 
-// A non-owning view of a raw frame. The caller keeps `samples` alive.
+// A non-owning view of a raw frame. The caller keeps the samples alive.
+// At most one of `samples` (float32) and `codes` (uint16 ADC codes) is
+// non-empty; the one in use is indexed as described above.
 struct RawFrameView {
   int rows = 0;  // subpixel rows
   int cols = 0;  // subpixel columns
   SampleLayout layout = SampleLayout::kFourTap;
   std::span<const float> samples;
+  std::span<const std::uint16_t> codes = {};
+
+  bool has_codes() const { return !codes.empty(); }
+  std::size_t sample_count() const {
+    return has_codes() ? codes.size() : samples.size();
+  }
 };
 
 }  // namespace tof

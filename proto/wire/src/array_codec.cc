@@ -202,6 +202,13 @@ StatusOr<TypedArray<std::uint8_t>> UnpackUint8(const v1::Array& array,
                                     expected_rank);
 }
 
+StatusOr<TypedArray<std::uint16_t>> UnpackUint16(const v1::Array& array,
+                                                 std::string_view field,
+                                                 int expected_rank) {
+  return UnpackScalar<std::uint16_t>(array, v1::DTYPE_UINT16, field,
+                                     expected_rank);
+}
+
 StatusOr<std::vector<double>> UnpackFloat64Vector(const v1::Array& array,
                                                   std::string_view field,
                                                   int expected_size) {
@@ -277,6 +284,12 @@ Status PackUint8(std::span<const std::uint8_t> values,
                  const Shape& shape,
                  v1::Array* out) {
   return PackScalar(values, shape, v1::DTYPE_UINT8, out);
+}
+
+Status PackUint16(std::span<const std::uint16_t> values,
+                  const Shape& shape,
+                  v1::Array* out) {
+  return PackScalar(values, shape, v1::DTYPE_UINT16, out);
 }
 
 void PackPhasorVector(const PhasorVector& values, v1::Array* out) {

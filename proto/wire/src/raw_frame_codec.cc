@@ -11,8 +11,17 @@ StatusOr<DecodedRawFrame> RawFrameFromProto(const v1::RawFrame& frame,
                                             const FrameGeometry& geometry,
                                             std::string_view field) {
   const std::string name = std::string(field) + ".samples";
-  StatusOr<Shape> shape =
-      CheckArray(frame.samples(), v1::DTYPE_FLOAT32, 3, name);
+  const v1::DType dtype = frame.samples().dtype();
+  const bool codes = dtype == v1::DTYPE_UINT16;
+  if (!codes && dtype != v1::DTYPE_FLOAT32) {
+    return InvalidArgument(name + ": expected dtype FLOAT32 (or UINT16 ADC "
+                           "codes), got " + DTypeName(dtype));
+  }
+  if (codes && geometry.layout != SampleLayout::kFourTap) {
+    return InvalidArgument(name + ": UINT16 codes need the FOUR_TAP layout "
+                           "(differential samples are signed)");
+  }
+  StatusOr<Shape> shape = CheckArray(frame.samples(), dtype, 3, name);
   if (!shape.ok()) return shape.status();
   const Shape expected = {static_cast<std::uint64_t>(geometry.rows),
                           static_cast<std::uint64_t>(geometry.cols),
@@ -27,12 +36,27 @@ StatusOr<DecodedRawFrame> RawFrameFromProto(const v1::RawFrame& frame,
   out.view_.cols = geometry.cols;
   out.view_.layout = geometry.layout;
   const std::string& bytes = frame.samples().data();
-  const std::size_t count = bytes.size() / sizeof(float);
+  const std::size_t itemsize = codes ? sizeof(std::uint16_t) : sizeof(float);
+  const std::size_t count = bytes.size() / itemsize;
+  // Zero copy: a view straight into the message's bytes.
   const bool aligned =
-      reinterpret_cast<std::uintptr_t>(bytes.data()) % alignof(float) == 0;
+      reinterpret_cast<std::uintptr_t>(bytes.data()) % itemsize == 0;
   if (std::endian::native == std::endian::little && aligned) {
-    out.view_.samples = std::span<const float>(
-        reinterpret_cast<const float*>(bytes.data()), count);
+    if (codes) {
+      out.view_.codes = std::span<const std::uint16_t>(
+          reinterpret_cast<const std::uint16_t*>(bytes.data()), count);
+    } else {
+      out.view_.samples = std::span<const float>(
+          reinterpret_cast<const float*>(bytes.data()), count);
+    }
+    return out;
+  }
+  if (codes) {
+    StatusOr<TypedArray<std::uint16_t>> copy =
+        UnpackUint16(frame.samples(), name, 3);
+    if (!copy.ok()) return copy.status();
+    out.codes_copy_ = std::move(copy->values);
+    out.view_.codes = std::span<const std::uint16_t>(out.codes_copy_);
     return out;
   }
   StatusOr<TypedArray<float>> copy = UnpackFloat32(frame.samples(), name, 3);
@@ -49,12 +73,17 @@ Status RawFrameToProto(const RawFrameView& view,
   if (view.rows < 0 || view.cols < 0) {
     return InvalidArgument("frame: negative rows or cols");
   }
+  if (view.has_codes() && view.layout != SampleLayout::kFourTap) {
+    return InvalidArgument("frame.samples: uint16 codes need the four-tap "
+                           "layout (differential samples are signed)");
+  }
   const Shape shape = {static_cast<std::uint64_t>(view.rows),
                        static_cast<std::uint64_t>(view.cols),
                        static_cast<std::uint64_t>(
                            SamplesPerSubpixel(view.layout))};
   v1::Array samples;
-  Status packed = PackFloat32(view.samples, shape, &samples);
+  Status packed = view.has_codes() ? PackUint16(view.codes, shape, &samples)
+                                   : PackFloat32(view.samples, shape, &samples);
   if (!packed.ok()) return InvalidArgument("frame.samples: " + packed.message());
   out->set_frame_id(frame_id);
   out->set_capture_time_ns(capture_time_ns);

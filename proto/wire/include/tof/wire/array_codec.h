@@ -67,6 +67,9 @@ StatusOr<TypedArray<double>> UnpackFloat64(const v1::Array& array,
 StatusOr<TypedArray<std::uint8_t>> UnpackUint8(const v1::Array& array,
                                                std::string_view field,
                                                int expected_rank = -1);
+StatusOr<TypedArray<std::uint16_t>> UnpackUint16(const v1::Array& array,
+                                                 std::string_view field,
+                                                 int expected_rank = -1);
 // A float64 vector of exactly `expected_size` entries (any size if < 0).
 StatusOr<std::vector<double>> UnpackFloat64Vector(const v1::Array& array,
                                                   std::string_view field,
@@ -93,6 +96,9 @@ Status PackFloat64(std::span<const double> values,
 Status PackUint8(std::span<const std::uint8_t> values,
                  const Shape& shape,
                  v1::Array* out);
+Status PackUint16(std::span<const std::uint16_t> values,
+                  const Shape& shape,
+                  v1::Array* out);
 // complex128 [n].
 void PackPhasorVector(const PhasorVector& values, v1::Array* out);
 // complex128 [rows][cols], written row-major.

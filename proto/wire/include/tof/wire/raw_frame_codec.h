@@ -2,7 +2,8 @@
 // tof.v1.RawFrame <-> tof::RawFrameView.
 //
 // On the wire, samples are float32 [rows][cols][samples per subpixel]
-// (4 for FOUR_TAP, 2 for DIFFERENTIAL), row-major, little-endian.
+// (4 for FOUR_TAP, 2 for DIFFERENTIAL), row-major, little-endian; or, for
+// FOUR_TAP only, uint16 ADC codes of the same shape (half the bytes).
 
 #include <cstdint>
 #include <string_view>
@@ -23,7 +24,9 @@ namespace tof::wire {
 class DecodedRawFrame final {
  public:
   const RawFrameView& view() const { return view_; }
-  bool zero_copy() const { return copy_.empty() && !view_.samples.empty(); }
+  bool zero_copy() const {
+    return copy_.empty() && codes_copy_.empty() && view_.sample_count() > 0;
+  }
   std::uint64_t frame_id() const { return frame_id_; }
   std::int64_t capture_time_ns() const { return capture_time_ns_; }
 
@@ -32,21 +35,24 @@ class DecodedRawFrame final {
                                                      const FrameGeometry&,
                                                      std::string_view);
   std::vector<float> copy_;
+  std::vector<std::uint16_t> codes_copy_;
   RawFrameView view_;
   std::uint64_t frame_id_ = 0;
   std::int64_t capture_time_ns_ = 0;
 };
 
-// Validates frame.samples against the stream's geometry (dtype FLOAT32,
-// shape [rows][cols][SamplesPerSubpixel(layout)], byte size) and returns a
-// view on it. Errors (INVALID_ARGUMENT) name "<field>.samples". Sample
+// Validates frame.samples against the stream's geometry (dtype FLOAT32, or
+// UINT16 with the four-tap layout; shape [rows][cols][SamplesPerSubpixel(
+// layout)], byte size) and returns a view on it (view().samples or
+// view().codes). Errors (INVALID_ARGUMENT) name "<field>.samples". Sample
 // values are not inspected here (Decode rejects NaN/Inf).
 StatusOr<DecodedRawFrame> RawFrameFromProto(const v1::RawFrame& frame,
                                             const FrameGeometry& geometry,
                                             std::string_view field = "frame");
 
 // Builds a RawFrame from a view (shape from view.rows, view.cols and the
-// layout). INVALID_ARGUMENT when the sample count does not match.
+// layout; float32, or uint16 when the view holds codes). INVALID_ARGUMENT
+// when the sample count does not match.
 Status RawFrameToProto(const RawFrameView& view,
                        std::uint64_t frame_id,
                        std::int64_t capture_time_ns,
