@@ -135,12 +135,10 @@ BENCHMARK_TEMPLATE(BM_Cadzow, 1);
 BENCHMARK_TEMPLATE(BM_Cadzow, 2);
 BENCHMARK_TEMPLATE(BM_Cadzow, 3);
 
-// Decode + SC + matrix pencil on a pool of range(1) threads, P = range(2).
-void BM_PipelineRun(benchmark::State& state) {
-  const int subpixels = static_cast<int>(state.range(0));
-  const unsigned threads = static_cast<unsigned>(state.range(1));
-  const int paths = static_cast<int>(state.range(2));
-  const Frame frame = MakeFrame(subpixels, paths);
+// SC (a near-identity matrix, calibration "bench") + matrix pencil.
+StatusOr<std::unique_ptr<Pipeline>> MakeCompensatedPipeline(
+    int max_paths,
+    const MatrixPencilOptions& pencil) {
   auto calibration = std::make_shared<CalibrationData>();
   calibration->id = "bench";
   calibration->version = 1;
@@ -148,9 +146,19 @@ void BM_PipelineRun(benchmark::State& state) {
       NearIdentityCompensation(calibration->plan.size());
   PipelineConfig config;
   config.method = Method::kMatrixPencil;
-  config.max_paths = paths;
+  config.max_paths = max_paths;
+  config.matrix_pencil = pencil;
   config.refinements = {Refinement::kSelfCompensation};
-  auto pipeline = Pipeline::Create(config, calibration);
+  return Pipeline::Create(config, calibration);
+}
+
+// Decode + SC + matrix pencil on a pool of range(1) threads, P = range(2).
+void BM_PipelineRun(benchmark::State& state) {
+  const int subpixels = static_cast<int>(state.range(0));
+  const unsigned threads = static_cast<unsigned>(state.range(1));
+  const int paths = static_cast<int>(state.range(2));
+  const Frame frame = MakeFrame(subpixels, paths);
+  auto pipeline = MakeCompensatedPipeline(paths, MatrixPencilOptions{});
   if (!pipeline.ok()) {
     state.SkipWithError(pipeline.status().ToString().c_str());
     return;
@@ -225,17 +233,9 @@ void BM_PipelineScene(benchmark::State& state) {
     state.SkipWithError(frame.status().ToString().c_str());
     return;
   }
-  auto calibration = std::make_shared<CalibrationData>();
-  calibration->id = "bench";
-  calibration->version = 1;
-  calibration->compensation =
-      NearIdentityCompensation(calibration->plan.size());
-  PipelineConfig config;
-  config.method = Method::kMatrixPencil;
-  config.max_paths = 3;
-  config.matrix_pencil.estimate_path_count = state.range(2) != 0;
-  config.refinements = {Refinement::kSelfCompensation};
-  auto pipeline = Pipeline::Create(config, calibration);
+  MatrixPencilOptions pencil;
+  pencil.estimate_path_count = state.range(2) != 0;
+  auto pipeline = MakeCompensatedPipeline(3, pencil);
   if (!pipeline.ok()) {
     state.SkipWithError(pipeline.status().ToString().c_str());
     return;

@@ -34,10 +34,11 @@ target_sources(tof_core PRIVATE
 
 # Performance work: fast estimator kernels.
 # The batch kernel is compiled once per instruction set and dispatched at run
-# time (fast_matrix_pencil.cc), so the default portable build still uses
+# time (kernel_isa.cc), so the default portable build still uses
 # AVX2/AVX-512 where the CPU has them. -fno-math-errno lets sqrt vectorise;
 # -ffp-contract=fast allows FMA in the kernel only.
 target_sources(tof_core PRIVATE
+  src/kernel_isa.cc
   src/fast_matrix_pencil.cc
   src/fast_matrix_pencil_kernel_generic.cc
   src/fast_matrix_pencil_kernel_avx2.cc
@@ -53,8 +54,8 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64"
   set_source_files_properties(src/fast_matrix_pencil_kernel_avx512.cc
     PROPERTIES COMPILE_OPTIONS
     "${TOF_FAST_KERNEL_FLAGS};-mavx512f;-mavx512dq;-mavx512vl;-mavx2;-mfma")
-  set_source_files_properties(src/fast_matrix_pencil.cc
-    PROPERTIES COMPILE_DEFINITIONS TOF_FAST_MP_X86_VARIANTS)
+  set_source_files_properties(src/kernel_isa.cc
+    PROPERTIES COMPILE_DEFINITIONS TOF_KERNEL_X86_VARIANTS)
 endif()
 
 # Performance work: batched polishing (same per-ISA compilation and run-time
@@ -74,6 +75,4 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64"
   set_source_files_properties(src/fast_polish_kernel_avx512.cc
     PROPERTIES COMPILE_OPTIONS
     "${TOF_FAST_KERNEL_FLAGS};-mavx512f;-mavx512dq;-mavx512vl;-mavx2;-mfma")
-  set_source_files_properties(src/fast_polish.cc
-    PROPERTIES COMPILE_DEFINITIONS TOF_FAST_POLISH_X86_VARIANTS)
 endif()

@@ -9,6 +9,7 @@
 
 #include "estimator_support.h"
 #include "fast_matrix_pencil_kernel.h"
+#include "kernel_isa.h"
 #include "tof/path_count.h"
 #include "tof/units.h"
 
@@ -16,27 +17,16 @@ namespace tof {
 namespace internal {
 
 FastMpKernel SelectFastMpKernel(const char** isa_name) {
-  // TOF_FAST_MP_ISA=generic|avx2|avx512 selects a variant (for measurements
-  // and tests); unset: AVX-512 where the CPU has it, else generic. The AVX2
-  // variant is not picked automatically: with GCC 12 its 8-lane masks lower
-  // poorly and it measured slower than the generic (SSE2) one
-  // (docs/performance.md).
-  const char* requested = std::getenv("TOF_FAST_MP_ISA");
-  const std::string want = requested != nullptr ? requested : "avx512";
-#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__) && \
-    defined(TOF_FAST_MP_X86_VARIANTS)
-  __builtin_cpu_init();
-  if (want == "avx512" && __builtin_cpu_supports("avx512f")) {
-    *isa_name = "avx512";
-    return &FastMpKernelAvx512;
+  const KernelIsa isa = SelectKernelIsa();
+  *isa_name = KernelIsaName(isa);
+  switch (isa) {
+    case KernelIsa::kAvx512:
+      return &FastMpKernelAvx512;
+    case KernelIsa::kAvx2:
+      return &FastMpKernelAvx2;
+    case KernelIsa::kGeneric:
+      break;
   }
-  if (want == "avx2" && __builtin_cpu_supports("avx2") &&
-      __builtin_cpu_supports("fma")) {
-    *isa_name = "avx2";
-    return &FastMpKernelAvx2;
-  }
-#endif
-  *isa_name = "generic";
   return &FastMpKernelGeneric;
 }
 

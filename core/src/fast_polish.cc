@@ -6,6 +6,7 @@
 #include <string>
 
 #include "fast_polish_kernel.h"
+#include "kernel_isa.h"
 #include "tof/units.h"
 
 namespace tof {
@@ -16,39 +17,21 @@ using internal::FastPolishKernel;
 using internal::FastPolishShape;
 using internal::kFastPolishLanes;
 
-// Must match path_polish.cc: restart grid points per frequency.
-constexpr int kRestartGridPerFrequency = 4;
 constexpr int kMaxGrid =
-    kRestartGridPerFrequency * internal::kFastPolishMaxCoefficients;
+    kPolishRestartGridPerFrequency * internal::kFastPolishMaxCoefficients;
 
 FastPolishKernel SelectKernel(const char** isa_name) {
-  // Same rule as the fast matrix pencil: AVX-512 where the CPU has it, else
-  // generic (AVX2 only on request; its 8-lane masks lower poorly).
-  const char* requested = std::getenv("TOF_FAST_MP_ISA");
-  const std::string want = requested != nullptr ? requested : "avx512";
-#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__) && \
-    defined(TOF_FAST_POLISH_X86_VARIANTS)
-  __builtin_cpu_init();
-  if (want == "avx512" && __builtin_cpu_supports("avx512f")) {
-    *isa_name = "avx512";
-    return &internal::FastPolishKernelAvx512;
+  const internal::KernelIsa isa = internal::SelectKernelIsa();
+  *isa_name = internal::KernelIsaName(isa);
+  switch (isa) {
+    case internal::KernelIsa::kAvx512:
+      return &internal::FastPolishKernelAvx512;
+    case internal::KernelIsa::kAvx2:
+      return &internal::FastPolishKernelAvx2;
+    case internal::KernelIsa::kGeneric:
+      break;
   }
-  if (want == "avx2" && __builtin_cpu_supports("avx2") &&
-      __builtin_cpu_supports("fma")) {
-    *isa_name = "avx2";
-    return &internal::FastPolishKernelAvx2;
-  }
-#endif
-  *isa_name = "generic";
   return &internal::FastPolishKernelGeneric;
-}
-
-// As path_polish.cc.
-double WrapDepth(double depth_m, double range_m) {
-  double w = std::fmod(depth_m, range_m);
-  if (w < 0.0) w += range_m;
-  if (w >= range_m) w = 0.0;
-  return w;
 }
 
 Status PixelError(std::size_t pixel, const Status& s) {
@@ -249,7 +232,7 @@ Status PolishBatch(const FrequencyPlan& plan,
   // (range = c / (2 gcd f0)); for N = 1 only the common factor remains.
   int gcd = 0;
   for (int l : plan.harmonics()) gcd = std::gcd(gcd, l);
-  shape.grid = kRestartGridPerFrequency * n;
+  shape.grid = kPolishRestartGridPerFrequency * n;
   shape.grid_stride = n > 1 ? step / gcd : 0;
   const Twiddles& twiddles = TwiddlesFor(shape.grid);
   shape.twiddle_re = twiddles.re;

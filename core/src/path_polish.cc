@@ -23,9 +23,6 @@ constexpr double kMinGramReciprocalCondition = 1e-12;
 // accepted one (Levenberg-Marquardt).
 constexpr double kDampingFactor = 10.0;
 constexpr double kMaxDamping = 1e12;
-// Restart grid density: points per frequency per unambiguous range (4x
-// oversampled periodogram, then refined by the descent).
-constexpr int kRestartGridPerFrequency = 4;
 
 // Variable-projection kernel for P paths (PT, or Eigen::Dynamic) with MT
 // linear amplitude parameters (P for real, 2P for complex amplitudes).
@@ -147,13 +144,6 @@ class VarProKernel {
   Eigen::LLT<MatM> gram_;
 };
 
-double WrapDepth(double depth_m, double range_m) {
-  double w = std::fmod(depth_m, range_m);
-  if (w < 0.0) w += range_m;
-  if (w >= range_m) w = 0.0;  // fmod rounding at the top edge
-  return w;
-}
-
 // Levenberg-Marquardt on the depths from `*depths` (whose cost is
 // `start_cost`); returns the final cost and leaves the best depths in
 // `*depths`.
@@ -203,14 +193,14 @@ double LevenbergMarquardt(const PolishOptions& options,
 }
 
 // Depth of the strongest peak of |sum_l r_l exp(+j w_l t)| over a grid of
-// kRestartGridPerFrequency * N points per unambiguous range; `residual` is
+// kPolishRestartGridPerFrequency * N points per unambiguous range; `residual` is
 // the stacked [Re; Im] residual.
 template <typename Vec>
 double ResidualPeakDepth(const FrequencyPlan& plan,
                          const Vec& residual,
                          double range_m) {
   const int n = plan.size();
-  const int grid = kRestartGridPerFrequency * n;
+  const int grid = kPolishRestartGridPerFrequency * n;
   double best_depth = 0.0;
   double best_power = -1.0;
   for (int g = 0; g < grid; ++g) {

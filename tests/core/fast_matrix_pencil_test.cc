@@ -17,48 +17,16 @@
 #include <string>
 #include <vector>
 
+#include "support/random_scene.h"
 #include "tof/matrix_pencil.h"
 #include "tof/units.h"
 
 namespace tof {
 namespace {
 
-struct Scene {
-  std::vector<double> depth_m;    // sorted, increasing
-  std::vector<double> amplitude;  // real, positive
-};
-
-PhasorVector Synthesize(const FrequencyPlan& plan, const Scene& scene) {
-  PhasorVector x = PhasorVector::Zero(plan.size());
-  for (std::size_t k = 0; k < scene.depth_m.size(); ++k) {
-    const double t = DepthToDelay(scene.depth_m[k]);
-    for (int l = 0; l < plan.size(); ++l) {
-      x[l] += scene.amplitude[k] *
-              std::polar(1.0, -plan.angular_frequency(l) * t);
-    }
-  }
-  return x;
-}
-
-// Depths in [1 m, range - 1 m), at least `separation_m` apart, amplitudes in
-// [0.3, 1].
-Scene RandomScene(std::mt19937_64& rng,
-                  int paths,
-                  double range_m,
-                  double separation_m) {
-  std::uniform_real_distribution<double> depth(1.0, range_m - 1.0);
-  std::uniform_real_distribution<double> amplitude(0.3, 1.0);
-  Scene scene;
-  while (static_cast<int>(scene.depth_m.size()) < paths) {
-    const double d = depth(rng);
-    bool ok = true;
-    for (double e : scene.depth_m) ok = ok && std::abs(d - e) >= separation_m;
-    if (ok) scene.depth_m.push_back(d);
-  }
-  std::sort(scene.depth_m.begin(), scene.depth_m.end());
-  for (int k = 0; k < paths; ++k) scene.amplitude.push_back(amplitude(rng));
-  return scene;
-}
+using testing::RandomScene;
+using testing::Synthesize;
+using Scene = testing::RandomPaths;
 
 // Distance on the depth circle [0, range).
 double CircularError(double a, double b, double range) {

@@ -32,6 +32,11 @@
 
 namespace tof {
 
+// Residual restarts search the residual's periodogram on a grid of this
+// many points per frequency per unambiguous range (4x oversampled), then
+// descend from its peak.
+inline constexpr int kPolishRestartGridPerFrequency = 4;
+
 struct PolishOptions {
   // Real amplitudes once the IRF is calibrated (the physical model); use
   // kComplex on uncalibrated data, where each path keeps a free phase.

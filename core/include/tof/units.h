@@ -2,6 +2,7 @@
 // Physical constants and the depth <-> delay <-> phase relations (paper eq. 1).
 // Everything in SI: metres, seconds, hertz, radians.
 
+#include <cmath>
 #include <numbers>
 
 namespace tof {
@@ -29,6 +30,14 @@ constexpr double PhaseToDepth(double phase_rad, double frequency_hz) {
 // 37.47 m at 4 MHz.
 constexpr double UnambiguousRange(double frequency_hz) {
   return kSpeedOfLightMps / (2.0 * frequency_hz);
+}
+// A depth folded into [0, range_m) (range_m > 0), the range the phase of the
+// base frequency can tell apart.
+inline double WrapDepth(double depth_m, double range_m) {
+  double w = std::fmod(depth_m, range_m);
+  if (w < 0.0) w += range_m;
+  if (w >= range_m) w = 0.0;  // fmod rounding at the top edge
+  return w;
 }
 
 }  // namespace tof
