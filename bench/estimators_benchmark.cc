@@ -4,7 +4,8 @@
 // with benchmark::DoNotOptimize.
 //
 //   BM_Baseline<P, N>                  baseline four-bucket (P = 1 only)
-//   BM_Idft<lambda, P, N>              IDFT, super-resolution lambda
+//   BM_Idft<lambda, P, N[, 1]>         IDFT, super-resolution lambda (1: the
+//                                      full-grid reference)
 //   BM_MatrixPencilReference<P, N>     reference SVD matrix pencil
 //   BM_MatrixPencil<P, N>              fast matrix pencil, batch entry point
 //   BM_MatrixPencilPerPixel<P, N>      fast matrix pencil, Estimate() per pixel
@@ -63,12 +64,15 @@ void BM_Baseline(benchmark::State& state) {
   RunPerPixel(state, **estimator, plan, P, 4096);
 }
 
-template <int Lambda, int P, int N>
+// FullGrid = 1: every grid point evaluated (the reference of the default
+// coarse-to-fine search, same peaks).
+template <int Lambda, int P, int N, int FullGrid = 0>
 void BM_Idft(benchmark::State& state) {
   const FrequencyPlan plan = Plan(N);
   IdftOptions options;
   options.lambda = Lambda;
   options.min_separation_m = 1.0;
+  options.full_grid = FullGrid != 0;
   auto estimator = MakeIdftEstimator(plan, options);
   if (!estimator.ok() || (*estimator)->max_supported_paths() < P) {
     state.SkipWithError("P not supported");
@@ -236,6 +240,9 @@ BENCHMARK_TEMPLATE(BM_Baseline, 1, 16);
   BENCHMARK_TEMPLATE(BM_Idft, lambda, 3, 16)
 TOF_BENCH_IDFT(100);
 TOF_BENCH_IDFT(1000);
+BENCHMARK_TEMPLATE(BM_Idft, 100, 3, 16, 1);
+BENCHMARK_TEMPLATE(BM_Idft, 1000, 1, 16, 1);
+BENCHMARK_TEMPLATE(BM_Idft, 1000, 3, 16, 1);
 
 // P = 3 needs N >= 5 (P <= floor(2N/3)), so N = 4 stops at P = 2.
 TOF_BENCH_SIZES(BM_MatrixPencilReference);

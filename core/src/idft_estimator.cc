@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,18 @@ class IdftEstimator final : public Estimator {
     }
     const double separation_s = DepthToDelay(options_.min_separation_m);
     min_separation_bins_ = static_cast<int>(std::ceil(separation_s / step_s_));
+    // |x(t)| is a trigonometric polynomial whose fastest term makes
+    // max_cycles oscillations per period, so its bumps are >= period /
+    // max_cycles wide. A coarse grid of kCoarsePointsPerCycle points per
+    // such oscillation sees every bump as a coarse local maximum; only the
+    // fine grid around those is evaluated (see Magnitudes).
+    double max_cycles = 1.0;
+    for (int l = 0; l < n; ++l) {
+      max_cycles = std::max(max_cycles,
+                            plan_.angular_frequency(l) * period_s_ / kTwoPi);
+    }
+    coarse_step_ = static_cast<int>(
+        std::floor(grid_size_ / (kCoarsePointsPerCycle * max_cycles)));
   }
 
   std::string_view name() const override { return "idft"; }
@@ -42,30 +55,28 @@ class IdftEstimator final : public Estimator {
     TOF_RETURN_IF_ERROR(internal::CheckEstimateInput(
         name(), x, plan_.size(), max_paths, max_supported_paths()));
     *out = PixelPaths{};
-    const Eigen::VectorXd magnitude = (kernel_ * x).cwiseAbs();
-    const double strongest = magnitude.maxCoeff();
+    std::vector<Peak> peaks;
+    double strongest = 0;
+    FindPeaks(x, &peaks, &strongest);
     if (!(strongest > 0)) {
       out->residual = 0.0;
       return Status::Ok();
     }
-    // Local maxima of |x_n| on the circular grid, strongest first.
-    std::vector<int> peaks;
+    // Peaks above the threshold, strongest first.
+    const double floor = options_.relative_peak_threshold * strongest;
+    peaks.erase(std::remove_if(peaks.begin(), peaks.end(),
+                               [&](const Peak& p) { return !(p.magnitude >= floor); }),
+                peaks.end());
+    std::stable_sort(peaks.begin(), peaks.end(), [](const Peak& a, const Peak& b) {
+      return a.magnitude > b.magnitude;
+    });
     const int g = grid_size_;
-    for (int i = 0; i < g; ++i) {
-      const double m = magnitude[i];
-      if (m < options_.relative_peak_threshold * strongest) continue;
-      const double left = magnitude[(i + g - 1) % g];
-      const double right = magnitude[(i + 1) % g];
-      if (m >= left && m > right) peaks.push_back(i);
-    }
-    std::sort(peaks.begin(), peaks.end(),
-              [&](int a, int b) { return magnitude[a] > magnitude[b]; });
-    std::vector<int> chosen;
-    for (int p : peaks) {
+    std::vector<Peak> chosen;
+    for (const Peak& p : peaks) {
       if (static_cast<int>(chosen.size()) == max_paths) break;
       bool far_enough = true;
-      for (int q : chosen) {
-        const int d = std::abs(p - q);
+      for (const Peak& q : chosen) {
+        const int d = std::abs(p.index - q.index);
         if (std::min(d, g - d) < min_separation_bins_) {
           far_enough = false;
           break;
@@ -75,8 +86,8 @@ class IdftEstimator final : public Estimator {
     }
     out->count = static_cast<int>(chosen.size());
     for (int k = 0; k < out->count; ++k) {
-      out->depth_m[k] = DelayToDepth(chosen[k] * step_s_);
-      out->amplitude[k] = magnitude[chosen[k]];
+      out->depth_m[k] = DelayToDepth(chosen[k].index * step_s_);
+      out->amplitude[k] = chosen[k].magnitude;
     }
     SortPathsByDepth(out);
     internal::FitAmplitudes(plan_, x, /*set_amplitudes=*/false, out);
@@ -84,13 +95,99 @@ class IdftEstimator final : public Estimator {
   }
 
  private:
+  static constexpr double kCoarsePointsPerCycle = 16.0;
+  static constexpr int kWindowCoarseCells = 2;  // fine grid +- this around
+
+  struct Peak {
+    int index;         // grid point n
+    double magnitude;  // |x_n|
+  };
+
+  double MagnitudeAt(const Eigen::Ref<const PhasorVector>& x, int n) const {
+    return std::abs((kernel_.row(n) * x).value());
+  }
+
+  // Local maxima of |x_n| on the circular grid (|x_n| >= left neighbour,
+  // > right neighbour), in grid order, and the largest |x_n|. Small grids:
+  // every point. Otherwise a coarse pass, then the fine grid in windows of
+  // +- kWindowCoarseCells coarse cells around each coarse local maximum
+  // (merged where they touch). Every local maximum of the fine grid lies
+  // inside such a window with both neighbours (a bump of |x(t)| spans >=
+  // kCoarsePointsPerCycle coarse points), and so does the largest point, so
+  // the result is the full grid's (tests/core/estimator_test.cc compares).
+  void FindPeaks(const Eigen::Ref<const PhasorVector>& x,
+                 std::vector<Peak>* peaks,
+                 double* strongest) const {
+    const int g = grid_size_;
+    struct Window {
+      int begin;  // first grid point, may be < 0 (circular)
+      int end;    // one past the last, begin < end <= begin + g
+    };
+    std::vector<Window> windows;
+    if (!options_.full_grid && coarse_step_ >= 4) {
+      const int coarse = (g + coarse_step_ - 1) / coarse_step_;
+      std::vector<double> sampled(coarse);
+      for (int k = 0; k < coarse; ++k) sampled[k] = MagnitudeAt(x, k * coarse_step_);
+      const int half = kWindowCoarseCells * coarse_step_;
+      for (int k = 0; k < coarse; ++k) {
+        const double m = sampled[k];
+        if (m >= sampled[(k + coarse - 1) % coarse] &&
+            m >= sampled[(k + 1) % coarse]) {
+          const int centre = k * coarse_step_;
+          if (!windows.empty() && centre - half <= windows.back().end) {
+            windows.back().end = centre + half + 1;  // touches: merge
+          } else {
+            windows.push_back({centre - half, centre + half + 1});
+          }
+        }
+      }
+      // The last window may reach around to the first.
+      if (windows.size() > 1 && windows.back().end >= windows.front().begin + g) {
+        windows.front().begin = windows.back().begin - g;
+        windows.pop_back();
+      }
+      int covered = 0;
+      for (const Window& w : windows) covered += w.end - w.begin;
+      if (covered >= g / 2) windows.clear();  // as costly as the full grid
+    }
+    if (windows.empty()) {
+      const Eigen::VectorXd magnitude = (kernel_ * x).cwiseAbs();
+      *strongest = magnitude.maxCoeff();
+      for (int i = 0; i < g; ++i) {
+        const double m = magnitude[i];
+        if (m >= magnitude[(i + g - 1) % g] && m > magnitude[(i + 1) % g]) {
+          peaks->push_back({i, m});
+        }
+      }
+      return;
+    }
+    *strongest = 0;
+    std::vector<double> values;
+    for (const Window& w : windows) {
+      const int length = std::min(w.end - w.begin, g);
+      values.resize(length);
+      for (int j = 0; j < length; ++j) {
+        values[j] = MagnitudeAt(x, ((w.begin + j) % g + g) % g);
+        *strongest = std::max(*strongest, values[j]);
+      }
+      for (int j = 1; j + 1 < length; ++j) {
+        if (values[j] >= values[j - 1] && values[j] > values[j + 1]) {
+          peaks->push_back({((w.begin + j) % g + g) % g, values[j]});
+        }
+      }
+    }
+  }
+
   FrequencyPlan plan_;
   IdftOptions options_;
   int grid_size_ = 0;
+  int coarse_step_ = 0;  // fine bins per coarse point
   double period_s_ = 0;
   double step_s_ = 0;
   int min_separation_bins_ = 0;
-  PhasorMatrix kernel_;  // grid x N
+  // grid x N, row-major: the coarse-to-fine search reads single rows.
+  Eigen::Matrix<Complex, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>
+      kernel_;
 };
 
 }  // namespace

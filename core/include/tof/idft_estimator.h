@@ -14,6 +14,10 @@ struct IdftOptions {
   double min_separation_m = 1.0;   // closest two reported peaks may be, m
   // Peaks below this fraction of the strongest are not reported as paths.
   double relative_peak_threshold = 0.02;
+  // Evaluate |x_n| at every grid point (the straightforward eq. 13, the
+  // reference the tests compare with). Default: a coarse pass, then the fine
+  // grid only around the coarse local maxima; the same peaks.
+  bool full_grid = false;
 };
 
 // Errors: lambda < 1 or non-finite, min_separation_m < 0.
