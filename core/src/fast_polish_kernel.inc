@@ -27,7 +27,9 @@
 //    acceptance, same stopping rules), each lane running its own state
 //    machine under masks; the batch loops until every lane has stopped.
 //  - Restarts: the residual periodogram on the reference's grid as a
-//    zero-padded DFT with tabulated twiddles (see FastPolishShape).
+//    zero-padded DFT with tabulated twiddles (see FastPolishShape),
+//    gated per lane by the reference's significance test (peak power >
+//    restart_significance * ||r||^2).
 // Lanes whose phase exceeds the sincos argument reduction's range are
 // returned with outcome -1 for the reference.
 
@@ -440,11 +442,13 @@ __attribute__((noinline)) void Descend(const Context& ctx,
 }
 
 // Depth of the strongest peak of the residual's periodogram on the
-// reference's grid (first maximum in grid order, as the reference).
+// reference's grid (first maximum in grid order, as the reference); its
+// power |sum_i r_i exp(+j w_i t)|^2 in *peak_power.
 TOF_FPK_INLINE Vec PeakDepth(const Context& ctx,
                              const FastPolishShape& shape,
                              const Vec* r_re,
-                             const Vec* r_im) {
+                             const Vec* r_im,
+                             Vec* peak_power) {
   const int grid = shape.grid;
   Vec best_power = Splat(-1.0);
   Vec best_g = Splat(0.0);
@@ -467,6 +471,7 @@ TOF_FPK_INLINE Vec PeakDepth(const Context& ctx,
     best_power = better ? power : best_power;
     best_g = better ? Splat(static_cast<double>(g)) : best_g;
   }
+  *peak_power = best_power;
   return Splat(shape.range_m) * best_g / Splat(static_cast<double>(grid));
 }
 
@@ -502,13 +507,21 @@ void Solve(const FastPolishShape& shape, FastPolishBatch* batch) {
 
   // Residual restarts (path_polish.cc): each path in turn moved to the
   // residual periodogram's peak, descended again; the best physical fit.
+  // A lane's round runs only while that peak is significant (peak power >
+  // restart_significance * ||r||^2, PolishOptions); a lane whose peak is
+  // not stops restarting, and the descents run only while some lane goes.
   Mask going = valid;
   for (int round = 0; round < shape.residual_restarts && Any(going); ++round) {
     Vec r_re[kMaxN];
     Vec r_im[kMaxN];
     Fit<P> at_best = best;
-    Evaluate<P>(ctx, &at_best, &bad, r_re, r_im);
-    const Vec peak = PeakDepth(ctx, shape, r_re, r_im);
+    Evaluate<P>(ctx, &at_best, &bad, r_re, r_im);  // cost = ||r||^2
+    Vec peak_power;
+    const Vec peak = PeakDepth(ctx, shape, r_re, r_im, &peak_power);
+    if (shape.restart_significance > 0.0) {
+      going &= peak_power > Splat(shape.restart_significance) * at_best.cost;
+      if (!Any(going)) break;
+    }
     Fit<P> best_round = best;
     Vec cost_round = cost;
     for (int q = 0; q < P; ++q) {

@@ -192,17 +192,22 @@ double LevenbergMarquardt(const PolishOptions& options,
   return cost;
 }
 
-// Depth of the strongest peak of |sum_l r_l exp(+j w_l t)| over a grid of
-// kPolishRestartGridPerFrequency * N points per unambiguous range; `residual` is
-// the stacked [Re; Im] residual.
+// The strongest peak of the residual's periodogram.
+struct ResidualPeak {
+  double depth_m = 0.0;  // where it is (first maximum in grid order)
+  double power = -1.0;   // |sum_l r_l exp(+j w_l t)|^2 there
+};
+
+// The strongest peak of |sum_l r_l exp(+j w_l t)|^2 over a grid of
+// kPolishRestartGridPerFrequency * N points per unambiguous range;
+// `residual` is the stacked [Re; Im] residual.
 template <typename Vec>
-double ResidualPeakDepth(const FrequencyPlan& plan,
-                         const Vec& residual,
-                         double range_m) {
+ResidualPeak FindResidualPeak(const FrequencyPlan& plan,
+                              const Vec& residual,
+                              double range_m) {
   const int n = plan.size();
   const int grid = kPolishRestartGridPerFrequency * n;
-  double best_depth = 0.0;
-  double best_power = -1.0;
+  ResidualPeak peak;
   for (int g = 0; g < grid; ++g) {
     const double d = range_m * g / grid;
     const double t = DepthToDelay(d);
@@ -217,12 +222,12 @@ double ResidualPeakDepth(const FrequencyPlan& plan,
       im += residual(l) * s + residual(n + l) * c;
     }
     const double power = re * re + im * im;
-    if (power > best_power) {
-      best_power = power;
-      best_depth = d;
+    if (power > peak.power) {
+      peak.power = power;
+      peak.depth_m = d;
     }
   }
-  return best_depth;
+  return peak;
 }
 
 template <int PT, int MT, int MaxR>
@@ -251,10 +256,17 @@ void Polish(const FrequencyPlan& plan,
   // Restarts: a weak path the estimator misplaced sits in a different basin
   // of the cost. Move each path in turn to the strongest peak of the
   // residual's periodogram and descend again; keep the best physical fit.
+  // A round runs only while that peak is significant (PolishOptions::
+  // restart_significance): peak power > significance * ||r||^2.
   const double range = plan.unambiguous_range_m();
   for (int restart = 0; restart < options.residual_restarts; ++restart) {
-    kernel.Fit(best);
-    const double peak = ResidualPeakDepth(plan, kernel.residual(), range);
+    const double residual_power = kernel.Fit(best);
+    const ResidualPeak found = FindResidualPeak(plan, kernel.residual(), range);
+    if (options.restart_significance > 0.0 &&
+        !(found.power > options.restart_significance * residual_power)) {
+      break;  // white residual: the fit has no missed path to recover
+    }
+    const double peak = found.depth_m;
     typename Kernel::VecP best_round = best;
     double cost_round = cost;
     for (int q = 0; q < p; ++q) {
@@ -308,6 +320,12 @@ Status ValidatePolishOptions(const PolishOptions& options) {
   if (!(options.initial_damping >= 0.0) ||
       !std::isfinite(options.initial_damping)) {
     return InvalidArgument("polish initial_damping must be finite and >= 0");
+  }
+  if (!(options.restart_significance >= 0.0) ||
+      !std::isfinite(options.restart_significance)) {
+    return InvalidArgument(
+        "polish restart_significance must be finite and >= 0, got " +
+        std::to_string(options.restart_significance));
   }
   if (options.amplitude_model != AmplitudeModel::kReal &&
       options.amplitude_model != AmplitudeModel::kComplex) {

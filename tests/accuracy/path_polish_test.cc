@@ -1,10 +1,12 @@
 // Nonlinear least-squares polishing: exact recovery without noise, the
-// keep-if-not-better contract, wrapping, amplitude models, input errors.
+// keep-if-not-better contract, the restarts and their significance gate,
+// wrapping, amplitude models, input errors.
 
 #include "tof/path_polish.h"
 
 #include <cmath>
 #include <complex>
+#include <cstdio>
 #include <random>
 #include <vector>
 
@@ -102,6 +104,120 @@ TEST(PathPolishTest, ResidualRestartRecoversAMisplacedWeakPath) {
   ASSERT_TRUE(PolishPaths(plan, x, {}, &restarted).ok());
   EXPECT_NEAR(restarted.depth_m[0], 2.0, 1e-6);
   EXPECT_NEAR(restarted.depth_m[1], 6.0, 1e-6);
+}
+
+PhasorVector WithNoise(std::mt19937_64& rng, double variance, PhasorVector x) {
+  if (variance == 0.0) return x;
+  std::normal_distribution<double> gauss(0.0, std::sqrt(variance / 2.0));
+  for (int l = 0; l < x.size(); ++l) x(l) += Complex(gauss(rng), gauss(rng));
+  return x;
+}
+
+bool Identical(const PixelPaths& a, const PixelPaths& b) {
+  return a.count == b.count && a.depth_m == b.depth_m &&
+         a.amplitude == b.amplitude && a.residual == b.residual;
+}
+
+TEST(PathPolishTest, RestartsAreSkippedWhenTheResidualIsWhite) {
+  // A good start on high-SNR data (50 and 60 dB, P = 1..3): the first
+  // descent is the ML fit, its residual is the noise with no significant
+  // periodogram peak, and the gated polishing is the plain descent bit for
+  // bit. (Noise-free data is no such case: its residual is the descent's
+  // leftover model error, coherent, and a restart may refine it by
+  // rounding-level amounts.)
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  const std::vector<std::vector<double>> depth_sets{
+      {6.2}, {1.0, 4.0}, {1.0, 4.0, 7.0}, {2.5, 9.0, 21.0}};
+  const std::vector<double> amp_values{1.0, 0.25, 1.0 / 16};
+  PolishOptions plain;
+  plain.residual_restarts = 0;
+  std::mt19937_64 rng(31);
+  for (const auto& depths : depth_sets) {
+    std::vector<Complex> amps(amp_values.begin(),
+                              amp_values.begin() + depths.size());
+    const PhasorVector clean = Model(plan, depths, amps);
+    for (double variance : {1e-5, 1e-6}) {  // 50, 60 dB
+      for (int trial = 0; trial < 20; ++trial) {
+        const PhasorVector x = WithNoise(rng, variance, clean);
+        std::vector<double> start = depths;
+        for (std::size_t k = 0; k < start.size(); ++k) {
+          start[k] += (k % 2 ? -0.02 : 0.03);
+        }
+        PixelPaths gated = Start(start);
+        PixelPaths descent = Start(start);
+        ASSERT_TRUE(PolishPaths(plan, x, {}, &gated).ok());
+        ASSERT_TRUE(PolishPaths(plan, x, plain, &descent).ok());
+        EXPECT_TRUE(Identical(gated, descent))
+            << depths.size() << " paths, variance " << variance << ", trial "
+            << trial;
+      }
+    }
+  }
+}
+
+TEST(PathPolishTest, GateSkipsRestartsThatOnlyFitNoise) {
+  // One path in 30 dB noise fitted with two: the spare path fits noise. An
+  // ungated restart moves it to the residual's (noise) peak and usually
+  // finds a lower cost; the gate sees a white residual and keeps the
+  // descent's answer in all but the few pixels where noise alone crosses
+  // the threshold (about 2 %).
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  const PhasorVector clean = Model(plan, {5.0}, {1.0});
+  PolishOptions plain;
+  plain.residual_restarts = 0;
+  PolishOptions ungated;
+  ungated.restart_significance = 0.0;
+  std::mt19937_64 rng(32);
+  constexpr int kTrials = 200;
+  int gated_as_plain = 0;
+  int ungated_as_plain = 0;
+  for (int t = 0; t < kTrials; ++t) {
+    const PhasorVector x = WithNoise(rng, 1e-3, clean);
+    PixelPaths gated = Start({5.01, 15.0});
+    PixelPaths descent = gated;
+    PixelPaths always = gated;
+    ASSERT_TRUE(PolishPaths(plan, x, {}, &gated).ok());
+    ASSERT_TRUE(PolishPaths(plan, x, plain, &descent).ok());
+    ASSERT_TRUE(PolishPaths(plan, x, ungated, &always).ok());
+    gated_as_plain += Identical(gated, descent) ? 1 : 0;
+    ungated_as_plain += Identical(always, descent) ? 1 : 0;
+  }
+  std::printf("gated = descent in %d / %d, ungated = descent in %d / %d\n",
+              gated_as_plain,
+              kTrials,
+              ungated_as_plain,
+              kTrials);
+  EXPECT_GE(gated_as_plain, 0.9 * kTrials);
+  EXPECT_LE(ungated_as_plain, 0.7 * kTrials);
+}
+
+TEST(PathPolishTest, GateKeepsTheRestartForAMisplacedWeakPath) {
+  // As ResidualRestartRecoversAMisplacedWeakPath, in 30 and 40 dB noise
+  // (relative to the strong path): the missed weak path leaves a coherent
+  // residual peak far above the threshold, so the restart still runs and
+  // finds it, with the default gate as without it.
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  const PhasorVector clean = Model(plan, {2.0, 6.0}, {1.0, 0.25});
+  PolishOptions plain;
+  plain.residual_restarts = 0;
+  PolishOptions ungated;
+  ungated.restart_significance = 0.0;
+  std::mt19937_64 rng(33);
+  for (double variance : {1e-3, 1e-4}) {
+    for (int t = 0; t < 20; ++t) {
+      const PhasorVector x = WithNoise(rng, variance, clean);
+      PixelPaths descent = Start({2.03, 20.0});
+      PixelPaths gated = descent;
+      PixelPaths always = descent;
+      ASSERT_TRUE(PolishPaths(plan, x, plain, &descent).ok());
+      ASSERT_TRUE(PolishPaths(plan, x, {}, &gated).ok());
+      ASSERT_TRUE(PolishPaths(plan, x, ungated, &always).ok());
+      EXPECT_GT(std::abs(descent.depth_m[1] - 6.0), 1.0);
+      EXPECT_NEAR(gated.depth_m[0], 2.0, 0.02) << variance << " " << t;
+      EXPECT_NEAR(gated.depth_m[1], 6.0, 0.1) << variance << " " << t;
+      EXPECT_TRUE(Identical(gated, always)) << variance << " " << t;
+    }
+  }
 }
 
 TEST(PathPolishTest, WrapsDepthsIntoTheUnambiguousRange) {
@@ -218,6 +334,15 @@ TEST(PathPolishTest, RejectsMalformedInput) {
   options = {};
   options.initial_damping = NAN;
   EXPECT_FALSE(ValidatePolishOptions(options).ok());
+  options = {};
+  options.restart_significance = -1.0;
+  EXPECT_FALSE(ValidatePolishOptions(options).ok());
+  options.restart_significance = NAN;
+  EXPECT_FALSE(PolishPaths(plan, x, options, &paths).ok());
+  options.restart_significance = INFINITY;
+  EXPECT_FALSE(ValidatePolishOptions(options).ok());
+  options.restart_significance = 0.0;  // always restart
+  EXPECT_TRUE(ValidatePolishOptions(options).ok());
   PixelPaths nan_start = Start({NAN});
   EXPECT_FALSE(PolishPaths(plan, x, {}, &nan_start).ok());
   PixelPaths negative = Start({1.0});

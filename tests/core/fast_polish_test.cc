@@ -9,6 +9,8 @@
 //    sorted depths), the errors of PolishPaths, and the reference's answer
 //    bit for bit where PolishBatch delegates (complex amplitudes, P > 3,
 //    non-uniform plans);
+//  - the same with the restarts' significance gate off
+//    (restart_significance = 0), and the gate's decision per lane;
 //  - the Cramer-Rao check of tests/accuracy/crlb_efficiency_test.cc:
 //    polished RMSE within 1.1x the bound.
 // Every test runs once per kernel instruction set this CPU supports.
@@ -193,9 +195,9 @@ TEST_P(FastPolishTest, NoiseFreeDepthsAreExact) {
 void CompareNoisy(const FrequencyPlan& plan,
                   int pixels,
                   unsigned seed,
-                  double depth_span_m = 0) {
+                  double depth_span_m = 0,
+                  const PolishOptions& options = {}) {
   const double range = plan.unambiguous_range_m();
-  const PolishOptions options;
   for (int p = 1; p <= 3; ++p) {
     for (double snr : {30.0, 40.0}) {
       const Problem problem = MakeProblem(plan,
@@ -252,6 +254,51 @@ void CompareNoisy(const FrequencyPlan& plan,
 
 TEST_P(FastPolishTest, NoisyMatchesReference) {
   CompareNoisy(FrequencyPlan::Default(), 800, 7);
+}
+
+// Without the restarts' significance gate (every round runs, the
+// behaviour before PolishOptions::restart_significance).
+TEST_P(FastPolishTest, NoisyMatchesReferenceWithoutRestartGate) {
+  PolishOptions options;
+  options.restart_significance = 0.0;
+  CompareNoisy(FrequencyPlan::Default(), 400, 9, 0, options);
+}
+
+// The gate per lane, mixed in every batch: even pixels fit one path in
+// 30 dB noise with two (white residual: the gate skips the restarts), odd
+// pixels have a weak path started 14 m off (coherent residual peak: the
+// restart runs and recovers it). Each pixel is PolishPaths' answer.
+TEST_P(FastPolishTest, RestartGatePerLaneAsReference) {
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  std::mt19937_64 rng(51);
+  constexpr int kPixels = 64;
+  PhasorMatrix x(plan.size(), kPixels);
+  std::vector<PixelPaths> start(kPixels);
+  for (int i = 0; i < kPixels; ++i) {
+    const bool misplaced = i % 2 == 1;
+    Scene scene =
+        misplaced ? Scene{{2.0, 6.0}, {1.0, 0.25}} : Scene{{5.0}, {1.0}};
+    PhasorVector col = Synthesize(plan, scene);
+    AddNoise(rng, 1e-3, &col);
+    x.col(i) = col;
+    start[i].count = 2;
+    start[i].depth_m[0] = misplaced ? 2.03 : 5.01;
+    start[i].depth_m[1] = misplaced ? 20.0 : 15.0;
+  }
+  std::vector<PixelPaths> out = start;
+  ASSERT_TRUE(PolishBatch(plan, x, {}, out).ok());
+  int same = 0;
+  for (int i = 0; i < kPixels; ++i) {
+    PixelPaths ref = start[i];
+    ASSERT_TRUE(PolishPaths(plan, x.col(i), {}, &ref).ok());
+    same += SameDepths(out[i], ref, kSameDepthM) ? 1 : 0;
+    if (i % 2 == 1) {
+      EXPECT_NEAR(out[i].depth_m[0], 2.0, 0.02) << i;
+      EXPECT_NEAR(out[i].depth_m[1], 6.0, 0.1) << i;
+    }
+  }
+  EXPECT_GE(same, kPixels - 1);
+  ExpectContract(plan, out);
 }
 
 // Step 2 with odd harmonics (gcd 1): the periodogram's twiddle stride. The
@@ -317,6 +364,11 @@ TEST_P(FastPolishTest, ErrorsAsPolishPaths) {
   expect_same(problem.x, bad_options, problem.start, 0, true);
   bad_options = {};
   bad_options.initial_damping = -1;
+  expect_same(problem.x, bad_options, problem.start, 0, true);
+  bad_options = {};
+  bad_options.restart_significance = -1;
+  expect_same(problem.x, bad_options, problem.start, 0, true);
+  bad_options.restart_significance = std::numeric_limits<double>::infinity();
   expect_same(problem.x, bad_options, problem.start, 0, true);
 
   PhasorMatrix nan = problem.x;

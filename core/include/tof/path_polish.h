@@ -52,13 +52,24 @@ struct PolishOptions {
   // and descends again, keeping the lowest cost (recovers a weak path the
   // estimator put in the wrong basin). 0 = plain local descent.
   int residual_restarts = 1;
+  // Significance gate of the restarts: a restart round runs only when the
+  // strongest peak of the residual's periodogram, max over the restart grid
+  // of |sum_l r_l exp(+j w_l t)|^2, exceeds restart_significance * ||r||^2
+  // (r = X - V a at the current best depths); otherwise the restarts stop
+  // and the current fit is the answer. Normalisation: for white residual
+  // noise E|sum_l r_l exp(+j w_l t)|^2 = ||r||^2 at every t, so noise alone
+  // exceeds 8x at one of the 4N = 64 grid points of N = 16 with probability
+  // about 64 e^-8 = 2 %, while a path the estimator missed or misplaced
+  // leaves a coherent peak of up to N ||r||^2 (16x) when it dominates the
+  // residual. 0 = always restart (every round runs). Finite, >= 0.
+  double restart_significance = 8.0;
 };
 
-// Errors: invalid options (iterations < 1, negative tolerance or damping),
-// x's size differs from the plan or holds NaN/Inf, inout is null or its
-// count is outside 1..kMaxPaths or above what the plan identifies (P with
-// real amplitudes needs 2P <= 2N, complex 3P <= 2N), or a starting depth is
-// not finite. A pixel with count == 0 is left alone (OK).
+// Errors: invalid options (iterations < 1; negative restarts; tolerance,
+// damping or restart significance negative or not finite), x's size differs
+// from the plan or holds NaN/Inf, inout is null or its count is outside
+// 1..kMaxPaths or above what the plan identifies (P with real amplitudes
+// needs 2P <= 2N, complex 3P <= 2N), or a starting depth is not finite. A pixel with count == 0 is left alone (OK).
 Status PolishPaths(const FrequencyPlan& plan,
                    const Eigen::Ref<const PhasorVector>& x,
                    const PolishOptions& options,
