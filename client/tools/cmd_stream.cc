@@ -42,6 +42,29 @@ Status ValidateFrames(std::uint64_t frames, double rate_hz) {
   return Status::Ok();
 }
 
+// What `stream` and `record` both start from: the simulated camera and the
+// stream configuration its frames go with.
+struct SimulatedSource {
+  SimulatedCamera camera;
+  tof::v1::StreamConfig config;
+};
+
+// Validates --frames / --rate-hz, builds the camera and the stream config;
+// any error is bad input (the message names the flag).
+StatusOr<SimulatedSource> MakeSimulatedSource(
+    std::uint64_t frames,
+    double rate_hz,
+    const SimulationOptions& simulation,
+    const ReconstructionOptions& reconstruction) {
+  TOF_RETURN_IF_ERROR(ValidateFrames(frames, rate_hz));
+  StatusOr<SimulatedCamera> camera = SimulatedCamera::Create(simulation);
+  if (!camera.ok()) return camera.status();
+  StatusOr<tof::v1::StreamConfig> config = MakeStreamConfig(
+      reconstruction, camera->sensor().config(), simulation.sensor_id);
+  if (!config.ok()) return config.status();
+  return SimulatedSource{std::move(*camera), std::move(*config)};
+}
+
 }  // namespace
 
 void AddStreamCommand(CLI::App* app, ConnectionFlags* connection,
@@ -61,31 +84,18 @@ void AddStreamCommand(CLI::App* app, ConnectionFlags* connection,
                   "Frames per second (0 = as fast as the server takes them)")
       ->capture_default_str();
   cmd->callback([=] {
-    Status valid = ValidateFrames(flags->frames, flags->rate_hz);
-    if (!valid.ok()) {
-      PrintError(valid);
-      *exit_code = kExitBadInput;
-      return;
-    }
-    StatusOr<SimulatedCamera> camera =
-        SimulatedCamera::Create(flags->simulation);
-    if (!camera.ok()) {
-      PrintError(camera.status());
-      *exit_code = kExitBadInput;
-      return;
-    }
-    StatusOr<tof::v1::StreamConfig> config = MakeStreamConfig(
-        flags->reconstruction, camera->sensor().config(),
-        flags->simulation.sensor_id);
-    if (!config.ok()) {
-      PrintError(config.status());
+    StatusOr<SimulatedSource> source = MakeSimulatedSource(
+        flags->frames, flags->rate_hz, flags->simulation,
+        flags->reconstruction);
+    if (!source.ok()) {
+      PrintError(source.status());
       *exit_code = kExitBadInput;
       return;
     }
     auto shared_camera =
-        std::make_shared<const SimulatedCamera>(std::move(*camera));
+        std::make_shared<const SimulatedCamera>(std::move(source->camera));
     SessionSpec spec;
-    spec.config = *config;
+    spec.config = std::move(source->config);
     const std::uint64_t frames = flags->frames;
     const double rate_hz = flags->rate_hz;
     spec.source = [shared_camera, frames, rate_hz](
@@ -155,29 +165,16 @@ void AddRecordCommand(CLI::App* app, int* exit_code) {
                   "Also write the scene's ground-truth depth planes "
                   "(float32 [paths][rows][cols] .npy) for `replay --truth`");
   cmd->callback([=] {
-    Status valid = ValidateFrames(flags->frames, flags->rate_hz);
-    if (!valid.ok()) {
-      PrintError(valid);
-      *exit_code = kExitBadInput;
-      return;
-    }
-    StatusOr<SimulatedCamera> camera =
-        SimulatedCamera::Create(flags->simulation);
-    if (!camera.ok()) {
-      PrintError(camera.status());
-      *exit_code = kExitBadInput;
-      return;
-    }
-    StatusOr<tof::v1::StreamConfig> config = MakeStreamConfig(
-        flags->reconstruction, camera->sensor().config(),
-        flags->simulation.sensor_id);
-    if (!config.ok()) {
-      PrintError(config.status());
+    StatusOr<SimulatedSource> source = MakeSimulatedSource(
+        flags->frames, flags->rate_hz, flags->simulation,
+        flags->reconstruction);
+    if (!source.ok()) {
+      PrintError(source.status());
       *exit_code = kExitBadInput;
       return;
     }
     StatusOr<std::unique_ptr<RecordingWriter>> writer =
-        RecordingWriter::Create(flags->file, *config);
+        RecordingWriter::Create(flags->file, source->config);
     if (!writer.ok()) {
       PrintError(writer.status());
       *exit_code = kExitBadInput;
@@ -185,7 +182,7 @@ void AddRecordCommand(CLI::App* app, int* exit_code) {
     }
     tof::v1::RawFrame frame;
     for (std::uint64_t i = 0; i < flags->frames; ++i) {
-      Status s = camera->RenderFrame(i, flags->rate_hz, &frame);
+      Status s = source->camera.RenderFrame(i, flags->rate_hz, &frame);
       if (s.ok()) s = (*writer)->Append(frame);
       if (!s.ok()) {
         PrintError(s);
@@ -203,7 +200,7 @@ void AddRecordCommand(CLI::App* app, int* exit_code) {
               << " frames=" << (*writer)->frames_written()
               << " scene=" << flags->simulation.scene << "\n";
     if (!flags->truth_out.empty()) {
-      const sim::GroundTruth& truth = camera->truth();
+      const sim::GroundTruth& truth = source->camera.truth();
       const std::vector<std::int64_t> shape = {truth.max_paths, truth.rows,
                                                truth.cols};
       Status s = io::WriteNpyFloat32(flags->truth_out, shape, truth.depth_m);
