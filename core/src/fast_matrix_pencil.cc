@@ -78,9 +78,9 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
                   PixelPaths* out) const override {
     TOF_RETURN_IF_ERROR(internal::CheckEstimateInput(
         name(), x, plan_.size(), max_paths, max_supported_paths()));
-    // One pixel costs a whole batch (the lanes repeat it).
-    const PhasorVector column = x;
-    const Eigen::Map<const PhasorMatrix> one(column.data(), column.size(), 1);
+    // One pixel costs a whole batch (the lanes repeat it). x is contiguous
+    // (Ref's default inner stride is 1), so it is viewed, not copied.
+    const Eigen::Map<const PhasorMatrix> one(x.data(), x.size(), 1);
     return Batch(nullptr, one, max_paths, std::span<PixelPaths>(out, 1));
   }
 
