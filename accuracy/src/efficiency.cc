@@ -30,6 +30,23 @@ std::vector<double> DrawDepths(const Geometry& g, int paths, Rng* rng) {
   return d;
 }
 
+StatusOr<IdealTrial> RunIdealTrial(const FrequencyPlan& plan,
+                                   const Estimator& estimator,
+                                   std::span<const double> depths_m,
+                                   std::span<const double> amplitudes,
+                                   double noise_variance,
+                                   Rng* rng) {
+  IdealTrial trial;
+  trial.x = IdealCoefficients(plan, depths_m, amplitudes);
+  AddWhiteNoise(noise_variance, rng, &trial.x);
+  auto bound = DepthCramerRaoBound(plan, depths_m, amplitudes, noise_variance);
+  if (!bound.ok()) return bound.status();
+  trial.crlb_m = std::move(bound).value();
+  TOF_RETURN_IF_ERROR(estimator.Estimate(
+      trial.x, static_cast<int>(depths_m.size()), &trial.estimate));
+  return trial;
+}
+
 StatusOr<std::vector<EfficiencyRow>> RunEfficiencyTrials(
     const EfficiencyOptions& options) {
   if (options.trials < 1) return InvalidArgument("trials must be >= 1");
@@ -63,12 +80,12 @@ StatusOr<std::vector<EfficiencyRow>> RunEfficiencyTrials(
       }
       for (int t = 0; t < options.trials; ++t) {
         const std::vector<double> depths = DrawDepths(options.geometry, p, &rng);
-        PhasorVector x = IdealCoefficients(*plan, depths, amps);
-        AddWhiteNoise(*sigma2, &rng, &x);
-        auto bound = DepthCramerRaoBound(*plan, depths, amps, *sigma2);
-        if (!bound.ok()) return bound.status();
-        PixelPaths est;
-        TOF_RETURN_IF_ERROR((*pencil)->Estimate(x, p, &est));
+        StatusOr<IdealTrial> trial =
+            RunIdealTrial(*plan, **pencil, depths, amps, *sigma2, &rng);
+        if (!trial.ok()) return trial.status();
+        const PhasorVector& x = trial->x;
+        const std::vector<double>& bound = trial->crlb_m;
+        const PixelPaths& est = trial->estimate;
         PixelPaths polished = est;
         TOF_RETURN_IF_ERROR(PolishPaths(*plan, x, real_polish, &polished));
         PixelPaths polished_c = est;
@@ -80,9 +97,9 @@ StatusOr<std::vector<EfficiencyRow>> RunEfficiencyTrials(
           case_rows[k].pencil.Add(e0[k]);
           case_rows[k].polished.Add(e1[k]);
           case_rows[k].polished_complex.Add(e2[k]);
-          case_rows[k].pencil.AddBound((*bound)[k]);
-          case_rows[k].polished.AddBound((*bound)[k]);
-          case_rows[k].polished_complex.AddBound((*bound)[k]);
+          case_rows[k].pencil.AddBound(bound[k]);
+          case_rows[k].polished.AddBound(bound[k]);
+          case_rows[k].polished_complex.AddBound(bound[k]);
         }
       }
       rows.insert(rows.end(), case_rows.begin(), case_rows.end());

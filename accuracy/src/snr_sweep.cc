@@ -49,18 +49,15 @@ StatusOr<std::vector<SnrPoint>> RunSnrSweepTrials(
           } else {
             depths = DrawDepths(options.geometry, p, &rng);
           }
-          PhasorVector x = IdealCoefficients(*plan, depths, amps);
-          AddWhiteNoise(*sigma2, &rng, &x);
-          auto bound = DepthCramerRaoBound(*plan, depths, amps, *sigma2);
-          if (!bound.ok()) return bound.status();
-          PixelPaths est;
-          TOF_RETURN_IF_ERROR((*pencil)->Estimate(x, p, &est));
-          PixelPaths polished = est;
-          TOF_RETURN_IF_ERROR(PolishPaths(*plan, x, {}, &polished));
-          point.pencil.Add(MatchPaths(est, depths, range, amps)[0]);
+          StatusOr<IdealTrial> trial =
+              RunIdealTrial(*plan, **pencil, depths, amps, *sigma2, &rng);
+          if (!trial.ok()) return trial.status();
+          PixelPaths polished = trial->estimate;
+          TOF_RETURN_IF_ERROR(PolishPaths(*plan, trial->x, {}, &polished));
+          point.pencil.Add(MatchPaths(trial->estimate, depths, range, amps)[0]);
           point.polished.Add(MatchPaths(polished, depths, range, amps)[0]);
-          point.pencil.AddBound((*bound)[0]);
-          point.polished.AddBound((*bound)[0]);
+          point.pencil.AddBound(trial->crlb_m[0]);
+          point.polished.AddBound(trial->crlb_m[0]);
         }
         points.push_back(point);
       }

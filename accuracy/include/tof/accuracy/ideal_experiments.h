@@ -10,10 +10,15 @@
 //               two paths (a2 = a1 / 4), pencil and pencil + polish, CRLB.
 
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "tof/accuracy/error_stats.h"
 #include "tof/accuracy/experiment.h"
+#include "tof/estimator.h"
+#include "tof/frequency_plan.h"
+#include "tof/phasor_cube.h"
+#include "tof/pixel_paths.h"
 #include "tof/status.h"
 
 namespace tof::accuracy {
@@ -33,6 +38,21 @@ class Rng;
 // P depths drawn from `geometry` (sorted, may exceed the range for long
 // separations; callers keep first_max + (P-1) max_separation < range).
 std::vector<double> DrawDepths(const Geometry& geometry, int paths, Rng* rng);
+
+// One Monte Carlo trial on the ideal model: the noisy coefficients of the
+// paths (white noise of variance noise_variance), the Cramer-Rao bound of
+// each path's depth, and the estimator's answer with depths.size() paths.
+struct IdealTrial {
+  PhasorVector x;
+  std::vector<double> crlb_m;
+  PixelPaths estimate;
+};
+StatusOr<IdealTrial> RunIdealTrial(const FrequencyPlan& plan,
+                                   const Estimator& estimator,
+                                   std::span<const double> depths_m,
+                                   std::span<const double> amplitudes,
+                                   double noise_variance,
+                                   Rng* rng);
 
 struct EfficiencyOptions {
   int trials = 1000;  // per (P, SNR) case
