@@ -2,7 +2,7 @@
 # statistics) and the tof-client / tof-loadgen command-line tools.
 
 # grpc.health.v1: Debian's gRPC does not ship health.proto; generate the
-# client stubs from the copy in proto/.
+# stubs (used by the client and the service tests) from the copy in proto/.
 set(TOF_HEALTH_GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/gen)
 file(MAKE_DIRECTORY ${TOF_HEALTH_GEN_DIR})
 set(TOF_HEALTH_PROTO ${CMAKE_CURRENT_SOURCE_DIR}/proto/grpc/health/v1/health.proto)

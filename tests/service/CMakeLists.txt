@@ -1,12 +1,13 @@
 # Tests of tof_wire and the server (in-process gRPC).
 
-# Client-side stubs the tests need but Debian does not ship: the standard
-# health-checking protocol and a wire-compatible subset of reflection.
+# Client-side stubs the tests need but Debian does not ship: a
+# wire-compatible subset of reflection here, and the standard
+# health-checking protocol from the client's tof_client_health_proto.
 set(TEST_PROTO_DIR ${CMAKE_CURRENT_SOURCE_DIR}/protos)
 set(TEST_GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/gen)
 file(MAKE_DIRECTORY ${TEST_GEN_DIR})
 set(TEST_PROTO_SOURCES)
-foreach(proto grpc/health/v1/health.proto tof_testing/reflection_subset.proto)
+foreach(proto tof_testing/reflection_subset.proto)
   string(REGEX REPLACE "\\.proto$" "" base ${proto})
   set(outs
     ${TEST_GEN_DIR}/${base}.pb.cc ${TEST_GEN_DIR}/${base}.pb.h
@@ -27,7 +28,8 @@ endforeach()
 add_library(tof_test_protos STATIC ${TEST_PROTO_SOURCES})
 target_compile_options(tof_test_protos PRIVATE -w)
 target_include_directories(tof_test_protos PUBLIC $<BUILD_INTERFACE:${TEST_GEN_DIR}>)
-target_link_libraries(tof_test_protos PUBLIC protobuf::libprotobuf gRPC::grpc++)
+target_link_libraries(tof_test_protos PUBLIC protobuf::libprotobuf gRPC::grpc++
+  tof_client_health_proto)
 
 tof_add_test(wire_test
   SOURCES wire_test.cc
