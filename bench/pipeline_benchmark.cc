@@ -7,13 +7,14 @@
 //   BM_Cadzow<P>                    Algorithm 1 per pixel (15 iterations)
 //   BM_PipelineRun/S/threads/P      decode + SC + matrix pencil, worker pool
 //                                   of `threads` (the caller thread helps)
-//   BM_PipelineScene/S/threads/estimate
+//   BM_PipelineScene/S/threads/estimate/polish
 //                                   the same on a simulated frame of the
 //                                   three-bounce scene (sensor noise, the
 //                                   default distorted response), P = 3, path
 //                                   count estimated (1) or fixed (0): weak
 //                                   third paths, i.e. the clustered-eigenvalue
-//                                   case real scenes are full of
+//                                   case real scenes are full of; polish 1
+//                                   adds PolishBatch after the pencil
 //
 // Run: build-*/bench/tof-bench-pipeline [--benchmark_filter=...]
 
@@ -138,7 +139,8 @@ BENCHMARK_TEMPLATE(BM_Cadzow, 3);
 // SC (a near-identity matrix, calibration "bench") + matrix pencil.
 StatusOr<std::unique_ptr<Pipeline>> MakeCompensatedPipeline(
     int max_paths,
-    const MatrixPencilOptions& pencil) {
+    const MatrixPencilOptions& pencil,
+    bool polish = false) {
   auto calibration = std::make_shared<CalibrationData>();
   calibration->id = "bench";
   calibration->version = 1;
@@ -149,6 +151,7 @@ StatusOr<std::unique_ptr<Pipeline>> MakeCompensatedPipeline(
   config.max_paths = max_paths;
   config.matrix_pencil = pencil;
   config.refinements = {Refinement::kSelfCompensation};
+  if (polish) config.refinements.push_back(Refinement::kPolish);
   return Pipeline::Create(config, calibration);
 }
 
@@ -235,7 +238,7 @@ void BM_PipelineScene(benchmark::State& state) {
   }
   MatrixPencilOptions pencil;
   pencil.estimate_path_count = state.range(2) != 0;
-  auto pipeline = MakeCompensatedPipeline(3, pencil);
+  auto pipeline = MakeCompensatedPipeline(3, pencil, state.range(3) != 0);
   if (!pipeline.ok()) {
     state.SkipWithError(pipeline.status().ToString().c_str());
     return;
@@ -257,13 +260,16 @@ void BM_PipelineScene(benchmark::State& state) {
       static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_PipelineScene)
-    ->ArgNames({"S", "threads", "estimate"})
-    ->Args({128, 0, 1})
-    ->Args({128, 0, 0})
-    ->Args({1024, 0, 1})
-    ->Args({1024, 0, 0})
-    ->Args({1024, 1, 1})
-    ->Args({1024, 1, 0})
+    ->ArgNames({"S", "threads", "estimate", "polish"})
+    ->Args({128, 0, 1, 0})
+    ->Args({128, 0, 0, 0})
+    ->Args({128, 0, 1, 1})
+    ->Args({1024, 0, 1, 0})
+    ->Args({1024, 0, 0, 0})
+    ->Args({1024, 0, 1, 1})
+    ->Args({1024, 1, 1, 0})
+    ->Args({1024, 1, 0, 0})
+    ->Args({1024, 1, 1, 1})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

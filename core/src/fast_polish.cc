@@ -59,7 +59,9 @@ bool QuickCheck(const Complex* column,
   return true;
 }
 
-// Pixels gathered by path count into full kernel batches.
+// Pixels gathered by path count into full kernel batches: first for the
+// descent (FastPolishStage::kDescend), then, for the pixels whose restart
+// gate opened, for the restart rounds (kRestarts) in batches of their own.
 class Batcher {
  public:
   Batcher(const FrequencyPlan& plan,
@@ -75,25 +77,31 @@ class Batcher {
         kernel_(kernel),
         shape_(shape) {}
 
+  // Queues a pixel with 1..kFastPolishMaxPaths paths from its start.
   Status Add(int pixel) {
-    Queue& q = queues_[inout_[pixel].count - 1];
-    const int lane = q.size;
-    const Complex* column = x_.col(pixel).data();
-    for (int i = 0; i < shape_.coefficients; ++i) {
-      q.batch.x_re[i][lane] = column[i].real();
-      q.batch.x_im[i][lane] = column[i].imag();
-    }
-    for (int k = 0; k < inout_[pixel].count; ++k) {
+    const int paths = inout_[pixel].count;
+    Queue& q = descend_[paths - 1];
+    const int lane = Enqueue(pixel, &q);
+    for (int k = 0; k < paths; ++k) {
       q.batch.depth[k][lane] = inout_[pixel].depth_m[k];
     }
-    q.pixel[q.size++] = pixel;
-    return q.size == kFastPolishLanes ? Run(&q, inout_[pixel].count)
-                                      : Status::Ok();
+    return q.size == kFastPolishLanes
+               ? Run(internal::FastPolishStage::kDescend, paths, &q)
+               : Status::Ok();
   }
 
   Status Drain() {
     for (int p = 1; p <= internal::kFastPolishMaxPaths; ++p) {
-      if (queues_[p - 1].size > 0) TOF_RETURN_IF_ERROR(Run(&queues_[p - 1], p));
+      if (descend_[p - 1].size > 0) {
+        TOF_RETURN_IF_ERROR(
+            Run(internal::FastPolishStage::kDescend, p, &descend_[p - 1]));
+      }
+    }
+    for (int p = 1; p <= internal::kFastPolishMaxPaths; ++p) {
+      if (restart_[p - 1].size > 0) {
+        TOF_RETURN_IF_ERROR(
+            Run(internal::FastPolishStage::kRestarts, p, &restart_[p - 1]));
+      }
     }
     return Status::Ok();
   }
@@ -102,10 +110,37 @@ class Batcher {
   struct Queue {
     int size = 0;
     int pixel[kFastPolishLanes];
-    FastPolishBatch batch;
+    FastPolishBatch batch{};
   };
 
-  Status Run(Queue* q, int paths) {
+  // Puts the pixel's coefficients in the queue's next lane; returns it.
+  int Enqueue(int pixel, Queue* q) {
+    const int lane = q->size;
+    const Complex* column = x_.col(pixel).data();
+    for (int i = 0; i < shape_.coefficients; ++i) {
+      q->batch.x_re[i][lane] = column[i].real();
+      q->batch.x_im[i][lane] = column[i].imag();
+    }
+    q->pixel[q->size++] = pixel;
+    return lane;
+  }
+
+  // Moves a kDescend lane's pending state into the restart queue.
+  Status Defer(const FastPolishBatch& from, int from_lane, int paths,
+               int pixel) {
+    Queue& q = restart_[paths - 1];
+    const int lane = Enqueue(pixel, &q);
+    for (int k = 0; k < paths; ++k) {
+      q.batch.depth[k][lane] = from.depth[k][from_lane];
+    }
+    q.batch.start_cost[lane] = from.start_cost[from_lane];
+    q.batch.peak_depth[lane] = from.peak_depth[from_lane];
+    return q.size == kFastPolishLanes
+               ? Run(internal::FastPolishStage::kRestarts, paths, &q)
+               : Status::Ok();
+  }
+
+  Status Run(internal::FastPolishStage stage, int paths, Queue* q) {
     const int used = q->size;
     const int n = shape_.coefficients;
     // Unused lanes repeat the last pixel (their results are ignored).
@@ -117,10 +152,14 @@ class Batcher {
       for (int k = 0; k < paths; ++k) {
         q->batch.depth[k][lane] = q->batch.depth[k][used - 1];
       }
+      q->batch.start_cost[lane] = q->batch.start_cost[used - 1];
+      q->batch.peak_depth[lane] = q->batch.peak_depth[used - 1];
     }
     FastPolishShape shape = shape_;
     shape.paths = paths;
+    shape.stage = stage;
     kernel_(shape, &q->batch);
+    // The queue is free again before Defer can fill (and run) another.
     q->size = 0;
     const double range = shape.range_m;
     for (int lane = 0; lane < used; ++lane) {
@@ -130,6 +169,8 @@ class Batcher {
       if (outcome < 0) {
         Status s = PolishPaths(plan_, x_.col(pixel), options_, out);
         if (!s.ok()) return PixelError(pixel, s);
+      } else if (outcome > 1) {
+        TOF_RETURN_IF_ERROR(Defer(q->batch, lane, paths, pixel));
       } else if (outcome > 0) {
         for (int k = 0; k < paths; ++k) {
           out->depth_m[k] = WrapDepth(q->batch.depth[k][lane], range);
@@ -148,7 +189,8 @@ class Batcher {
   std::span<PixelPaths> inout_;
   FastPolishKernel kernel_;
   FastPolishShape shape_;
-  Queue queues_[internal::kFastPolishMaxPaths];
+  Queue descend_[internal::kFastPolishMaxPaths];
+  Queue restart_[internal::kFastPolishMaxPaths];
 };
 
 // The restart periodogram's twiddles exp(+j 2 pi u / G), per thread, for the

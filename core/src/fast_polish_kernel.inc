@@ -27,9 +27,12 @@
 //    acceptance, same stopping rules), each lane running its own state
 //    machine under masks; the batch loops until every lane has stopped.
 //  - Restarts: the residual periodogram on the reference's grid as a
-//    zero-padded DFT with tabulated twiddles (see FastPolishShape),
-//    gated per lane by the reference's significance test (peak power >
-//    restart_significance * ||r||^2).
+//    zero-padded DFT with tabulated twiddles (see FastPolishShape; four
+//    radix-2 FFTs when N is a power of two), gated per lane by the
+//    reference's significance test (peak power > restart_significance *
+//    ||r||^2). The gate closes the kDescend stage; the rounds themselves
+//    run in a kRestarts call on the lanes whose gate opened
+//    (FastPolishStage).
 // Lanes whose phase exceeds the sincos argument reduction's range are
 // returned with outcome -1 for the reference.
 
@@ -441,32 +444,99 @@ __attribute__((noinline)) void Descend(const Context& ctx,
   }
 }
 
+// The residual periodogram on the reference's grid, Y(v) = sum_i r_i
+// exp(+j 2 pi i v / G), v = 0..G-1 (FastPolishShape), into y_re / y_im.
+// With G = 4N and N a power of two: v = 4 a + s splits Y into four N-point
+// DFTs of r_i exp(+j 2 pi i s / G), each a radix-2 FFT (N/2 log2 N complex
+// products instead of N^2); otherwise the direct sum.
+TOF_FPK_INLINE void ResidualSpectrum(const Context& ctx,
+                                     const FastPolishShape& shape,
+                                     const Vec* r_re,
+                                     const Vec* r_im,
+                                     Vec* y_re,
+                                     Vec* y_im) {
+  const int n = ctx.n;
+  const int grid = shape.grid;
+  const double* tw_re = shape.twiddle_re;
+  const double* tw_im = shape.twiddle_im;
+  if (n < 2 || (n & (n - 1)) != 0 || grid != 4 * n) {
+    for (int v = 0; v < grid; ++v) {
+      int u = 0;
+      Vec re = Splat(0.0);
+      Vec im = Splat(0.0);
+      for (int i = 0; i < n; ++i) {
+        const Vec c = Splat(tw_re[u]);
+        const Vec s = Splat(tw_im[u]);
+        // (r_re + j r_im) (c + j s)
+        re += r_re[i] * c - r_im[i] * s;
+        im += r_re[i] * s + r_im[i] * c;
+        u += v;
+        if (u >= grid) u -= grid;
+      }
+      y_re[v] = re;
+      y_im[v] = im;
+    }
+    return;
+  }
+  int bits = 0;
+  while ((1 << bits) < n) ++bits;
+  for (int s = 0; s < 4; ++s) {
+    // Bit-reversed load of r_i exp(+j 2 pi i s / G).
+    Vec a_re[kMaxN];
+    Vec a_im[kMaxN];
+    for (int i = 0; i < n; ++i) {
+      int reversed = 0;
+      for (int b = 0; b < bits; ++b) reversed |= ((i >> b) & 1) << (bits - 1 - b);
+      const int u = i * s;  // < G
+      const Vec c = Splat(tw_re[u]);
+      const Vec t = Splat(tw_im[u]);
+      a_re[reversed] = r_re[i] * c - r_im[i] * t;
+      a_im[reversed] = r_re[i] * t + r_im[i] * c;
+    }
+    // Decimation in time; exp(+j 2 pi k / len) = twiddle[k G / len].
+    for (int len = 2; len <= n; len <<= 1) {
+      const int half = len >> 1;
+      const int stride = grid / len;
+      for (int first = 0; first < n; first += len) {
+        for (int k = 0; k < half; ++k) {
+          const Vec c = Splat(tw_re[k * stride]);
+          const Vec t = Splat(tw_im[k * stride]);
+          const int lo = first + k;
+          const int hi = lo + half;
+          const Vec p_re = a_re[hi] * c - a_im[hi] * t;
+          const Vec p_im = a_re[hi] * t + a_im[hi] * c;
+          a_re[hi] = a_re[lo] - p_re;
+          a_im[hi] = a_im[lo] - p_im;
+          a_re[lo] += p_re;
+          a_im[lo] += p_im;
+        }
+      }
+    }
+    for (int a = 0; a < n; ++a) {
+      y_re[4 * a + s] = a_re[a];
+      y_im[4 * a + s] = a_im[a];
+    }
+  }
+}
+
 // Depth of the strongest peak of the residual's periodogram on the
 // reference's grid (first maximum in grid order, as the reference); its
-// power |sum_i r_i exp(+j w_i t)|^2 in *peak_power.
+// power |sum_i r_i exp(+j w_i t)|^2 in *peak_power. Grid point g is
+// spectrum bin (m g) mod G (FastPolishShape).
 TOF_FPK_INLINE Vec PeakDepth(const Context& ctx,
                              const FastPolishShape& shape,
                              const Vec* r_re,
                              const Vec* r_im,
                              Vec* peak_power) {
   const int grid = shape.grid;
+  Vec y_re[4 * kMaxN];
+  Vec y_im[4 * kMaxN];
+  ResidualSpectrum(ctx, shape, r_re, r_im, y_re, y_im);
   Vec best_power = Splat(-1.0);
   Vec best_g = Splat(0.0);
   for (int g = 0; g < grid; ++g) {
-    const int advance = (shape.grid_stride * g) % grid;
-    int u = 0;
-    Vec re = Splat(0.0);
-    Vec im = Splat(0.0);
-    for (int i = 0; i < ctx.n; ++i) {
-      const Vec c = Splat(shape.twiddle_re[u]);
-      const Vec s = Splat(shape.twiddle_im[u]);
-      // (r_re + j r_im) (c + j s)
-      re += r_re[i] * c - r_im[i] * s;
-      im += r_re[i] * s + r_im[i] * c;
-      u += advance;
-      if (u >= grid) u -= grid;
-    }
-    const Vec power = re * re + im * im;
+    const int v = (shape.grid_stride * g) % grid;
+    const Vec power = y_re[v] * y_re[v] + y_im[v] * y_im[v];
     const Mask better = power > best_power;
     best_power = better ? power : best_power;
     best_g = better ? Splat(static_cast<double>(g)) : best_g;
@@ -475,85 +545,198 @@ TOF_FPK_INLINE Vec PeakDepth(const Context& ctx,
   return Splat(shape.range_m) * best_g / Splat(static_cast<double>(grid));
 }
 
-template <int P>
-void Solve(const FastPolishShape& shape, FastPolishBatch* batch) {
-  Context ctx;
-  ctx.n = shape.coefficients;
-  ctx.first_harmonic = shape.first_harmonic;
-  ctx.harmonic_step = shape.harmonic_step;
-  ctx.base_wavenumber = shape.base_wavenumber;
+// The coefficients of the batch and ||X||^2.
+TOF_FPK_INLINE void LoadContext(const FastPolishShape& shape,
+                                const FastPolishBatch& batch,
+                                Context* ctx) {
+  ctx->n = shape.coefficients;
+  ctx->first_harmonic = shape.first_harmonic;
+  ctx->harmonic_step = shape.harmonic_step;
+  ctx->base_wavenumber = shape.base_wavenumber;
   Vec norm2 = Splat(0.0);
-  for (int i = 0; i < ctx.n; ++i) {
-    ctx.k[i] = shape.base_wavenumber *
-               (shape.first_harmonic + i * shape.harmonic_step);
-    ctx.k2_sum += ctx.k[i] * ctx.k[i];
-    ctx.x_re[i] = Load(batch->x_re[i]);
-    ctx.x_im[i] = Load(batch->x_im[i]);
-    norm2 += ctx.x_re[i] * ctx.x_re[i] + ctx.x_im[i] * ctx.x_im[i];
+  for (int i = 0; i < ctx->n; ++i) {
+    ctx->k[i] = shape.base_wavenumber *
+                (shape.first_harmonic + i * shape.harmonic_step);
+    ctx->k2_sum += ctx->k[i] * ctx->k[i];
+    ctx->x_re[i] = Load(batch.x_re[i]);
+    ctx->x_im[i] = Load(batch.x_im[i]);
+    norm2 += ctx->x_re[i] * ctx->x_re[i] + ctx->x_im[i] * ctx->x_im[i];
   }
-  ctx.norm2 = norm2;
-  const Vec norm = Sqrt(norm2);
+  ctx->norm2 = norm2;
+}
+
+// The explicit residual at best's depths and the restart gate on its
+// periodogram: the lanes of `going` whose peak is significant
+// (PolishOptions::restart_significance; 0 lets every lane through), with
+// the peak's depth in *peak and the explicit ||r||^2 in *residual_cost.
+template <int P>
+TOF_FPK_INLINE Mask RestartGate(const Context& ctx,
+                                const FastPolishShape& shape,
+                                const Fit<P>& best,
+                                Mask going,
+                                Vec* peak,
+                                Vec* residual_cost,
+                                Mask* bad) {
+  Vec r_re[kMaxN];
+  Vec r_im[kMaxN];
+  Fit<P> at_best = best;
+  Evaluate<P>(ctx, &at_best, bad, r_re, r_im);  // cost = ||r||^2
+  *residual_cost = at_best.cost;
+  Vec peak_power;
+  *peak = PeakDepth(ctx, shape, r_re, r_im, &peak_power);
+  if (shape.restart_significance > 0.0) {
+    going &= peak_power > Splat(shape.restart_significance) * at_best.cost;
+  }
+  return going;
+}
+
+// One restart round on the lanes of `going` (path_polish.cc): each path in
+// turn moved to `peak` and descended again; the best physical fit replaces
+// *best where it lowers *cost. Returns the lanes it improved.
+template <int P>
+TOF_FPK_INLINE Mask RestartRound(const Context& ctx,
+                                 const FastPolishShape& shape,
+                                 Vec peak,
+                                 Mask going,
+                                 Fit<P>* best,
+                                 Vec* cost,
+                                 Mask* bad) {
+  Fit<P> best_round = *best;
+  Vec cost_round = *cost;
+  for (int q = 0; q < P; ++q) {
+    Fit<P> trial = *best;
+    trial.d[q] = going ? peak : trial.d[q];
+    Evaluate<P>(ctx, &trial, bad);
+    const Mask started = going & (trial.cost < Splat(kInf));
+    Descend<P>(ctx, shape, &trial, started, bad);
+    const Mask better =
+        started & Physical<P>(trial) & (trial.cost < cost_round);
+    Select<P>(better, trial, &best_round);
+    cost_round = better ? trial.cost : cost_round;
+  }
+  const Mask improved = going & (cost_round < *cost);
+  Select<P>(improved, best_round, best);
+  *cost = improved ? cost_round : *cost;
+  return improved;
+}
+
+// Writes a lane's answer: the outcome (-1 where `bad`, 2 where `pending`,
+// else 1 where replaced, 0 where the start is kept), best's depths and
+// amplitudes and the relative residual sqrt(residual_cost) / ||X||.
+template <int P>
+TOF_FPK_INLINE void StoreAnswer(const Context& ctx,
+                                const Fit<P>& best,
+                                Vec residual_cost,
+                                Mask replaced,
+                                Mask pending,
+                                Mask bad,
+                                FastPolishBatch* batch) {
+  const Vec kept_or_replaced = replaced ? Splat(1.0) : Splat(0.0);
+  const Vec outcome =
+      bad ? Splat(-1.0) : (pending ? Splat(2.0) : kept_or_replaced);
+  Store(batch->outcome, outcome);
+  for (int q = 0; q < P; ++q) {
+    Store(batch->depth[q], best.d[q]);
+    Store(batch->amplitude[q], Abs(best.a[q]));
+  }
+  Store(batch->residual,
+        Sqrt(residual_cost) / Max(Sqrt(ctx.norm2), Splat(1e-300)));
+}
+
+// Restart rounds from round `first_round` on the lanes of `going`, the
+// first with `peak` (its gate already passed); later rounds gate again.
+template <int P>
+TOF_FPK_INLINE void RestartRounds(const Context& ctx,
+                                  const FastPolishShape& shape,
+                                  int first_round,
+                                  Vec peak,
+                                  Mask going,
+                                  Fit<P>* best,
+                                  Vec* cost,
+                                  Mask* bad) {
+  for (int round = first_round;
+       round < shape.residual_restarts && Any(going); ++round) {
+    if (round > first_round) {
+      Vec unused_cost;
+      going = RestartGate<P>(ctx, shape, *best, going, &peak, &unused_cost,
+                             bad);
+      if (!Any(going)) break;
+    }
+    going = RestartRound<P>(ctx, shape, peak, going, best, cost, bad);
+  }
+}
+
+// FastPolishStage::kDescend.
+template <int P>
+void DescendStage(const FastPolishShape& shape, FastPolishBatch* batch) {
+  Context ctx;
+  LoadContext(shape, *batch, &ctx);
   Mask bad = None();
 
   Fit<P> start;
   for (int q = 0; q < P; ++q) start.d[q] = Load(batch->depth[q]);
   Evaluate<P>(ctx, &start, &bad);
   // No signal, or a degenerate start: keep the start.
-  const Mask valid = (norm > Splat(0.0)) & (start.cost < Splat(kInf));
+  const Mask valid = (ctx.norm2 > Splat(0.0)) & (start.cost < Splat(kInf));
 
   Fit<P> best = start;
   Descend<P>(ctx, shape, &best, valid, &bad);
-  Vec cost = Physical<P>(best) ? best.cost : Splat(kInf);
+  const Vec cost = Physical<P>(best) ? best.cost : Splat(kInf);
+  Store(batch->start_cost, start.cost);
 
-  // Residual restarts (path_polish.cc): each path in turn moved to the
-  // residual periodogram's peak, descended again; the best physical fit.
-  // A lane's round runs only while that peak is significant (peak power >
-  // restart_significance * ||r||^2, PolishOptions); a lane whose peak is
-  // not stops restarting, and the descents run only while some lane goes.
-  Mask going = valid;
-  for (int round = 0; round < shape.residual_restarts && Any(going); ++round) {
+  // The output residual comes from the explicit fit at the best depths (as
+  // the reference's refit); the restart gate computes it anyway.
+  Vec residual_cost;
+  Mask pending = None();
+  if (shape.residual_restarts > 0) {
+    Vec peak;
+    pending = RestartGate<P>(ctx, shape, best, valid, &peak, &residual_cost,
+                             &bad);
+    Store(batch->peak_depth, peak);
+  } else {
     Vec r_re[kMaxN];
     Vec r_im[kMaxN];
-    Fit<P> at_best = best;
-    Evaluate<P>(ctx, &at_best, &bad, r_re, r_im);  // cost = ||r||^2
-    Vec peak_power;
-    const Vec peak = PeakDepth(ctx, shape, r_re, r_im, &peak_power);
-    if (shape.restart_significance > 0.0) {
-      going &= peak_power > Splat(shape.restart_significance) * at_best.cost;
-      if (!Any(going)) break;
-    }
-    Fit<P> best_round = best;
-    Vec cost_round = cost;
-    for (int q = 0; q < P; ++q) {
-      Fit<P> trial = best;
-      trial.d[q] = going ? peak : trial.d[q];
-      Evaluate<P>(ctx, &trial, &bad);
-      const Mask started = going & (trial.cost < Splat(kInf));
-      Descend<P>(ctx, shape, &trial, started, &bad);
-      const Mask better =
-          started & Physical<P>(trial) & (trial.cost < cost_round);
-      Select<P>(better, trial, &best_round);
-      cost_round = better ? trial.cost : cost_round;
-    }
-    const Mask improved = going & (cost_round < cost);
-    Select<P>(improved, best_round, &best);
-    cost = improved ? cost_round : cost;
-    going = improved;
+    Fit<P> final_fit = best;
+    Evaluate<P>(ctx, &final_fit, &bad, r_re, r_im);
+    residual_cost = final_fit.cost;
   }
+  StoreAnswer<P>(ctx, best, residual_cost, valid & (cost < start.cost),
+                 pending, bad, batch);
+}
 
-  const Mask replaced = valid & (cost < start.cost);
-  // The output residual from the explicit fit (as the reference's refit).
+// FastPolishStage::kRestarts: every lane is a pending one.
+template <int P>
+void RestartStage(const FastPolishShape& shape, FastPolishBatch* batch) {
+  Context ctx;
+  LoadContext(shape, *batch, &ctx);
+  Mask bad = None();
+
+  // The kDescend call's best fit, recomputed from its depths (the same
+  // arithmetic, so the same fit bit for bit).
+  Fit<P> best;
+  for (int q = 0; q < P; ++q) best.d[q] = Load(batch->depth[q]);
+  Evaluate<P>(ctx, &best, &bad);
+  Vec cost = Physical<P>(best) ? best.cost : Splat(kInf);
+  const Vec start_cost = Load(batch->start_cost);
+  const Mask all = Mask{} == Mask{};
+  RestartRounds<P>(ctx, shape, 0, Load(batch->peak_depth), all, &best, &cost,
+                   &bad);
+
   Vec r_re[kMaxN];
   Vec r_im[kMaxN];
   Fit<P> final_fit = best;
   Evaluate<P>(ctx, &final_fit, &bad, r_re, r_im);
-  const Vec outcome = bad ? Splat(-1.0) : (replaced ? Splat(1.0) : Splat(0.0));
-  Store(batch->outcome, outcome);
-  for (int q = 0; q < P; ++q) {
-    Store(batch->depth[q], best.d[q]);
-    Store(batch->amplitude[q], Abs(best.a[q]));
+  StoreAnswer<P>(ctx, best, final_fit.cost, cost < start_cost, None(), bad,
+                 batch);
+}
+
+template <int P>
+void Solve(const FastPolishShape& shape, FastPolishBatch* batch) {
+  if (shape.stage == FastPolishStage::kDescend) {
+    DescendStage<P>(shape, batch);
+  } else {
+    RestartStage<P>(shape, batch);
   }
-  Store(batch->residual, Sqrt(final_fit.cost) / Max(norm, Splat(1e-300)));
 }
 
 }  // namespace

@@ -196,7 +196,8 @@ void CompareNoisy(const FrequencyPlan& plan,
                   int pixels,
                   unsigned seed,
                   double depth_span_m = 0,
-                  const PolishOptions& options = {}) {
+                  const PolishOptions& options = {},
+                  double residual_gap_tolerance = 1e-9) {
   const double range = plan.unambiguous_range_m();
   for (int p = 1; p <= 3; ++p) {
     for (double snr : {30.0, 40.0}) {
@@ -247,7 +248,7 @@ void CompareNoisy(const FrequencyPlan& plan,
           kSameDepthM,
           residual_gap);
       EXPECT_GE(agree, 0.95) << "P=" << p << " SNR " << snr;
-      EXPECT_LT(residual_gap, 1e-9);
+      EXPECT_LT(residual_gap, residual_gap_tolerance);
     }
   }
 }
@@ -308,6 +309,17 @@ TEST_P(FastPolishTest, NoisyMatchesReferenceOnOddHarmonics) {
   auto plan = FrequencyPlan::Create(4e6, {1, 3, 5, 7, 9, 11, 13, 15, 17, 19});
   ASSERT_TRUE(plan.ok());
   CompareNoisy(*plan, 150, 11, plan->unambiguous_range_m() / 2);
+}
+
+// The same with N = 8, a power of two: the periodogram by FFT, with the
+// twiddle stride. Three paths in eight coefficients often stop at the
+// iteration limit with a non-zero gradient, where depths equal to 1e-6 m
+// leave residuals up to ~3e-9 apart (the direct periodogram gives the same
+// gap), so the residual tolerance is 1e-8 here.
+TEST_P(FastPolishTest, NoisyMatchesReferenceOnOddHarmonicsByFft) {
+  auto plan = FrequencyPlan::Create(4e6, {1, 3, 5, 7, 9, 11, 13, 15});
+  ASSERT_TRUE(plan.ok());
+  CompareNoisy(*plan, 150, 13, plan->unambiguous_range_m() / 2, {}, 1e-8);
 }
 
 TEST_P(FastPolishTest, KeepsStartsThatCannotBeImproved) {
