@@ -81,19 +81,21 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
     // One pixel costs a whole batch (the lanes repeat it). x is contiguous
     // (Ref's default inner stride is 1), so it is viewed, not copied.
     const Eigen::Map<const PhasorMatrix> one(x.data(), x.size(), 1);
-    return Batch(nullptr, one, max_paths, std::span<PixelPaths>(out, 1));
+    return Batch(nullptr, one, max_paths, std::span<PixelPaths>(out, 1),
+                 nullptr);
   }
 
   Status EstimateBatch(const Eigen::Ref<const PhasorMatrix>& x,
                        int max_paths,
                        std::span<PixelPaths> out) const override {
-    return Batch(nullptr, x, max_paths, out);
+    return Batch(nullptr, x, max_paths, out, nullptr);
   }
 
   Status EstimateBatchTransformed(const PhasorMatrix& transform,
                                   const Eigen::Ref<const PhasorMatrix>& x,
                                   int max_paths,
-                                  std::span<PixelPaths> out) const override {
+                                  std::span<PixelPaths> out,
+                                  Complex* transformed) const override {
     const int n = plan_.size();
     if (transform.rows() != n || transform.cols() != n) {
       return InvalidArgument(std::string(name()) + ": transform is " +
@@ -105,14 +107,16 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
       return InvalidArgument(std::string(name()) +
                              ": transform has a non-finite entry");
     }
-    return Batch(&transform, x, max_paths, out);
+    return Batch(&transform, x, max_paths, out, transformed);
   }
 
  private:
+  // `transformed`: see EstimateBatchTransformed (null: not wanted).
   Status Batch(const PhasorMatrix* transform,
                const Eigen::Ref<const PhasorMatrix>& x,
                int max_paths,
-               std::span<PixelPaths> out) const {
+               std::span<PixelPaths> out,
+               Complex* transformed) const {
     const int n = plan_.size();
     if (x.rows() != n) {
       return InvalidArgument(std::string(name()) + ": expected " +
@@ -138,6 +142,14 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
       for (int p = 0; p < count; ++p) {
         Status s = ReferenceEstimate(transform, x.col(p), max_paths, &out[p]);
         if (!s.ok()) return PixelError(p, s);
+      }
+      if (transformed != nullptr) {
+        Eigen::Map<PhasorMatrix> product(transformed, n, count);
+        if (transform != nullptr) {
+          product.noalias() = *transform * x;
+        } else {
+          product = x;
+        }
       }
       return Status::Ok();
     }
@@ -180,6 +192,15 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
         }
       }
       kernel_(shape, &batch);
+      if (transformed != nullptr) {
+        for (int lane = 0; lane < used; ++lane) {
+          Complex* column = transformed + static_cast<std::ptrdiff_t>(n) *
+                                              (begin + lane);
+          for (int i = 0; i < n; ++i) {
+            column[i] = Complex(batch.y_re[i][lane], batch.y_im[i][lane]);
+          }
+        }
+      }
       TOF_RETURN_IF_ERROR(passes.Dispatch(batch, max_paths, pixel, used));
     }
     return passes.Drain();

@@ -331,13 +331,16 @@ Status Pipeline::RunFused(int rows,
   const CadzowOptions cadzow{config_.cadzow_iterations, config_.max_paths};
   const int n = config_.plan.size();
   // A chain of linear refinements (IRF, SC, PDF-SC) is one N x N matrix,
-  // which the batch kernel applies in registers.
+  // which the batch kernel applies in registers; polishing, which can only
+  // come last, then works on the product the kernel hands back.
   bool linear = true;
   for (Refinement r : config_.refinements) {
-    linear = linear && r != Refinement::kCadzow && r != Refinement::kPolish;
+    linear = linear && r != Refinement::kCadzow;
   }
+  const bool linear_before_polish = linear && config_.refinements.size() >
+                                                  (polish ? 1u : 0u);
   PhasorMatrix transform;
-  if (linear && !config_.refinements.empty()) {
+  if (linear_before_polish) {
     transform = PhasorMatrix::Identity(n, n);
     for (Refinement r : config_.refinements) {
       if (r == Refinement::kIrf) {
@@ -366,12 +369,21 @@ Status Pipeline::RunFused(int rows,
           const auto t1 = Clock::now();
           const std::span<PixelPaths> results(paths, count);
           if (linear) {
+            // The coefficients the estimates were solved for: the product
+            // (written by the kernel) or the block itself.
+            auto solved = transform.size() > 0 ? product.leftCols(count)
+                                               : block;
             TOF_RETURN_IF_ERROR(
                 transform.size() > 0
                     ? batch_estimator->EstimateBatchTransformed(
-                          transform, block, config_.max_paths, results)
+                          transform, block, config_.max_paths, results,
+                          polish ? product.data() : nullptr)
                     : batch_estimator->EstimateBatch(block, config_.max_paths,
                                                      results));
+            if (polish) {
+              TOF_RETURN_IF_ERROR(PolishBatch(config_.plan, solved,
+                                              config_.polish, results));
+            }
             for (int i = 0; i < count; ++i) StorePaths(b + i, paths[i], &maps);
             const auto t2 = Clock::now();
             decode_ns += NanosecondsBetween(t0, t1);

@@ -340,7 +340,10 @@ TEST_P(FastMatrixPencilTest, TransformedBatchEqualsBatchOfProduct) {
   std::vector<PixelPaths> direct(x.cols());
   std::vector<PixelPaths> fused(x.cols());
   ASSERT_TRUE(fast->EstimateBatch(cx, 2, direct).ok());
-  ASSERT_TRUE(fast->EstimateBatchTransformed(c, x, 2, fused).ok());
+  PhasorMatrix handed_back = PhasorMatrix::Zero(16, x.cols());
+  ASSERT_TRUE(
+      fast->EstimateBatchTransformed(c, x, 2, fused, handed_back.data()).ok());
+  EXPECT_LT((handed_back - cx).norm(), 1e-12 * cx.norm());
   for (int i = 0; i < x.cols(); ++i) {
     ASSERT_EQ(direct[i].count, fused[i].count);
     for (int k = 0; k < direct[i].count; ++k) {

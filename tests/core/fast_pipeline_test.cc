@@ -2,7 +2,7 @@
 // refinements folded into one matrix applied inside the batch matrix pencil)
 // against the straightforward chain: Decode -> ApplyIrfGains ->
 // ApplyCompensation / CadzowDenoise over the whole cube -> the reference
-// matrix pencil per pixel. Tolerance: depths within 1e-4 m and amplitudes
+// matrix pencil per pixel (-> PolishPaths). Tolerance: depths within 1e-4 m and amplitudes
 // within 1e-4 relative (the maps are float32; the raw frame's float32
 // samples make the data slightly noisy, where both implementations agree to
 // ~1e-6 m).
@@ -18,6 +18,7 @@
 #include "tof/decode.h"
 #include "tof/irf_calibration.h"
 #include "tof/matrix_pencil.h"
+#include "tof/path_polish.h"
 #include "tof/pipeline.h"
 #include "tof/self_compensation.h"
 #include "tof/units.h"
@@ -124,12 +125,17 @@ void ExpectPipelineMatchesReference(const std::vector<Refinement>& refinements) 
       }
     }
   }
+  const bool polish =
+      !refinements.empty() && refinements.back() == Refinement::kPolish;
   auto reference = MakeMatrixPencilEstimator(plan);
   ASSERT_TRUE(reference.ok());
   const std::size_t plane = maps.plane_size();
   for (int i = 0; i < cube->pixel_count(); ++i) {
     PixelPaths r;
     ASSERT_TRUE((*reference)->Estimate(cube->data.col(i), 2, &r).ok());
+    if (polish) {
+      ASSERT_TRUE(PolishPaths(plan, cube->data.col(i), config.polish, &r).ok());
+    }
     ASSERT_EQ(maps.path_count[i], r.count) << "pixel " << i;
     for (int k = 0; k < r.count; ++k) {
       EXPECT_NEAR(maps.depth_m[k * plane + i], r.depth_m[k], 1e-4)
@@ -152,6 +158,16 @@ TEST(FastPipeline, SelfCompensationFoldedIntoKernelMatchesReference) {
 
 TEST(FastPipeline, IrfThenSelfCompensationComposedMatchesReference) {
   ExpectPipelineMatchesReference({Refinement::kIrf, Refinement::kSelfCompensation});
+}
+
+// The kernel hands its in-register product C x to the polisher.
+TEST(FastPipeline, PolishAfterFoldedCompensationMatchesReference) {
+  ExpectPipelineMatchesReference(
+      {Refinement::kIrf, Refinement::kSelfCompensation, Refinement::kPolish});
+}
+
+TEST(FastPipeline, PolishWithoutCompensationMatchesReference) {
+  ExpectPipelineMatchesReference({Refinement::kPolish});
 }
 
 TEST(FastPipeline, CadzowPerBlockMatchesReference) {

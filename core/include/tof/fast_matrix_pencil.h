@@ -56,13 +56,17 @@ class FastMatrixPencilEstimator : public Estimator {
                                std::span<PixelPaths> out) const = 0;
   // EstimateBatch on (transform * x) without forming the product: the N x N
   // transform (the self-compensation C of eq. 19/21, composed with the IRF
-  // gains) is applied inside the kernel, in registers. Errors as
+  // gains) is applied inside the kernel, in registers. With `transformed`
+  // (N x x.cols(), column-major, x's column order), the product the
+  // estimates were solved for is also written there, for a later stage on
+  // the same coefficients (polishing) at no extra matrix product. Errors as
   // EstimateBatch, plus a transform that is not N x N or not finite.
   virtual Status EstimateBatchTransformed(
       const PhasorMatrix& transform,
       const Eigen::Ref<const PhasorMatrix>& x,
       int max_paths,
-      std::span<PixelPaths> out) const = 0;
+      std::span<PixelPaths> out,
+      Complex* transformed = nullptr) const = 0;
   // The instruction set the batch kernel runs with: "avx512", "avx2" or
   // "generic" (chosen at construction; TOF_FAST_MP_ISA=generic|avx2|avx512
   // requests one).
