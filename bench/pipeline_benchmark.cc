@@ -10,7 +10,9 @@
 //   BM_PipelineScene/S/threads/estimate/polish
 //                                   the same on a simulated frame of the
 //                                   three-bounce scene (sensor noise, the
-//                                   default distorted response), P = 3, path
+//                                   default distorted response; SC from a
+//                                   simulated sweep, as `tof-client calib
+//                                   build` makes it), P = 3, path
 //                                   count estimated (1) or fixed (0): weak
 //                                   third paths, i.e. the clustered-eigenvalue
 //                                   case real scenes are full of; polish 1
@@ -31,6 +33,7 @@
 #include "tof/pipeline.h"
 #include "tof/self_compensation.h"
 #include "tof/sim/builtin_scenes.h"
+#include "tof/sim/calibration_sweep.h"
 #include "tof/sim/sensor_model.h"
 #include "tof/worker_pool.h"
 
@@ -139,8 +142,7 @@ BENCHMARK_TEMPLATE(BM_Cadzow, 3);
 // SC (a near-identity matrix, calibration "bench") + matrix pencil.
 StatusOr<std::unique_ptr<Pipeline>> MakeCompensatedPipeline(
     int max_paths,
-    const MatrixPencilOptions& pencil,
-    bool polish = false) {
+    const MatrixPencilOptions& pencil) {
   auto calibration = std::make_shared<CalibrationData>();
   calibration->id = "bench";
   calibration->version = 1;
@@ -151,7 +153,6 @@ StatusOr<std::unique_ptr<Pipeline>> MakeCompensatedPipeline(
   config.max_paths = max_paths;
   config.matrix_pencil = pencil;
   config.refinements = {Refinement::kSelfCompensation};
-  if (polish) config.refinements.push_back(Refinement::kPolish);
   return Pipeline::Create(config, calibration);
 }
 
@@ -205,8 +206,9 @@ BENCHMARK(BM_PipelineRun)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
-// One noisy frame of a built-in sensor-sim scene (as tof-loadgen sends).
-StatusOr<sim::Frame> RenderScene(const std::string& scene_name, int subpixels) {
+// The sensor tof-loadgen and tof-client simulate by default: S x S
+// subpixels, the default distorted correlation response, noise seed 1.
+StatusOr<sim::SensorModel> SimulatedSensor(int subpixels) {
   sim::SensorConfig sensor_config;
   sensor_config.rows = subpixels;
   sensor_config.cols = subpixels;
@@ -216,8 +218,13 @@ StatusOr<sim::Frame> RenderScene(const std::string& scene_name, int subpixels) {
   if (!correlation.ok()) return correlation.status();
   sim::NoiseConfig noise;
   noise.seed = 1;
-  StatusOr<sim::SensorModel> sensor =
-      sim::SensorModel::Create(sensor_config, std::move(*correlation), noise);
+  return sim::SensorModel::Create(sensor_config, std::move(*correlation),
+                                  noise);
+}
+
+// One noisy frame of a built-in sensor-sim scene (as tof-loadgen sends).
+StatusOr<sim::Frame> RenderScene(const std::string& scene_name, int subpixels) {
+  StatusOr<sim::SensorModel> sensor = SimulatedSensor(subpixels);
   if (!sensor.ok()) return sensor.status();
   sim::SceneOptions scene_options;
   scene_options.macro_rows = sensor->config().macro_rows();
@@ -228,6 +235,28 @@ StatusOr<sim::Frame> RenderScene(const std::string& scene_name, int subpixels) {
   return sensor->Render(*scene, 0);
 }
 
+// The SC calibration `tof-client calib build` gives the server: eq. 19 from
+// a simulated delay sweep (201 delays over one period) of the same sensor
+// response (the response does not depend on the sensor's size, so a small
+// one is swept).
+StatusOr<std::shared_ptr<CalibrationData>> SweptCalibration() {
+  StatusOr<sim::SensorModel> sensor = SimulatedSensor(64);
+  if (!sensor.ok()) return sensor.status();
+  WorkerPool pool;
+  StatusOr<sim::CalibrationSweep> sweep =
+      sim::SimulateSweep(*sensor, sim::SweepOptions{}, &pool);
+  if (!sweep.ok()) return sweep.status();
+  auto calibration = std::make_shared<CalibrationData>();
+  calibration->id = "bench-swept";
+  calibration->version = 1;
+  calibration->plan = sensor->config().plan;
+  StatusOr<PhasorMatrix> compensation = BuildSelfCompensation(
+      calibration->plan, sweep->measured, sweep->delays_s);
+  if (!compensation.ok()) return compensation.status();
+  calibration->compensation = std::move(*compensation);
+  return calibration;
+}
+
 void BM_PipelineScene(benchmark::State& state) {
   const int subpixels = static_cast<int>(state.range(0));
   const unsigned threads = static_cast<unsigned>(state.range(1));
@@ -236,9 +265,18 @@ void BM_PipelineScene(benchmark::State& state) {
     state.SkipWithError(frame.status().ToString().c_str());
     return;
   }
-  MatrixPencilOptions pencil;
-  pencil.estimate_path_count = state.range(2) != 0;
-  auto pipeline = MakeCompensatedPipeline(3, pencil, state.range(3) != 0);
+  StatusOr<std::shared_ptr<CalibrationData>> calibration = SweptCalibration();
+  if (!calibration.ok()) {
+    state.SkipWithError(calibration.status().ToString().c_str());
+    return;
+  }
+  PipelineConfig config;
+  config.method = Method::kMatrixPencil;
+  config.max_paths = 3;
+  config.matrix_pencil.estimate_path_count = state.range(2) != 0;
+  config.refinements = {Refinement::kSelfCompensation};
+  if (state.range(3) != 0) config.refinements.push_back(Refinement::kPolish);
+  auto pipeline = Pipeline::Create(config, *calibration);
   if (!pipeline.ok()) {
     state.SkipWithError(pipeline.status().ToString().c_str());
     return;
