@@ -439,8 +439,10 @@ __attribute__((noinline)) void Descend(const Context& ctx,
     damping = accept ? damping / kDampingFactor
                      : (active ? rejected_damping : damping);
     iterations = accept ? iterations + 1.0 : iterations;
-    active &= ~(accept & ((max_step < Splat(shape.depth_tolerance_m)) |
-                          (iterations >= max_iterations)));
+    // Converged on a proposed step below the tolerance, taken or not (see
+    // LevenbergMarquardt in path_polish.cc).
+    active &= ~((max_step < Splat(shape.depth_tolerance_m)) |
+                (accept & (iterations >= max_iterations)));
   }
 }
 

@@ -173,14 +173,20 @@ double LevenbergMarquardt(const PolishOptions& options,
       if (!step.allFinite()) break;
       const typename Kernel::VecP trial = best + step;
       const double trial_cost = kernel->Fit(trial);
+      // Converged once a proposed step moves every depth by less than the
+      // tolerance, taken if it lowers the cost: a smaller one would not
+      // move the answer by more, and a rejected one means the gradient is
+      // at the cost's rounding level.
+      const bool converged =
+          step.cwiseAbs().maxCoeff() < options.depth_tolerance_m;
       if (trial_cost < cost) {
         accepted = true;
         best = trial;
         cost = trial_cost;
         damping /= kDampingFactor;
-        if (step.cwiseAbs().maxCoeff() < options.depth_tolerance_m) {
-          it = options.max_iterations;  // converged
-        }
+        if (converged) it = options.max_iterations;
+      } else if (converged) {
+        break;
       } else {
         damping = damping == 0.0 ? 1e-12 : damping * kDampingFactor;
       }

@@ -43,7 +43,9 @@ struct PolishOptions {
   AmplitudeModel amplitude_model = AmplitudeModel::kReal;
   // Levenberg-Marquardt iterations (each solves a P x P system).
   int max_iterations = 6;
-  // Stop when a step moves every depth by less than this, metres.
+  // Stop when a proposed step moves every depth by less than this, metres
+  // (the step is taken if it lowers the cost; rejected, it means the
+  // gradient is at the cost's rounding level).
   double depth_tolerance_m = 1e-7;
   // Initial LM damping relative to the mean diagonal of J^T J.
   double initial_damping = 1e-3;
