@@ -1,8 +1,10 @@
 // tof-server: the gRPC reconstruction service. See server/README.md.
 
+#include <malloc.h>
+#include <pthread.h>
+
 #include <csignal>
 #include <cstdio>
-#include <pthread.h>
 
 #include <spdlog/spdlog.h>
 
@@ -10,7 +12,25 @@
 #include "tof/server/options.h"
 #include "tof/server/tof_server.h"
 
+namespace {
+
+// Every frame allocates its request's sample bytes (8 MiB for a 1024 x 1024
+// uint16 four-tap frame) and its response maps (~2 MiB), and frees them when
+// answered. glibc's defaults give such blocks back to the kernel on free
+// (mmap, heap trimming), so the next frame faults every page in again: at
+// 1024^2 that was ~16 ms of server CPU per frame (page faults and zeroing
+// inside memcpy; docs/performance.md). Keeping up to 128 MiB of freed heap
+// and serving blocks below 32 MiB (glibc's upper limit) from it reuses the
+// same pages frame after frame.
+void KeepFrameBuffersResident() {
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 128 << 20);
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  KeepFrameBuffersResident();
   using tof::server::ParseOutcome;
   tof::server::ParsedOptions parsed =
       tof::server::ParseServerOptions(argc, argv, tof::server::ServerVersion());
