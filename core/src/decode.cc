@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <string>
+#include <type_traits>
 
 namespace tof {
 
@@ -84,7 +85,9 @@ Status FrameDecoder::DecodeSamples(const RawFrameView& frame,
           re = v[0];
           im = -static_cast<double>(v[1]);
         }
-        if (!std::isfinite(re) || !std::isfinite(im)) {
+        // Integer ADC codes are finite by construction.
+        if (std::is_floating_point_v<Sample> &&
+            (!std::isfinite(re) || !std::isfinite(im))) {
           return InvalidArgument("frame: non-finite sample (NaN or Inf) at "
                                  "subpixel row " +
                                  std::to_string(r) + ", column " +
