@@ -36,8 +36,12 @@ class FrequencyPlan final {
   bool IsUniform() const;
   // Spacing s of a uniform plan (1 for l = 1..N); 0 if not uniform.
   int HarmonicStep() const;
-  // Depth range without ambiguity for the plan: c / (2 s f0) for a uniform
-  // plan of step s; c / (2 gcd(l) f0) in general. 37.47 m for the default.
+  // Depth range without ambiguity for the plan, c / (2 g f0) with g the
+  // gcd of the harmonics (every phase l w0 t repeats when t grows by
+  // 1 / (g f0)). 37.47 m for the default. For a uniform plan l0 + k s this
+  // can exceed c / (2 s f0): odd harmonics (s = 2, g = 1) keep the full
+  // c / (2 f0), though the matrix pencil, which sees only the shift
+  // invariance of step s, identifies depths modulo c / (2 s f0).
   double unambiguous_range_m() const;
 
   bool operator==(const FrequencyPlan&) const = default;
