@@ -1,0 +1,121 @@
+#!/usr/bin/env bash
+# End-to-end load test on loopback: builds tof-server, tof-client and
+# tof-loadgen (Release), starts a server on 127.0.0.1, builds an SC
+# calibration on it from a simulated sweep (`tof-client calib build`), then
+# runs tof-loadgen for each case and prints one table row per case: frames/s,
+# p50 / p95 / p99 latency, frames lost and the server's CPU time per frame
+# (utime + stime from /proc/PID/stat over the run / frames answered). The
+# load generator shares the machine's cores with the server.
+#
+# Usage: scripts/loadtest.sh [case...]
+#   case = SIZE:STREAMS:REFINE:SAMPLES, e.g. 1024:1:sc,polish:uint16
+#   (SIZE x SIZE subpixels, REFINE as tof-loadgen --refine, SAMPLES float32
+#   or uint16). Default: the docs/performance.md table.
+# Environment: TOF_BUILD_DIR (default build-loadtest), TOF_LOADTEST_SECONDS
+# (per case, default 10), TOF_LOADTEST_PORT (default 50071).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+case "${1:-}" in
+  -h | --help)
+    sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'
+    exit 0
+    ;;
+esac
+
+cases=("$@")
+if [[ ${#cases[@]} -eq 0 ]]; then
+  cases=(1024:1:sc:uint16 1024:1:sc:float32 1024:1:sc,polish:uint16
+         128:4:sc:uint16 128:4:sc:float32 128:4:sc,polish:uint16)
+fi
+for c in "${cases[@]}"; do
+  IFS=: read -r size streams refine samples <<<"$c"
+  if ! [[ "$size" =~ ^[0-9]+$ && "$streams" =~ ^[0-9]+$ && -n "$refine" &&
+          ( "$samples" == float32 || "$samples" == uint16 ) ]]; then
+    echo "loadtest: case '$c' is not SIZE:STREAMS:REFINE:SAMPLES" \
+      "(e.g. 1024:1:sc,polish:uint16)" >&2
+    exit 2
+  fi
+done
+
+BUILD_DIR=${TOF_BUILD_DIR:-build-loadtest}
+SECONDS_PER_CASE=${TOF_LOADTEST_SECONDS:-10}
+PORT=${TOF_LOADTEST_PORT:-50071}
+TARGET="127.0.0.1:$PORT"
+
+cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release -DTOF_BUILD_SERVICE=ON \
+  -DTOF_BUILD_BENCHMARKS=OFF >/dev/null
+cmake --build "$BUILD_DIR" --target tof-server tof-client tof-loadgen \
+  -j"$(nproc)" >/dev/null
+
+work=$(mktemp -d)
+server_pid=""
+cleanup() {
+  if [[ -n "$server_pid" ]]; then kill "$server_pid" 2>/dev/null || true; fi
+  rm -rf "$work"
+}
+trap cleanup EXIT
+mkdir -p "$work/calibrations"
+head -c 32 /dev/urandom | base64 >"$work/token"
+
+"$BUILD_DIR/server/tof-server" --listen "$TARGET" --metrics-listen "" \
+  --calibration-dir "$work/calibrations" --token-file "$work/token" \
+  --max-message-bytes 67108864 >"$work/server.log" 2>&1 &
+server_pid=$!
+for _ in $(seq 50); do
+  if "$BUILD_DIR/client/tof-client" --target "$TARGET" \
+       --token-file "$work/token" health >/dev/null 2>&1; then
+    break
+  fi
+  sleep 0.2
+done
+"$BUILD_DIR/client/tof-client" --target "$TARGET" --token-file "$work/token" \
+  calib build --id default >/dev/null
+
+ticks_per_s=$(getconf CLK_TCK)
+server_cpu_s() {
+  awk -v hz="$ticks_per_s" '{ printf "%.3f", ($14 + $15) / hz }' \
+    "/proc/$server_pid/stat"
+}
+
+echo "# $(git describe --always --dirty 2>/dev/null || echo unknown)," \
+  "$(date -u +%Y-%m-%dT%H:%M:%SZ), $(nproc) cores, ${SECONDS_PER_CASE} s per case," \
+  "three-bounce scene, P <= 3 (count per pixel)"
+echo "| frame | streams | refine | samples | frames/s | p50 / p95 / p99 ms | lost | server CPU / frame |"
+echo "|---|---|---|---|---|---|---|---|"
+for c in "${cases[@]}"; do
+  IFS=: read -r size streams refine samples <<<"$c"
+  extra=()
+  if [[ "$size" -ge 512 ]]; then extra+=(--prerender 2); fi
+  before=$(server_cpu_s)
+  "$BUILD_DIR/client/tof-loadgen" --target "$TARGET" --token-file "$work/token" \
+    --duration-s "$SECONDS_PER_CASE" --scene three-bounce --max-paths 3 \
+    --calibration-id default --refine "$refine" --sample-type "$samples" \
+    --streams "$streams" --rows "$size" --cols "$size" "${extra[@]}" \
+    >"$work/loadgen.out" 2>&1 || {
+    echo "loadtest: tof-loadgen failed for case $c:" >&2
+    cat "$work/loadgen.out" >&2
+    exit 1
+  }
+  after=$(server_cpu_s)
+  awk -v size="$size" -v streams="$streams" -v refine="$refine" \
+      -v samples="$samples" -v before="$before" -v after="$after" '
+    # tof-loadgen prints key=value fields; "(n=318)" is the latency count.
+    {
+      for (i = 2; i <= NF; ++i) {
+        field = $i
+        gsub(/[()]/, "", field)
+        split(field, kv, "=")
+        value[$1 "." kv[1]] = kv[2]
+      }
+    }
+    END {
+      frames = value["latency_ms.n"]
+      per = frames > 0 ? 1000 * (after - before) / frames : 0
+      printf "| %d x %d | %d | %s | %s | %.1f | %.1f / %.1f / %.1f | %s | %.2f ms |\n",
+        size, size, streams, refine, samples,
+        value["throughput.frames_per_s"], value["latency_ms.p50"],
+        value["latency_ms.p95"], value["latency_ms.p99"],
+        value["loadgen.frames_lost"], per
+    }' "$work/loadgen.out"
+done
