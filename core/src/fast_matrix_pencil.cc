@@ -418,10 +418,8 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
     }
     out->count = paths;
     for (int k = 0; k < paths; ++k) {
-      const double phase =
-          std::atan2(batch.root_im[k][lane], batch.root_re[k][lane]);
-      out->depth_m[k] = DelayToDepth(
-          internal::WrapDelay(phase / step_angular_, shift_period_s_));
+      out->depth_m[k] = DelayToDepth(internal::WrapDelay(
+          batch.root_phase[k][lane] / step_angular_, shift_period_s_));
       out->amplitude[k] = batch.amplitude[k][lane];
     }
     out->residual = batch.residual[lane];

@@ -48,12 +48,11 @@ struct alignas(64) FastMpBatch {
   // call on the same pixels can run without the transform.
   double y_re[kFastMpMaxCoefficients][kFastMpLanes];
   double y_im[kFastMpMaxCoefficients][kFastMpLanes];
-  // Output per path k: the unit-modulus shift-invariance eigenvalue
-  // u_k = exp(+j s w0 t_k) (its angle is the delay phase), the amplitude
-  // magnitude |a_k| of the least-squares fit, and per lane the relative
-  // residual ||y - V a|| / ||y||.
-  double root_re[kFastMpMaxPaths][kFastMpLanes];
-  double root_im[kFastMpMaxPaths][kFastMpLanes];
+  // Output per path k: the angle in [-pi, pi] of the unit-modulus
+  // shift-invariance eigenvalue u_k = exp(+j s w0 t_k) (the delay phase
+  // s w0 t_k modulo 2 pi), the amplitude magnitude |a_k| of the
+  // least-squares fit, and per lane the relative residual ||y - V a|| / ||y||.
+  double root_phase[kFastMpMaxPaths][kFastMpLanes];
   double amplitude[kFastMpMaxPaths][kFastMpLanes];
   double residual[kFastMpLanes];
   // With shape.eigenvalues: the P largest eigenvalues of S (descending);

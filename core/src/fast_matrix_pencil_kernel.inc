@@ -98,6 +98,49 @@ TOF_FMP_INLINE CVec ConjMul(CVec a, CVec b) {
 TOF_FMP_INLINE CVec Conj(CVec a) { return {a.re, -a.im}; }
 TOF_FMP_INLINE CVec Scale(CVec a, Vec s) { return {a.re * s, a.im * s}; }
 TOF_FMP_INLINE Vec Abs2(CVec a) { return a.re * a.re + a.im * a.im; }
+
+// atan2(y, x) in [-pi, pi], within a few ulp of std::atan2 (tested against
+// it). The ratio t = min(|x|, |y|) / max(|x|, |y|) in [0, 1] goes through
+// the Cephes arctangent (Moshier): atan t = t + t^3 R(t^2) with a degree
+// 4/5 rational R on [0, 0.66], and atan t = pi/4 + atan((t - 1) / (t + 1))
+// above 0.66; then the octant: pi/2 - a where |y| > |x|, pi - a where
+// x < 0, the sign of y. atan2(0, 0) = 0 (as std::atan2 for +0).
+TOF_FMP_INLINE Vec Atan2(Vec y, Vec x) {
+  constexpr double kP0 = -8.750608600031904122785e-1;
+  constexpr double kP1 = -1.615753718733365076637e1;
+  constexpr double kP2 = -7.500855792314704667340e1;
+  constexpr double kP3 = -1.228866684490136173410e2;
+  constexpr double kP4 = -6.485021904942025371773e1;
+  constexpr double kQ0 = 2.485846490142306297962e1;
+  constexpr double kQ1 = 1.650270098316988542046e2;
+  constexpr double kQ2 = 4.328810604912902668951e2;
+  constexpr double kQ3 = 4.853903996359136964868e2;
+  constexpr double kQ4 = 1.945506571482613964425e2;
+  constexpr double kPiOver4 = 7.85398163397448309616e-1;
+  constexpr double kPiOver2 = 1.57079632679489661923;
+  constexpr double kPi = 3.14159265358979323846;
+  constexpr double kMoreBits = 6.123233995736765886130e-17;  // pi/4 - kPiOver4
+  const Vec ax = x < Splat(0.0) ? -x : x;
+  const Vec ay = y < Splat(0.0) ? -y : y;
+  const Mask steep = ay > ax;
+  const Vec num = steep ? ax : ay;
+  const Vec den = steep ? ay : ax;
+  const Vec t = den > Splat(0.0) ? num / den : Splat(0.0);
+  const Mask upper = t > Splat(0.66);
+  const Vec r = upper ? (t - Splat(1.0)) / (t + Splat(1.0)) : t;
+  const Vec z = r * r;
+  const Vec p =
+    (((Splat(kP0) * z + Splat(kP1)) * z + Splat(kP2)) * z + Splat(kP3)) * z +
+    Splat(kP4);
+  const Vec q =
+    ((((z + Splat(kQ0)) * z + Splat(kQ1)) * z + Splat(kQ2)) * z +
+     Splat(kQ3)) * z + Splat(kQ4);
+  Vec a = r + r * (z * p / q);
+  a = upper ? (Splat(kPiOver4) + (a + Splat(0.5 * kMoreBits))) : a;
+  a = steep ? Splat(kPiOver2) - a + Splat(kMoreBits) : a;
+  a = x < Splat(0.0) ? Splat(kPi) - a + Splat(2.0 * kMoreBits) : a;
+  return y < Splat(0.0) ? -a : a;
+}
 TOF_FMP_INLINE CVec Div(CVec a, CVec b) {
   const Vec inv = Splat(1.0) / Abs2(b);
   return Scale(ConjMul(b, a), inv);
@@ -629,8 +672,7 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
   for (int k = 0; k < P; ++k) {
     const Vec magnitude = Sqrt(Abs2(amp[k]));
     degenerate |= ~Finite(magnitude);
-    Store(batch->root_re[k], u[k].re);
-    Store(batch->root_im[k], u[k].im);
+    Store(batch->root_phase[k], Atan2(u[k].im, u[k].re));
     Store(batch->amplitude[k], magnitude);
   }
   Store(batch->residual, residual);
