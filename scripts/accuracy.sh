@@ -70,7 +70,16 @@ Definitions used throughout:
   matrices) is measured with a 201-step sweep, as in sec. IV-A.
 - **polish**: tof::PolishPaths (core/include/tof/path_polish.h), variable
   projection / Levenberg-Marquardt on the depths with real amplitudes,
-  started from the matrix pencil, plus one round of residual restarts.
+  started from the matrix pencil, plus one round of residual restarts when
+  the residual's periodogram peak holds more than half the residual's
+  energy (PolishOptions::restart_coherence, default 0.5: peak power >
+  0.5 N ||r||^2). The gate skips restarts that would only fit noise and
+  made batched polishing 2.4x faster at P = 3 (docs/performance.md); its price
+  is accuracy at low SNR, where the residual of a misplaced path is not
+  coherent enough to open it: with restart_coherence = 0 (always restart)
+  the 16-frequency, two-path rows below read 1.91 / 1.39 / 1.13 / 1.07 x
+  CRLB at 0 / 5 / 10 / 15 dB instead of 2.44 / 1.75 / 2.18 / 1.23, and are
+  the same from 20 dB up.
 
 HEADER
   for experiment in efficiency snr frequencies multipath resolvability timing percentile; do

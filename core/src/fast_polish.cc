@@ -269,7 +269,7 @@ Status PolishBatch(const FrequencyPlan& plan,
   shape.depth_tolerance_m = options.depth_tolerance_m;
   shape.initial_damping = options.initial_damping;
   shape.residual_restarts = options.residual_restarts;
-  shape.restart_significance = options.restart_significance;
+  shape.restart_significance = options.restart_coherence * n;
   // The grid's phase w_{l_i} t_g = 2 pi (l0 + i h) g / (G gcd) splits into a
   // common factor of modulus one and 2 pi i m g / G with m = h / gcd
   // (range = c / (2 gcd f0)); for N = 1 only the common factor remains.

@@ -50,7 +50,9 @@ struct FastPolishShape {
   double depth_tolerance_m = 0;
   double initial_damping = 0;
   int residual_restarts = 0;
-  double restart_significance = 0;  // 0: every round runs
+  // Gate threshold in units of ||r||^2: PolishOptions::restart_coherence
+  // times N. 0: every round runs.
+  double restart_significance = 0;
   // Restart grid: G = kRestartGridPerFrequency * N depths g range / G. On a
   // uniform plan the periodogram |sum_i r_i exp(+j w_{l_i} t_g)| equals
   // |sum_i r_i exp(+j 2 pi (i m g mod G) / G)| with m = h / gcd(l): a

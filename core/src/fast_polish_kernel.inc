@@ -29,7 +29,7 @@
 //  - Restarts: the residual periodogram on the reference's grid as a
 //    zero-padded DFT with tabulated twiddles (see FastPolishShape; four
 //    radix-2 FFTs when N is a power of two), gated per lane by the
-//    reference's significance test (peak power > restart_significance *
+//    reference's coherence test (peak power > restart_coherence * N *
 //    ||r||^2). The gate closes the kDescend stage; the rounds themselves
 //    run in a kRestarts call on the lanes whose gate opened
 //    (FastPolishStage).
@@ -568,8 +568,8 @@ TOF_FPK_INLINE void LoadContext(const FastPolishShape& shape,
 }
 
 // The explicit residual at best's depths and the restart gate on its
-// periodogram: the lanes of `going` whose peak is significant
-// (PolishOptions::restart_significance; 0 lets every lane through), with
+// periodogram: the lanes of `going` whose peak is coherent enough
+// (PolishOptions::restart_coherence; 0 lets every lane through), with
 // the peak's depth in *peak and the explicit ||r||^2 in *residual_cost.
 template <int P>
 TOF_FPK_INLINE Mask RestartGate(const Context& ctx,

@@ -262,14 +262,15 @@ void Polish(const FrequencyPlan& plan,
   // Restarts: a weak path the estimator misplaced sits in a different basin
   // of the cost. Move each path in turn to the strongest peak of the
   // residual's periodogram and descend again; keep the best physical fit.
-  // A round runs only while that peak is significant (PolishOptions::
-  // restart_significance): peak power > significance * ||r||^2.
+  // A round runs only while that peak is coherent (PolishOptions::
+  // restart_coherence): peak power > coherence * N * ||r||^2.
   const double range = plan.unambiguous_range_m();
   for (int restart = 0; restart < options.residual_restarts; ++restart) {
     const double residual_power = kernel.Fit(best);
     const ResidualPeak found = FindResidualPeak(plan, kernel.residual(), range);
-    if (options.restart_significance > 0.0 &&
-        !(found.power > options.restart_significance * residual_power)) {
+    if (options.restart_coherence > 0.0 &&
+        !(found.power >
+          options.restart_coherence * plan.size() * residual_power)) {
       break;  // white residual: the fit has no missed path to recover
     }
     const double peak = found.depth_m;
@@ -327,11 +328,11 @@ Status ValidatePolishOptions(const PolishOptions& options) {
       !std::isfinite(options.initial_damping)) {
     return InvalidArgument("polish initial_damping must be finite and >= 0");
   }
-  if (!(options.restart_significance >= 0.0) ||
-      !std::isfinite(options.restart_significance)) {
+  if (!(options.restart_coherence >= 0.0 && options.restart_coherence < 1.0)) {
     return InvalidArgument(
-        "polish restart_significance must be finite and >= 0, got " +
-        std::to_string(options.restart_significance));
+        "polish restart_coherence must be in [0, 1) (a share of the "
+        "residual's energy; 0 = always restart), got " +
+        std::to_string(options.restart_coherence));
   }
   if (options.amplitude_model != AmplitudeModel::kReal &&
       options.amplitude_model != AmplitudeModel::kComplex) {

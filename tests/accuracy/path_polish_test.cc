@@ -166,7 +166,7 @@ TEST(PathPolishTest, GateSkipsRestartsThatOnlyFitNoise) {
   PolishOptions plain;
   plain.residual_restarts = 0;
   PolishOptions ungated;
-  ungated.restart_significance = 0.0;
+  ungated.restart_coherence = 0.0;
   std::mt19937_64 rng(32);
   constexpr int kTrials = 200;
   int gated_as_plain = 0;
@@ -201,7 +201,7 @@ TEST(PathPolishTest, GateKeepsTheRestartForAMisplacedWeakPath) {
   PolishOptions plain;
   plain.residual_restarts = 0;
   PolishOptions ungated;
-  ungated.restart_significance = 0.0;
+  ungated.restart_coherence = 0.0;
   std::mt19937_64 rng(33);
   for (double variance : {1e-3, 1e-4}) {
     for (int t = 0; t < 20; ++t) {
@@ -217,6 +217,34 @@ TEST(PathPolishTest, GateKeepsTheRestartForAMisplacedWeakPath) {
       EXPECT_NEAR(gated.depth_m[1], 6.0, 0.1) << variance << " " << t;
       EXPECT_TRUE(Identical(gated, always)) << variance << " " << t;
     }
+  }
+}
+
+TEST(PathPolishTest, GateOpensOnShortPlansToo) {
+  // N = 8: the residual peak can reach at most N ||r||^2 = 8 ||r||^2, so a
+  // gate at a fixed 8 ||r||^2 would never open. The coherence gate (a share
+  // of N ||r||^2) opens for the coherent residual a misplaced weak path
+  // leaves, and the restart recovers it as without the gate.
+  auto plan = FrequencyPlan::FirstHarmonics(8);
+  ASSERT_TRUE(plan.ok());
+  const PhasorVector clean = Model(*plan, {2.0, 14.0}, {1.0, 0.3});
+  PolishOptions plain;
+  plain.residual_restarts = 0;
+  PolishOptions ungated;
+  ungated.restart_coherence = 0.0;
+  std::mt19937_64 rng(34);
+  for (int t = 0; t < 20; ++t) {
+    const PhasorVector x = WithNoise(rng, 1e-4, clean);
+    PixelPaths descent = Start({2.03, 30.0});
+    PixelPaths gated = descent;
+    PixelPaths always = descent;
+    ASSERT_TRUE(PolishPaths(*plan, x, plain, &descent).ok());
+    ASSERT_TRUE(PolishPaths(*plan, x, {}, &gated).ok());
+    ASSERT_TRUE(PolishPaths(*plan, x, ungated, &always).ok());
+    EXPECT_GT(std::abs(descent.depth_m[1] - 14.0), 1.0) << t;
+    EXPECT_NEAR(gated.depth_m[0], 2.0, 0.05) << t;
+    EXPECT_NEAR(gated.depth_m[1], 14.0, 0.2) << t;
+    EXPECT_TRUE(Identical(gated, always)) << t;
   }
 }
 
@@ -335,13 +363,15 @@ TEST(PathPolishTest, RejectsMalformedInput) {
   options.initial_damping = NAN;
   EXPECT_FALSE(ValidatePolishOptions(options).ok());
   options = {};
-  options.restart_significance = -1.0;
+  options.restart_coherence = -1.0;
   EXPECT_FALSE(ValidatePolishOptions(options).ok());
-  options.restart_significance = NAN;
+  options.restart_coherence = NAN;
   EXPECT_FALSE(PolishPaths(plan, x, options, &paths).ok());
-  options.restart_significance = INFINITY;
+  options.restart_coherence = INFINITY;
   EXPECT_FALSE(ValidatePolishOptions(options).ok());
-  options.restart_significance = 0.0;  // always restart
+  options.restart_coherence = 1.0;  // a share of the energy: never exceeded
+  EXPECT_FALSE(ValidatePolishOptions(options).ok());
+  options.restart_coherence = 0.0;  // always restart
   EXPECT_TRUE(ValidatePolishOptions(options).ok());
   PixelPaths nan_start = Start({NAN});
   EXPECT_FALSE(PolishPaths(plan, x, {}, &nan_start).ok());

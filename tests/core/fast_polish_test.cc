@@ -9,8 +9,8 @@
 //    sorted depths), the errors of PolishPaths, and the reference's answer
 //    bit for bit where PolishBatch delegates (complex amplitudes, P > 3,
 //    non-uniform plans);
-//  - the same with the restarts' significance gate off
-//    (restart_significance = 0), and the gate's decision per lane;
+//  - the same with the restarts' coherence gate off
+//    (restart_coherence = 0), and the gate's decision per lane;
 //  - the Cramer-Rao check of tests/accuracy/crlb_efficiency_test.cc:
 //    polished RMSE within 1.1x the bound.
 // Every test runs once per kernel instruction set this CPU supports.
@@ -257,11 +257,11 @@ TEST_P(FastPolishTest, NoisyMatchesReference) {
   CompareNoisy(FrequencyPlan::Default(), 800, 7);
 }
 
-// Without the restarts' significance gate (every round runs, the
-// behaviour before PolishOptions::restart_significance).
+// Without the restarts' coherence gate (every round runs, the
+// behaviour before PolishOptions::restart_coherence).
 TEST_P(FastPolishTest, NoisyMatchesReferenceWithoutRestartGate) {
   PolishOptions options;
-  options.restart_significance = 0.0;
+  options.restart_coherence = 0.0;
   CompareNoisy(FrequencyPlan::Default(), 400, 9, 0, options);
 }
 
@@ -378,9 +378,9 @@ TEST_P(FastPolishTest, ErrorsAsPolishPaths) {
   bad_options.initial_damping = -1;
   expect_same(problem.x, bad_options, problem.start, 0, true);
   bad_options = {};
-  bad_options.restart_significance = -1;
+  bad_options.restart_coherence = -1;
   expect_same(problem.x, bad_options, problem.start, 0, true);
-  bad_options.restart_significance = std::numeric_limits<double>::infinity();
+  bad_options.restart_coherence = std::numeric_limits<double>::infinity();
   expect_same(problem.x, bad_options, problem.start, 0, true);
 
   PhasorMatrix nan = problem.x;

@@ -54,21 +54,24 @@ struct PolishOptions {
   // and descends again, keeping the lowest cost (recovers a weak path the
   // estimator put in the wrong basin). 0 = plain local descent.
   int residual_restarts = 1;
-  // Significance gate of the restarts: a restart round runs only when the
+  // Coherence gate of the restarts: a restart round runs only when the
   // strongest peak of the residual's periodogram, max over the restart grid
-  // of |sum_l r_l exp(+j w_l t)|^2, exceeds restart_significance * ||r||^2
+  // of |sum_l r_l exp(+j w_l t)|^2, exceeds restart_coherence * N * ||r||^2
   // (r = X - V a at the current best depths); otherwise the restarts stop
-  // and the current fit is the answer. Normalisation: for white residual
-  // noise E|sum_l r_l exp(+j w_l t)|^2 = ||r||^2 at every t, so noise alone
-  // exceeds 8x at one of the 4N = 64 grid points of N = 16 with probability
-  // about 64 e^-8 = 2 %, while a path the estimator missed or misplaced
-  // leaves a coherent peak of up to N ||r||^2 (16x) when it dominates the
-  // residual. 0 = always restart (every round runs). Finite, >= 0.
-  double restart_significance = 8.0;
+  // and the current fit is the answer. Peak / (N ||r||^2) is the share of
+  // the residual's energy one path at the peak would explain: at most 1
+  // (Cauchy-Schwarz), near 1 when a path the estimator missed or misplaced
+  // dominates the residual, about ln(4N) / N for white noise (E|sum_l r_l
+  // exp(+j w_l t)|^2 = ||r||^2 at every t). The default 0.5 is 8 ||r||^2 at
+  // N = 16, which white noise alone exceeds at one of the 64 grid points
+  // with probability about 2 %; on shorter plans the same share keeps the
+  // gate able to open (a fixed multiple of ||r||^2 >= N never could).
+  // 0 = always restart (every round runs). Finite, in [0, 1).
+  double restart_coherence = 0.5;
 };
 
-// Errors: invalid options (iterations < 1; negative restarts; tolerance,
-// damping or restart significance negative or not finite), x's size differs
+// Errors: invalid options (iterations < 1; negative restarts; tolerance or
+// damping negative or not finite; restart coherence outside [0, 1)), x's size differs
 // from the plan or holds NaN/Inf, inout is null or its count is outside
 // 1..kMaxPaths or above what the plan identifies (P with real amplitudes
 // needs 2P <= 2N, complex 3P <= 2N), or a starting depth is not finite. A pixel with count == 0 is left alone (OK).
