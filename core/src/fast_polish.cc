@@ -110,7 +110,9 @@ class Batcher {
   struct Queue {
     int size = 0;
     int pixel[kFastPolishLanes];
-    FastPolishBatch batch{};
+    // Lanes are written before the kernel reads them (a kDescend call
+    // writes the pending state, a kRestarts call reads it).
+    FastPolishBatch batch;
   };
 
   // Puts the pixel's coefficients in the queue's next lane; returns it.
@@ -152,8 +154,10 @@ class Batcher {
       for (int k = 0; k < paths; ++k) {
         q->batch.depth[k][lane] = q->batch.depth[k][used - 1];
       }
-      q->batch.start_cost[lane] = q->batch.start_cost[used - 1];
-      q->batch.peak_depth[lane] = q->batch.peak_depth[used - 1];
+      if (stage == internal::FastPolishStage::kRestarts) {
+        q->batch.start_cost[lane] = q->batch.start_cost[used - 1];
+        q->batch.peak_depth[lane] = q->batch.peak_depth[used - 1];
+      }
     }
     FastPolishShape shape = shape_;
     shape.paths = paths;
