@@ -23,6 +23,7 @@
 #include <benchmark/benchmark.h>
 
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include <Eigen/QR>
@@ -139,21 +140,29 @@ BENCHMARK_TEMPLATE(BM_Cadzow, 1);
 BENCHMARK_TEMPLATE(BM_Cadzow, 2);
 BENCHMARK_TEMPLATE(BM_Cadzow, 3);
 
-// SC (a near-identity matrix, calibration "bench") + matrix pencil.
+// SC with `calibration`'s matrix + matrix pencil (+ polishing).
 StatusOr<std::unique_ptr<Pipeline>> MakeCompensatedPipeline(
+    std::shared_ptr<const CalibrationData> calibration,
     int max_paths,
-    const MatrixPencilOptions& pencil) {
-  auto calibration = std::make_shared<CalibrationData>();
-  calibration->id = "bench";
-  calibration->version = 1;
-  calibration->compensation =
-      NearIdentityCompensation(calibration->plan.size());
+    const MatrixPencilOptions& pencil,
+    bool polish) {
   PipelineConfig config;
   config.method = Method::kMatrixPencil;
   config.max_paths = max_paths;
   config.matrix_pencil = pencil;
   config.refinements = {Refinement::kSelfCompensation};
-  return Pipeline::Create(config, calibration);
+  if (polish) config.refinements.push_back(Refinement::kPolish);
+  return Pipeline::Create(config, std::move(calibration));
+}
+
+// A near-identity SC matrix (calibration "bench").
+std::shared_ptr<CalibrationData> NearIdentityCalibration() {
+  auto calibration = std::make_shared<CalibrationData>();
+  calibration->id = "bench";
+  calibration->version = 1;
+  calibration->compensation =
+      NearIdentityCompensation(calibration->plan.size());
+  return calibration;
 }
 
 // Decode + SC + matrix pencil on a pool of range(1) threads, P = range(2).
@@ -162,7 +171,8 @@ void BM_PipelineRun(benchmark::State& state) {
   const unsigned threads = static_cast<unsigned>(state.range(1));
   const int paths = static_cast<int>(state.range(2));
   const Frame frame = MakeFrame(subpixels, paths);
-  auto pipeline = MakeCompensatedPipeline(paths, MatrixPencilOptions{});
+  auto pipeline = MakeCompensatedPipeline(NearIdentityCalibration(), paths,
+                                          MatrixPencilOptions{}, false);
   if (!pipeline.ok()) {
     state.SkipWithError(pipeline.status().ToString().c_str());
     return;
@@ -270,13 +280,10 @@ void BM_PipelineScene(benchmark::State& state) {
     state.SkipWithError(calibration.status().ToString().c_str());
     return;
   }
-  PipelineConfig config;
-  config.method = Method::kMatrixPencil;
-  config.max_paths = 3;
-  config.matrix_pencil.estimate_path_count = state.range(2) != 0;
-  config.refinements = {Refinement::kSelfCompensation};
-  if (state.range(3) != 0) config.refinements.push_back(Refinement::kPolish);
-  auto pipeline = Pipeline::Create(config, *calibration);
+  MatrixPencilOptions pencil;
+  pencil.estimate_path_count = state.range(2) != 0;
+  auto pipeline =
+      MakeCompensatedPipeline(*calibration, 3, pencil, state.range(3) != 0);
   if (!pipeline.ok()) {
     state.SkipWithError(pipeline.status().ToString().c_str());
     return;
