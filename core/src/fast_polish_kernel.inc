@@ -645,20 +645,19 @@ TOF_FPK_INLINE void StoreAnswer(const Context& ctx,
         Sqrt(residual_cost) / Max(Sqrt(ctx.norm2), Splat(1e-300)));
 }
 
-// Restart rounds from round `first_round` on the lanes of `going`, the
-// first with `peak` (its gate already passed); later rounds gate again.
+// The restart rounds on the lanes of `going`, the first with `peak` (its
+// gate already passed in the kDescend stage); later rounds gate again.
 template <int P>
 TOF_FPK_INLINE void RestartRounds(const Context& ctx,
                                   const FastPolishShape& shape,
-                                  int first_round,
                                   Vec peak,
                                   Mask going,
                                   Fit<P>* best,
                                   Vec* cost,
                                   Mask* bad) {
-  for (int round = first_round;
-       round < shape.residual_restarts && Any(going); ++round) {
-    if (round > first_round) {
+  for (int round = 0; round < shape.residual_restarts && Any(going);
+       ++round) {
+    if (round > 0) {
       Vec unused_cost;
       going = RestartGate<P>(ctx, shape, *best, going, &peak, &unused_cost,
                              bad);
@@ -721,7 +720,7 @@ void RestartStage(const FastPolishShape& shape, FastPolishBatch* batch) {
   Vec cost = Physical<P>(best) ? best.cost : Splat(kInf);
   const Vec start_cost = Load(batch->start_cost);
   const Mask all = Mask{} == Mask{};
-  RestartRounds<P>(ctx, shape, 0, Load(batch->peak_depth), all, &best, &cost,
+  RestartRounds<P>(ctx, shape, Load(batch->peak_depth), all, &best, &cost,
                    &bad);
 
   Vec r_re[kMaxN];

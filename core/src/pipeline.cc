@@ -337,10 +337,11 @@ Status Pipeline::RunFused(int rows,
   for (Refinement r : config_.refinements) {
     linear = linear && r != Refinement::kCadzow;
   }
-  const bool linear_before_polish = linear && config_.refinements.size() >
-                                                  (polish ? 1u : 0u);
+  // Something to fold: a linear refinement besides a trailing polish.
+  const bool fold_linear_chain =
+      linear && config_.refinements.size() > (polish ? 1u : 0u);
   PhasorMatrix transform;
-  if (linear_before_polish) {
+  if (fold_linear_chain) {
     transform = PhasorMatrix::Identity(n, n);
     for (Refinement r : config_.refinements) {
       if (r == Refinement::kIrf) {
