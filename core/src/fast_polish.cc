@@ -271,6 +271,7 @@ Status PolishBatch(const FrequencyPlan& plan,
   shape.range_m = plan.unambiguous_range_m();
   shape.max_iterations = options.max_iterations;
   shape.depth_tolerance_m = options.depth_tolerance_m;
+  shape.depth_tolerance_sigma = options.depth_tolerance_sigma;
   shape.initial_damping = options.initial_damping;
   shape.residual_restarts = options.residual_restarts;
   shape.restart_significance = options.restart_coherence * n;

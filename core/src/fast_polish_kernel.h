@@ -48,6 +48,7 @@ struct FastPolishShape {
   // PolishOptions (validated by the caller).
   int max_iterations = 0;
   double depth_tolerance_m = 0;
+  double depth_tolerance_sigma = 0;  // PolishOptions::depth_tolerance_sigma
   double initial_damping = 0;
   int residual_restarts = 0;
   // Gate threshold in units of ||r||^2: PolishOptions::restart_coherence

@@ -400,6 +400,10 @@ __attribute__((noinline)) void Descend(const Context& ctx,
   Vec damping = Splat(-1.0);  // set from J^T J on the first iteration
   Vec iterations = Splat(0.0);
   const Vec max_iterations = Splat(static_cast<double>(shape.max_iterations));
+  // sigma^2 / (2N - 2P): the residual's cost to the noise variance.
+  const Vec noise_scale =
+      Splat(shape.depth_tolerance_sigma * shape.depth_tolerance_sigma /
+            (2 * ctx.n - 2 * P > 1 ? 2 * ctx.n - 2 * P : 1));
   Fit<P> trial;
   while (Any(active)) {
     Vec trace = best->jtj[0][0];
@@ -421,11 +425,14 @@ __attribute__((noinline)) void Descend(const Context& ctx,
     Vec step[P];
     for (int q = 0; q < P; ++q) step[q] = -best->jtr[q];
     CholeskySolve<P>(l, inv, step);
-    Vec max_step = Splat(0.0);
+    // PolishOptions' stopping test (StepConverged in path_polish.cc).
+    const Vec noise2 = best->cost * noise_scale;
+    Mask converged = Mask{} == Mask{};
     for (int q = 0; q < P; ++q) {
       active &= pivot[q] > Splat(0.0);  // LLT failed: stop
       active &= Finite(step[q]);
-      max_step = Max(max_step, Abs(step[q]));
+      converged &= (Abs(step[q]) < Splat(shape.depth_tolerance_m)) |
+                   (step[q] * step[q] * best->jtj[q][q] <= noise2);
     }
     if (!Any(active)) break;
     for (int q = 0; q < P; ++q) {
@@ -441,8 +448,7 @@ __attribute__((noinline)) void Descend(const Context& ctx,
     iterations = accept ? iterations + 1.0 : iterations;
     // Converged on a proposed step below the tolerance, taken or not (see
     // LevenbergMarquardt in path_polish.cc).
-    active &= ~((max_step < Splat(shape.depth_tolerance_m)) |
-                (accept & (iterations >= max_iterations)));
+    active &= ~(converged | (accept & (iterations >= max_iterations)));
   }
 }
 

@@ -114,6 +114,7 @@ class VarProKernel {
   bool Physical() const { return complex_ || (a_.array() >= 0.0).all(); }
   const VecR& residual() const { return r_; }
   double signal_norm() const { return b_.norm(); }
+  int frequencies() const { return n_; }
 
  private:
   void BuildA(const VecP& depths) {
@@ -143,6 +144,28 @@ class VarProKernel {
   VecR r_;
   Eigen::LLT<MatM> gram_;
 };
+
+// PolishOptions' stopping test on a proposed step: every |step_q| below
+// depth_tolerance_m, or below depth_tolerance_sigma standard errors,
+// step_q^2 (J^T J)_qq <= sigma^2 cost / (2N - 2P), for an N-frequency fit
+// of p paths.
+template <typename MatP, typename VecP>
+bool StepConverged(const PolishOptions& options,
+                   int p,
+                   int n,
+                   const MatP& jtj,
+                   double cost,
+                   const VecP& step) {
+  const double dof = std::max(1, 2 * n - 2 * p);
+  const double noise2 = options.depth_tolerance_sigma *
+                        options.depth_tolerance_sigma * cost / dof;
+  for (int q = 0; q < p; ++q) {
+    const bool small = std::abs(step(q)) < options.depth_tolerance_m ||
+                       step(q) * step(q) * jtj(q, q) <= noise2;
+    if (!small) return false;
+  }
+  return true;
+}
 
 // Levenberg-Marquardt on the depths from `*depths` (whose cost is
 // `start_cost`); returns the final cost and leaves the best depths in
@@ -177,8 +200,8 @@ double LevenbergMarquardt(const PolishOptions& options,
       // tolerance, taken if it lowers the cost: a smaller one would not
       // move the answer by more, and a rejected one means the gradient is
       // at the cost's rounding level.
-      const bool converged =
-          step.cwiseAbs().maxCoeff() < options.depth_tolerance_m;
+      const bool converged = StepConverged(options, p, kernel->frequencies(), jtj,
+                                           cost, step);
       if (trial_cost < cost) {
         accepted = true;
         best = trial;
@@ -319,6 +342,10 @@ Status ValidatePolishOptions(const PolishOptions& options) {
   if (!(options.depth_tolerance_m >= 0.0) ||
       !std::isfinite(options.depth_tolerance_m)) {
     return InvalidArgument("polish depth_tolerance_m must be finite and >= 0");
+  }
+  if (!(options.depth_tolerance_sigma >= 0.0) ||
+      !std::isfinite(options.depth_tolerance_sigma)) {
+    return InvalidArgument("polish depth_tolerance_sigma must be finite and >= 0");
   }
   if (options.residual_restarts < 0) {
     return InvalidArgument("polish residual_restarts must be >= 0, got " +

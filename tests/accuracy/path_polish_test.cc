@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tof/crlb.h"
 #include "tof/units.h"
 
 namespace tof {
@@ -341,6 +342,51 @@ TEST(PathPolishTest, ReducesErrorUnderNoiseOnAverage) {
   EXPECT_GT(rmse, 0.7 * bound);
 }
 
+// depth_tolerance_sigma ends the descent within a small share of the
+// depth's standard error. A weak path the two-path model leaves out makes
+// the residual large, where Levenberg-Marquardt converges only linearly, so
+// the rule stops it well before depth_tolerance_m would; the answer must
+// still be the fully converged one to within 1 % of its Cramer-Rao bound
+// at the noise level the residual shows.
+TEST(PathPolishTest, StatisticalToleranceStopsWithinAShareOfTheStandardError) {
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  std::mt19937_64 rng(20261213);
+  const PhasorVector x = WithNoise(
+      rng, 1e-3, Model(plan, {3.0, 5.5, 8.2}, {1.0, 0.5, 0.15}));
+  PolishOptions converged;
+  converged.max_iterations = 200;
+  converged.residual_restarts = 0;
+  converged.depth_tolerance_sigma = 0.0;
+  PolishOptions statistical = converged;
+  statistical.depth_tolerance_sigma = 0.01;
+
+  PixelPaths full = Start({3.15, 5.3});
+  PixelPaths early = full;
+  ASSERT_TRUE(PolishPaths(plan, x, converged, &full).ok());
+  ASSERT_TRUE(PolishPaths(plan, x, statistical, &early).ok());
+  ASSERT_EQ(full.count, 2);
+  ASSERT_EQ(early.count, 2);
+  ASSERT_LT(std::abs(full.depth_m[0] - 3.0), 0.05);
+  ASSERT_LT(std::abs(full.depth_m[1] - 5.5), 0.05);
+
+  // The residual's noise level: E|n|^2 = cost / (N - P) (2N - 2P real
+  // degrees of freedom, half the complex variance each).
+  const double cost = std::pow(full.residual * x.norm(), 2);
+  const double noise_variance = cost / (plan.size() - 2);
+  const auto bound = DepthCramerRaoBound(
+      plan, {full.depth_m.data(), 2}, {full.amplitude.data(), 2},
+      noise_variance);
+  ASSERT_TRUE(bound.ok()) << bound.status().message();
+  bool stopped_early = false;
+  for (int q = 0; q < 2; ++q) {
+    const double moved = std::abs(early.depth_m[q] - full.depth_m[q]);
+    EXPECT_LE(moved, 0.01 * (*bound)[q]) << "path " << q;
+    stopped_early |= moved > 0.0;
+  }
+  EXPECT_TRUE(stopped_early)
+      << "the statistical rule never ended the descent before 1e-7 m did";
+}
+
 TEST(PathPolishTest, RejectsMalformedInput) {
   const FrequencyPlan plan = FrequencyPlan::Default();
   const PhasorVector x = Model(plan, {4.0}, {1.0});
@@ -356,6 +402,13 @@ TEST(PathPolishTest, RejectsMalformedInput) {
   options = {};
   options.depth_tolerance_m = -1.0;
   EXPECT_FALSE(PolishPaths(plan, x, options, &paths).ok());
+  options = {};
+  options.depth_tolerance_sigma = -0.01;
+  EXPECT_FALSE(ValidatePolishOptions(options).ok());
+  options.depth_tolerance_sigma = NAN;
+  EXPECT_FALSE(PolishPaths(plan, x, options, &paths).ok());
+  options.depth_tolerance_sigma = 0.0;  // off
+  EXPECT_TRUE(ValidatePolishOptions(options).ok());
   options = {};
   options.residual_restarts = -1;
   EXPECT_FALSE(ValidatePolishOptions(options).ok());

@@ -47,6 +47,20 @@ struct PolishOptions {
   // (the step is taken if it lowers the cost; rejected, it means the
   // gradient is at the cost's rounding level).
   double depth_tolerance_m = 1e-7;
+  // Also stop when every depth's proposed step is below this share of that
+  // depth's standard error as the fit itself estimates it:
+  //   |step_q| <= depth_tolerance_sigma * sigma_q,
+  //   sigma_q^2 = (cost / (2N - 2P)) / (J^T J)_qq,
+  // the noise variance per real component estimated from the residual over
+  // the Fisher information of d_q (J the Jacobian of the residual with the
+  // amplitudes projected out, so 1 / (J^T J)_qq is a lower bound on the
+  // Cramer-Rao variance's diagonal). Iterating on would move a depth by
+  // less than this share of its own uncertainty: at the default 0.01 the
+  // added error variance is at most 1e-4 of the estimate's. Where the
+  // residual is large (model mismatch, e.g. an unmodelled weak path) the
+  // descent converges only linearly and this is what ends it; on noise-free
+  // data sigma_q -> 0 and depth_tolerance_m does. 0 = off. Finite, >= 0.
+  double depth_tolerance_sigma = 0.01;
   // Initial LM damping relative to the mean diagonal of J^T J.
   double initial_damping = 1e-3;
   // Rounds of residual restarts after the first descent: each round moves
