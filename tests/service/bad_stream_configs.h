@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <functional>
+#include <limits>
 
 #include "tof/v1/reconstruction.pb.h"
 
@@ -140,6 +141,73 @@ inline const BadStreamConfig kBadStreamConfigs[] = {
     {"cadzow_iterations",
      [](v1::StreamConfig* c) { c->set_cadzow_iterations(5000); },
      "config.cadzow_iterations: 5000 is not in [1, 1000]"},
+    {"polish_iterations_zero",
+     [](v1::StreamConfig* c) {
+       c->add_refinements(v1::REFINEMENT_POLISH);
+       c->mutable_polish()->set_max_iterations(0);
+     },
+     "config.polish.max_iterations: 0 is not in [1, 100]"},
+    {"polish_iterations_huge",
+     [](v1::StreamConfig* c) {
+       c->add_refinements(v1::REFINEMENT_POLISH);
+       c->mutable_polish()->set_max_iterations(101);
+     },
+     "config.polish.max_iterations: 101 is not in [1, 100]"},
+    {"polish_tolerance_negative",
+     [](v1::StreamConfig* c) {
+       c->add_refinements(v1::REFINEMENT_POLISH);
+       c->mutable_polish()->set_depth_tolerance_m(-1e-9);
+     },
+     "config.polish.depth_tolerance_m: -1e-09 is not a finite tolerance >= 0 m"},
+    {"polish_tolerance_infinite",
+     [](v1::StreamConfig* c) {
+       c->add_refinements(v1::REFINEMENT_POLISH);
+       c->mutable_polish()->set_depth_tolerance_m(
+           std::numeric_limits<double>::infinity());
+     },
+     "config.polish.depth_tolerance_m: inf is not a finite tolerance >= 0 m"},
+    {"polish_tolerance_nan",
+     [](v1::StreamConfig* c) {
+       c->add_refinements(v1::REFINEMENT_POLISH);
+       c->mutable_polish()->set_depth_tolerance_m(std::nan(""));
+     },
+     "config.polish.depth_tolerance_m: "},
+    {"polish_restarts_huge",
+     [](v1::StreamConfig* c) {
+       c->add_refinements(v1::REFINEMENT_POLISH);
+       c->mutable_polish()->set_residual_restarts(9);
+     },
+     "config.polish.residual_restarts: 9 is not in [0, 8]"},
+    {"polish_restart_coherence_one",
+     [](v1::StreamConfig* c) {
+       c->add_refinements(v1::REFINEMENT_POLISH);
+       c->mutable_polish()->set_restart_coherence(1.0);
+     },
+     "config.polish.restart_coherence: 1 is not in [0, 1)"},
+    {"polish_restart_coherence_large",
+     [](v1::StreamConfig* c) {
+       c->add_refinements(v1::REFINEMENT_POLISH);
+       c->mutable_polish()->set_restart_coherence(1.5);
+     },
+     "config.polish.restart_coherence: 1.5 is not in [0, 1)"},
+    {"polish_restart_coherence_negative",
+     [](v1::StreamConfig* c) {
+       c->add_refinements(v1::REFINEMENT_POLISH);
+       c->mutable_polish()->set_restart_coherence(-0.25);
+     },
+     "config.polish.restart_coherence: -0.25 is not in [0, 1)"},
+    {"polish_restart_coherence_nan",
+     [](v1::StreamConfig* c) {
+       c->add_refinements(v1::REFINEMENT_POLISH);
+       c->mutable_polish()->set_restart_coherence(std::nan(""));
+     },
+     "config.polish.restart_coherence: "},
+    {"polish_settings_without_polish",
+     [](v1::StreamConfig* c) {
+       c->add_refinements(v1::REFINEMENT_CADZOW);
+       c->mutable_polish()->set_residual_restarts(0);
+     },
+     "config.polish: set, but config.refinements does not include polish"},
     {"calibration_required",
      [](v1::StreamConfig* c) { c->add_refinements(v1::REFINEMENT_SC); },
      "config.calibration_id: required by refinement sc"},

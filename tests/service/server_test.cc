@@ -1,7 +1,7 @@
 // In-process tests of tof-server's Reconstruction service: ordering,
 // per-frame errors, configuration errors, message size limits,
-// cancellation, deadlines, backpressure, the unary RPC, health checking,
-// reflection and graceful shutdown.
+// cancellation, deadlines, backpressure, the unary RPC (also with polishing
+// settings), health checking, reflection and graceful shutdown.
 
 #include <atomic>
 #include <cmath>
@@ -422,6 +422,23 @@ TEST_F(ServerTest, UnaryReconstructFrame) {
   EXPECT_NE(r.error_message().find("frame.samples: expected dtype FLOAT32 (or UINT16 ADC codes), got FLOAT64"),
             std::string::npos);
   EXPECT_EQ(r.frame_id(), 42u);
+}
+
+TEST_F(ServerTest, PolishSettingsReachTheStream) {
+  // Polishing as plain local descent (no restarts): accepted, and it answers
+  // with the same exact depths on noise-free frames.
+  v1::ReconstructFrameRequest request;
+  *request.mutable_config() = MakeConfig(kRows, kCols);
+  request.mutable_config()->add_refinements(v1::REFINEMENT_POLISH);
+  request.mutable_config()->mutable_polish()->set_residual_restarts(0);
+  *request.mutable_frame() = MakeFrame(7, kRows, kCols);
+  grpc::ClientContext context;
+  v1::DepthResult r;
+  const grpc::Status status = stub_->ReconstructFrame(&context, request, &r);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  ExpectTwoPathResult(r, 7);
+  ASSERT_EQ(r.refinements_size(), 1);
+  EXPECT_EQ(r.refinements(0), v1::REFINEMENT_POLISH);
 }
 
 TEST_F(ServerTest, OtherMethodsAndLayouts) {

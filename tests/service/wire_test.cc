@@ -219,6 +219,106 @@ TEST(StreamConfig, RoundTripThroughProtoPreservesEverything) {
   EXPECT_TRUE(back->needs_calibration());
 }
 
+// ------------------------------------------------- stream config: polish
+
+v1::StreamConfig PolishConfig() {
+  v1::StreamConfig c = ValidConfig();
+  c.add_refinements(v1::REFINEMENT_POLISH);
+  return c;
+}
+
+void ExpectSamePolishOptions(const PolishOptions& a, const PolishOptions& b) {
+  EXPECT_EQ(a.amplitude_model, b.amplitude_model);
+  EXPECT_EQ(a.max_iterations, b.max_iterations);
+  EXPECT_EQ(a.depth_tolerance_m, b.depth_tolerance_m);
+  EXPECT_EQ(a.initial_damping, b.initial_damping);
+  EXPECT_EQ(a.residual_restarts, b.residual_restarts);
+  EXPECT_EQ(a.restart_coherence, b.restart_coherence);
+}
+
+TEST(StreamConfig, AbsentPolishFieldsGiveTheLibraryDefaults) {
+  // No polish message at all, and an empty one.
+  for (bool empty_message : {false, true}) {
+    v1::StreamConfig c = PolishConfig();
+    if (empty_message) c.mutable_polish();
+    StatusOr<StreamSettings> s = StreamSettingsFromProto(c);
+    ASSERT_TRUE(s.ok()) << s.status().ToString();
+    ExpectSamePolishOptions(s->pipeline.polish, PolishOptions{});
+  }
+  // Exactly the documented values.
+  const PolishOptions defaults;
+  EXPECT_EQ(defaults.max_iterations, 6);
+  EXPECT_EQ(defaults.depth_tolerance_m, 1e-7);
+  EXPECT_EQ(defaults.residual_restarts, 1);
+  EXPECT_EQ(defaults.restart_coherence, 0.5);
+  // An empty message is accepted without polish too (it sets nothing).
+  v1::StreamConfig no_polish = ValidConfig();
+  no_polish.mutable_polish();
+  EXPECT_TRUE(StreamSettingsFromProto(no_polish).ok());
+}
+
+TEST(StreamConfig, PolishFieldsArriveInThePipelineConfig) {
+  v1::StreamConfig c = PolishConfig();
+  c.mutable_polish()->set_max_iterations(12);
+  c.mutable_polish()->set_depth_tolerance_m(2.5e-6);
+  c.mutable_polish()->set_residual_restarts(0);
+  c.mutable_polish()->set_restart_coherence(0.0);
+  StatusOr<StreamSettings> s = StreamSettingsFromProto(c);
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  EXPECT_EQ(s->pipeline.polish.max_iterations, 12);
+  EXPECT_EQ(s->pipeline.polish.depth_tolerance_m, 2.5e-6);
+  EXPECT_EQ(s->pipeline.polish.residual_restarts, 0);
+  EXPECT_EQ(s->pipeline.polish.restart_coherence, 0.0);
+  // Not exposed on the wire: left at the library's values.
+  EXPECT_EQ(s->pipeline.polish.amplitude_model, PolishOptions{}.amplitude_model);
+  EXPECT_EQ(s->pipeline.polish.initial_damping, PolishOptions{}.initial_damping);
+
+  // One field alone changes only that field; the bounds are inclusive
+  // where documented.
+  v1::StreamConfig one = PolishConfig();
+  one.mutable_polish()->set_residual_restarts(kMaxPolishRestarts);
+  s = StreamSettingsFromProto(one);
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  PolishOptions expected;
+  expected.residual_restarts = kMaxPolishRestarts;
+  ExpectSamePolishOptions(s->pipeline.polish, expected);
+
+  one = PolishConfig();
+  one.mutable_polish()->set_max_iterations(kMaxPolishIterations);
+  one.mutable_polish()->set_depth_tolerance_m(0.0);
+  one.mutable_polish()->set_restart_coherence(0.999);
+  s = StreamSettingsFromProto(one);
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  EXPECT_EQ(s->pipeline.polish.max_iterations, kMaxPolishIterations);
+  EXPECT_EQ(s->pipeline.polish.depth_tolerance_m, 0.0);
+  EXPECT_EQ(s->pipeline.polish.restart_coherence, 0.999);
+  EXPECT_EQ(s->pipeline.polish.residual_restarts, 1);
+}
+
+TEST(StreamConfig, PolishSettingsRoundTrip) {
+  StreamSettings s = *StreamSettingsFromProto(PolishConfig());
+  s.pipeline.polish.max_iterations = 3;
+  s.pipeline.polish.depth_tolerance_m = 1e-5;
+  s.pipeline.polish.residual_restarts = 0;
+  s.pipeline.polish.restart_coherence = 0.25;
+  const v1::StreamConfig proto = StreamSettingsToProto(s);
+  ASSERT_TRUE(proto.has_polish());
+  EXPECT_TRUE(proto.polish().has_max_iterations());
+  EXPECT_TRUE(proto.polish().has_depth_tolerance_m());
+  EXPECT_TRUE(proto.polish().has_residual_restarts());
+  EXPECT_TRUE(proto.polish().has_restart_coherence());
+  StatusOr<StreamSettings> back = StreamSettingsFromProto(proto);
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  ExpectSamePolishOptions(back->pipeline.polish, s.pipeline.polish);
+  EXPECT_EQ(back->pipeline.refinements, s.pipeline.refinements);
+
+  // Without polish the settings are not written (they would be refused).
+  StreamSettings plain = *StreamSettingsFromProto(ValidConfig());
+  const v1::StreamConfig plain_proto = StreamSettingsToProto(plain);
+  EXPECT_FALSE(plain_proto.has_polish());
+  EXPECT_TRUE(StreamSettingsFromProto(plain_proto).ok());
+}
+
 class StreamConfigErrors
     : public ::testing::TestWithParam<tof::testing::BadStreamConfig> {};
 

@@ -1,6 +1,8 @@
 #include "tof/wire/stream_config.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <set>
 
@@ -9,6 +11,7 @@
 #include "tof/idft_estimator.h"
 #include "tof/matrix_pencil.h"
 #include "tof/path_count.h"
+#include "tof/path_polish.h"
 #include "tof/units.h"
 #include "tof/wire/calibration_codec.h"
 #include "tof/wire/enums.h"
@@ -21,6 +24,13 @@ std::string Join(std::string_view a, std::string_view b) {
 }
 
 std::string Num(double v) {
+  // Small magnitudes in exponent form ("1e-07"), which fixed notation would
+  // round to 0.
+  if (v != 0.0 && std::fabs(v) < 1e-3) {
+    char buffer[32];
+    std::snprintf(buffer, sizeof buffer, "%g", v);
+    return buffer;
+  }
   std::string s = std::to_string(v);
   // Trim "1000.000000" to "1000".
   if (s.find('.') != std::string::npos) {
@@ -62,6 +72,81 @@ StatusOr<int> MaxSupportedPaths(const PipelineConfig& config,
                                    estimator.status().message());
   }
   return (*estimator)->max_supported_paths();
+}
+
+// Polishing options: the library defaults, each replaced by the field of
+// `in` that is present. A present field must be within the wire's cap, and
+// the options with it changed must pass ValidatePolishOptions (the library's
+// own ranges); the fields are applied one at a time, so a failure is that
+// field's and the error names it (`field`.<name>).
+StatusOr<PolishOptions> PolishOptionsFromProto(const v1::PolishSettings& in,
+                                               std::string_view field) {
+  PolishOptions options;
+  const auto apply = [&](const char* name,
+                         bool within_cap,
+                         const std::string& value,
+                         const std::string& range,
+                         const auto& set) -> Status {
+    const Status bad = Field(Join(field, name), value + " is not " + range);
+    if (!within_cap) return bad;
+    PolishOptions candidate = options;
+    set(candidate);
+    if (!ValidatePolishOptions(candidate).ok()) return bad;
+    options = candidate;
+    return Status::Ok();
+  };
+  if (in.has_max_iterations()) {
+    const std::uint32_t v = in.max_iterations();
+    TOF_RETURN_IF_ERROR(apply(
+        "max_iterations",
+        v <= static_cast<std::uint32_t>(kMaxPolishIterations),
+        std::to_string(v),
+        "in [1, " + std::to_string(kMaxPolishIterations) + "]",
+        [v](PolishOptions& o) { o.max_iterations = static_cast<int>(v); }));
+  }
+  if (in.has_depth_tolerance_m()) {
+    const double v = in.depth_tolerance_m();
+    TOF_RETURN_IF_ERROR(
+        apply("depth_tolerance_m",
+              true,
+              Num(v),
+              "a finite tolerance >= 0 m",
+              [v](PolishOptions& o) { o.depth_tolerance_m = v; }));
+  }
+  if (in.has_residual_restarts()) {
+    const std::uint32_t v = in.residual_restarts();
+    TOF_RETURN_IF_ERROR(apply(
+        "residual_restarts",
+        v <= static_cast<std::uint32_t>(kMaxPolishRestarts),
+        std::to_string(v),
+        "in [0, " + std::to_string(kMaxPolishRestarts) + "]",
+        [v](PolishOptions& o) { o.residual_restarts = static_cast<int>(v); }));
+  }
+  if (in.has_restart_coherence()) {
+    const double v = in.restart_coherence();
+    TOF_RETURN_IF_ERROR(
+        apply("restart_coherence",
+              true,
+              Num(v),
+              "in [0, 1)",
+              [v](PolishOptions& o) { o.restart_coherence = v; }));
+  }
+  return options;
+}
+
+bool HasAnyPolishSetting(const v1::PolishSettings& in) {
+  return in.has_max_iterations() || in.has_depth_tolerance_m() ||
+         in.has_residual_restarts() || in.has_restart_coherence();
+}
+
+void PolishOptionsToProto(const PolishOptions& options,
+                          v1::PolishSettings* out) {
+  out->Clear();
+  out->set_max_iterations(static_cast<std::uint32_t>(options.max_iterations));
+  out->set_depth_tolerance_m(options.depth_tolerance_m);
+  out->set_residual_restarts(
+      static_cast<std::uint32_t>(options.residual_restarts));
+  out->set_restart_coherence(options.restart_coherence);
 }
 
 }  // namespace
@@ -304,6 +389,21 @@ StatusOr<StreamSettings> StreamSettingsFromProto(const v1::StreamConfig& config,
     p.refinements.push_back(*r);
   }
 
+  // Polishing options: only with the polish refinement, whose speed and
+  // accuracy they set.
+  const std::string polish = Join(field, "polish");
+  if (seen.count(Refinement::kPolish) != 0) {
+    StatusOr<PolishOptions> options =
+        PolishOptionsFromProto(config.polish(), polish);
+    if (!options.ok()) return options.status();
+    p.polish = *options;
+  } else if (HasAnyPolishSetting(config.polish())) {
+    return Field(polish,
+                 "set, but " + Join(field, "refinements") +
+                     " does not include polish (the settings would "
+                     "have no effect)");
+  }
+
   // Calibration reference.
   s.calibration_id = config.calibration_id();
   s.calibration_version = config.calibration_version();
@@ -348,6 +448,11 @@ v1::StreamConfig StreamSettingsToProto(const StreamSettings& s) {
   c.set_estimate_path_count(p.matrix_pencil.estimate_path_count);
   c.set_path_count_threshold(p.matrix_pencil.path_count_threshold);
   c.set_max_in_flight(s.max_in_flight);
+  if (std::find(p.refinements.begin(),
+                p.refinements.end(),
+                Refinement::kPolish) != p.refinements.end()) {
+    PolishOptionsToProto(p.polish, c.mutable_polish());
+  }
   return c;
 }
 

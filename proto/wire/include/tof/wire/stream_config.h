@@ -14,6 +14,12 @@
 //   idft_lambda 0 -> 1000, min_separation_m 0 -> 1 m, cadzow_iterations
 //   0 -> 15, path_count_threshold 0 -> kDefaultPathCountThreshold,
 //   calibration_version 0 -> latest, max_in_flight 0 -> server default.
+// polish (PolishSettings, proto3 optional fields): each absent field keeps
+// the tof::PolishOptions default (max_iterations 6, depth_tolerance_m 1e-7,
+// residual_restarts 1, restart_coherence 0.5); a present one is checked
+// against the caps below and tof::ValidatePolishOptions. Any field present
+// while refinements do not include polish is an error ("config.polish: ..."),
+// not silently ignored; an empty PolishSettings is the same as absent.
 // Required (no default): sensor.rows, sensor.cols, sensor.layout, method,
 // max_paths; calibration_id when a refinement needs calibration data
 // (irf, sc, pdf-sc).
@@ -42,6 +48,10 @@ inline constexpr int kMaxCadzowIterations = 1000;
 inline constexpr double kDefaultIdftLambda = 1000.0;
 inline constexpr double kDefaultMinSeparationM = 1.0;
 inline constexpr int kDefaultCadzowIterations = 15;
+// Polishing: iterations per descent, and restart rounds (each round costs
+// about one more descent per path).
+inline constexpr int kMaxPolishIterations = 100;
+inline constexpr int kMaxPolishRestarts = 8;
 
 // The sensor's raw frame geometry, in subpixels.
 struct FrameGeometry {
@@ -90,7 +100,10 @@ StatusOr<StreamSettings> StreamSettingsFromProto(
     std::string_view field = "config");
 
 // The inverse: every field written explicitly (no zero defaults), so the
-// result round-trips through StreamSettingsFromProto.
+// result round-trips through StreamSettingsFromProto. `polish` is written
+// (all four fields) only when the refinements include polish;
+// PolishOptions::amplitude_model and initial_damping are not on the wire
+// and come back as the library defaults.
 v1::StreamConfig StreamSettingsToProto(const StreamSettings& settings);
 
 }  // namespace tof::wire
