@@ -76,6 +76,20 @@ StatusOr<tof::v1::StreamConfig> MakeStreamConfig(
   config.set_cadzow_iterations(
       static_cast<std::uint32_t>(std::max(0, options.cadzow_iterations)));
   config.set_max_in_flight(options.max_in_flight);
+  // Only the polish flags given: an absent field keeps the server's default.
+  if (options.polish_iterations) {
+    config.mutable_polish()->set_max_iterations(*options.polish_iterations);
+  }
+  if (options.polish_tolerance_m) {
+    config.mutable_polish()->set_depth_tolerance_m(*options.polish_tolerance_m);
+  }
+  if (options.polish_restarts) {
+    config.mutable_polish()->set_residual_restarts(*options.polish_restarts);
+  }
+  if (options.polish_restart_coherence) {
+    config.mutable_polish()->set_restart_coherence(
+        *options.polish_restart_coherence);
+  }
 
   StatusOr<wire::StreamSettings> settings =
       wire::StreamSettingsFromProto(config, "config");

@@ -66,6 +66,20 @@ void AddReconstructionFlags(CLI::App* app, ReconstructionOptions* o) {
                   "IDFT minimum peak separation, m (0 = 1 m)");
   app->add_option("--cadzow-iterations", o->cadzow_iterations,
                   "Cadzow iterations (0 = 15)");
+  app->add_option("--polish-iterations", o->polish_iterations,
+                  "Polish: Levenberg-Marquardt iterations per descent, in "
+                  "[1, 100] (default 6)");
+  app->add_option("--polish-tolerance-m", o->polish_tolerance_m,
+                  "Polish: stop a descent when every depth moves less than "
+                  "this, m, >= 0 (default 1e-7)");
+  app->add_option("--polish-restarts", o->polish_restarts,
+                  "Polish: residual restart rounds, in [0, 8]; each can "
+                  "recover a misplaced weak path and costs time; 0 = plain "
+                  "local descent (default 1)");
+  app->add_option("--polish-restart-coherence", o->polish_restart_coherence,
+                  "Polish: a restart round runs only when the residual's "
+                  "strongest peak explains more than this share of its "
+                  "energy, in [0, 1); 0 = every round runs (default 0.5)");
   app->add_option("--max-in-flight", o->max_in_flight,
                   "Frames the server may process at once for this stream "
                   "(0 = server default)");

@@ -16,7 +16,9 @@ void AddSimulationFlags(CLI::App* app, SimulationOptions* options);
 
 // --method --max-paths --refine --calibration-id --calibration-version
 // --estimate-path-count/--fixed-path-count --path-count-threshold
-// --idft-lambda --min-separation-m --cadzow-iterations --max-in-flight
+// --idft-lambda --min-separation-m --cadzow-iterations --polish-iterations
+// --polish-tolerance-m --polish-restarts --polish-restart-coherence
+// --max-in-flight
 void AddReconstructionFlags(CLI::App* app, ReconstructionOptions* options);
 
 // --id --kind --no-irf --sweep-dir --steps --frames-per-step --meta plus the

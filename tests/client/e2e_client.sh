@@ -138,6 +138,24 @@ case $scenario in
       "path 1 RMSE (ideal)"
     less_than "$(field "$tmp/ideal.out" "rmse path=2 " m)" 0.01 \
       "path 2 RMSE (ideal)"
+    # Polishing tuned from the flags, as plain local descent (no residual
+    # restarts): accepted, and still exact on the noise-free frames.
+    "$CLIENT" --target "$target" stream --scene two-bounce --frames 2 \
+      --rate-hz 0 --correlation ideal --noise ideal --max-paths 2 \
+      --refine polish --polish-restarts 0 --polish-iterations 4 \
+      --save none --progress never >"$tmp/polish.out" ||
+      fail "stream (polish, no restarts) failed: $(cat "$tmp/polish.out")"
+    grep -q '^frames sent=2 received=2 ok=2 errors=none' "$tmp/polish.out" ||
+      fail "polish: not all frames came back OK"
+    less_than "$(field "$tmp/polish.out" "rmse path=1 " m)" 0.001 \
+      "path 1 RMSE (ideal, polish)"
+    # A polish flag without polish in --refine is refused before connecting.
+    if "$CLIENT" --target "$target" stream --frames 1 --polish-restarts 0 \
+      --save none --progress never >/dev/null 2>"$tmp/unused.err"; then
+      fail "a polish flag without --refine polish was accepted"
+    fi
+    grep -q 'config.polish: set, but config.refinements does not include polish' \
+      "$tmp/unused.err" || fail "unused polish flag message: $(cat "$tmp/unused.err")"
     ;;
   replay)
     start_server

@@ -126,6 +126,60 @@ TEST(MakeStreamConfigTest, NamesTheBadFlag) {
   EXPECT_FALSE(MakeStreamConfig(o, sensor, "x").ok());
 }
 
+TEST(MakeStreamConfigTest, PolishFlagsSetOnlyTheGivenFields) {
+  sim::SensorConfig sensor;
+  ReconstructionOptions o;
+  o.refine = "polish";
+  auto config = MakeStreamConfig(o, sensor, "x");
+  ASSERT_TRUE(config.ok()) << config.status().ToString();
+  EXPECT_FALSE(config->has_polish());  // no flag: the server's defaults
+
+  o.polish_restarts = 0;
+  config = MakeStreamConfig(o, sensor, "x");
+  ASSERT_TRUE(config.ok()) << config.status().ToString();
+  ASSERT_TRUE(config->has_polish());
+  EXPECT_TRUE(config->polish().has_residual_restarts());
+  EXPECT_EQ(config->polish().residual_restarts(), 0u);
+  EXPECT_FALSE(config->polish().has_max_iterations());
+  EXPECT_FALSE(config->polish().has_depth_tolerance_m());
+  EXPECT_FALSE(config->polish().has_restart_coherence());
+
+  o.polish_iterations = 20;
+  o.polish_tolerance_m = 1e-6;
+  o.polish_restart_coherence = 0.3;
+  config = MakeStreamConfig(o, sensor, "x");
+  ASSERT_TRUE(config.ok()) << config.status().ToString();
+  EXPECT_EQ(config->polish().max_iterations(), 20u);
+  EXPECT_EQ(config->polish().depth_tolerance_m(), 1e-6);
+  EXPECT_EQ(config->polish().residual_restarts(), 0u);
+  EXPECT_EQ(config->polish().restart_coherence(), 0.3);
+}
+
+TEST(MakeStreamConfigTest, RejectsBadPolishFlags) {
+  sim::SensorConfig sensor;
+  ReconstructionOptions o;
+  o.refine = "polish";
+  o.polish_restart_coherence = 1.5;
+  Status s = MakeStreamConfig(o, sensor, "x").status();
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("config.polish.restart_coherence: 1.5 is not in "
+                             "[0, 1)"),
+            std::string::npos)
+      << s.message();
+
+  // A polish flag without polish in --refine would do nothing: refused.
+  o = ReconstructionOptions{};
+  o.refine = "sc";
+  o.calibration_id = "default";
+  o.polish_iterations = 4;
+  s = MakeStreamConfig(o, sensor, "x").status();
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("config.polish: set, but config.refinements does "
+                             "not include polish"),
+            std::string::npos)
+      << s.message();
+}
+
 TEST(SimulationOptionsTest, ValidatesEachFlag) {
   EXPECT_TRUE(ValidateSimulationOptions(SimulationOptions{}).ok());
   auto with = [](auto change) {

@@ -1,9 +1,10 @@
 #pragma once
 // The reconstruction half of a stream's configuration as the CLIs spell it
-// (--method, --max-paths, --refine irf,sc,...), turned into a validated
-// tof.v1.StreamConfig for a given simulated sensor.
+// (--method, --max-paths, --refine irf,sc,..., --polish-*), turned into a
+// validated tof.v1.StreamConfig for a given simulated sensor.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -27,6 +28,12 @@ struct ReconstructionOptions {
   double min_separation_m = 0;         // 0 = 1 m
   int cadzow_iterations = 0;           // 0 = 15
   std::uint32_t max_in_flight = 0;     // 0 = server default
+  // Polishing (polish in `refine`); unset = the library default, and the
+  // StreamConfig's polish field stays absent.
+  std::optional<std::uint32_t> polish_iterations;     // [1, 100]; 6
+  std::optional<double> polish_tolerance_m;           // >= 0; 1e-7 m
+  std::optional<std::uint32_t> polish_restarts;       // [0, 8]; 1
+  std::optional<double> polish_restart_coherence;     // [0, 1); 0.5
 };
 
 // "irf,sc" -> {kIrf, kSelfCompensation}. Empty string -> none. Errors name
