@@ -86,6 +86,10 @@ StatusOr<tof::v1::StreamConfig> MakeStreamConfig(
   if (options.polish_restarts) {
     config.mutable_polish()->set_residual_restarts(*options.polish_restarts);
   }
+  if (options.polish_tolerance_sigma) {
+    config.mutable_polish()->set_depth_tolerance_sigma(
+        *options.polish_tolerance_sigma);
+  }
   if (options.polish_restart_coherence) {
     config.mutable_polish()->set_restart_coherence(
         *options.polish_restart_coherence);

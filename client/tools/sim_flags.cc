@@ -72,6 +72,10 @@ void AddReconstructionFlags(CLI::App* app, ReconstructionOptions* o) {
   app->add_option("--polish-tolerance-m", o->polish_tolerance_m,
                   "Polish: stop a descent when every depth moves less than "
                   "this, m, >= 0 (default 1e-7)");
+  app->add_option("--polish-tolerance-sigma", o->polish_tolerance_sigma,
+                  "Polish: also stop when every step is below this share of "
+                  "its depth's standard error, estimated from the residual, "
+                  ">= 0; 0 = off (default 0.01)");
   app->add_option("--polish-restarts", o->polish_restarts,
                   "Polish: residual restart rounds, in [0, 8]; each can "
                   "recover a misplaced weak path and costs time; 0 = plain "

@@ -143,16 +143,20 @@ TEST(MakeStreamConfigTest, PolishFlagsSetOnlyTheGivenFields) {
   EXPECT_FALSE(config->polish().has_max_iterations());
   EXPECT_FALSE(config->polish().has_depth_tolerance_m());
   EXPECT_FALSE(config->polish().has_restart_coherence());
+  EXPECT_FALSE(config->polish().has_depth_tolerance_sigma());
 
   o.polish_iterations = 20;
   o.polish_tolerance_m = 1e-6;
   o.polish_restart_coherence = 0.3;
+  o.polish_tolerance_sigma = 0.0;
   config = MakeStreamConfig(o, sensor, "x");
   ASSERT_TRUE(config.ok()) << config.status().ToString();
   EXPECT_EQ(config->polish().max_iterations(), 20u);
   EXPECT_EQ(config->polish().depth_tolerance_m(), 1e-6);
   EXPECT_EQ(config->polish().residual_restarts(), 0u);
   EXPECT_EQ(config->polish().restart_coherence(), 0.3);
+  EXPECT_TRUE(config->polish().has_depth_tolerance_sigma());
+  EXPECT_EQ(config->polish().depth_tolerance_sigma(), 0.0);
 }
 
 TEST(MakeStreamConfigTest, RejectsBadPolishFlags) {

@@ -172,6 +172,19 @@ inline const BadStreamConfig kBadStreamConfigs[] = {
        c->mutable_polish()->set_depth_tolerance_m(std::nan(""));
      },
      "config.polish.depth_tolerance_m: "},
+    {"polish_tolerance_sigma_negative",
+     [](v1::StreamConfig* c) {
+       c->add_refinements(v1::REFINEMENT_POLISH);
+       c->mutable_polish()->set_depth_tolerance_sigma(-0.5);
+     },
+     "config.polish.depth_tolerance_sigma: -0.5 is not a finite share of the "
+     "standard error >= 0"},
+    {"polish_tolerance_sigma_nan",
+     [](v1::StreamConfig* c) {
+       c->add_refinements(v1::REFINEMENT_POLISH);
+       c->mutable_polish()->set_depth_tolerance_sigma(std::nan(""));
+     },
+     "config.polish.depth_tolerance_sigma: "},
     {"polish_restarts_huge",
      [](v1::StreamConfig* c) {
        c->add_refinements(v1::REFINEMENT_POLISH);

@@ -234,6 +234,7 @@ void ExpectSamePolishOptions(const PolishOptions& a, const PolishOptions& b) {
   EXPECT_EQ(a.initial_damping, b.initial_damping);
   EXPECT_EQ(a.residual_restarts, b.residual_restarts);
   EXPECT_EQ(a.restart_coherence, b.restart_coherence);
+  EXPECT_EQ(a.depth_tolerance_sigma, b.depth_tolerance_sigma);
 }
 
 TEST(StreamConfig, AbsentPolishFieldsGiveTheLibraryDefaults) {
@@ -263,12 +264,14 @@ TEST(StreamConfig, PolishFieldsArriveInThePipelineConfig) {
   c.mutable_polish()->set_depth_tolerance_m(2.5e-6);
   c.mutable_polish()->set_residual_restarts(0);
   c.mutable_polish()->set_restart_coherence(0.0);
+  c.mutable_polish()->set_depth_tolerance_sigma(0.05);
   StatusOr<StreamSettings> s = StreamSettingsFromProto(c);
   ASSERT_TRUE(s.ok()) << s.status().ToString();
   EXPECT_EQ(s->pipeline.polish.max_iterations, 12);
   EXPECT_EQ(s->pipeline.polish.depth_tolerance_m, 2.5e-6);
   EXPECT_EQ(s->pipeline.polish.residual_restarts, 0);
   EXPECT_EQ(s->pipeline.polish.restart_coherence, 0.0);
+  EXPECT_EQ(s->pipeline.polish.depth_tolerance_sigma, 0.05);
   // Not exposed on the wire: left at the library's values.
   EXPECT_EQ(s->pipeline.polish.amplitude_model, PolishOptions{}.amplitude_model);
   EXPECT_EQ(s->pipeline.polish.initial_damping, PolishOptions{}.initial_damping);
@@ -301,12 +304,14 @@ TEST(StreamConfig, PolishSettingsRoundTrip) {
   s.pipeline.polish.depth_tolerance_m = 1e-5;
   s.pipeline.polish.residual_restarts = 0;
   s.pipeline.polish.restart_coherence = 0.25;
+  s.pipeline.polish.depth_tolerance_sigma = 0.0;
   const v1::StreamConfig proto = StreamSettingsToProto(s);
   ASSERT_TRUE(proto.has_polish());
   EXPECT_TRUE(proto.polish().has_max_iterations());
   EXPECT_TRUE(proto.polish().has_depth_tolerance_m());
   EXPECT_TRUE(proto.polish().has_residual_restarts());
   EXPECT_TRUE(proto.polish().has_restart_coherence());
+  EXPECT_TRUE(proto.polish().has_depth_tolerance_sigma());
   StatusOr<StreamSettings> back = StreamSettingsFromProto(proto);
   ASSERT_TRUE(back.ok()) << back.status().ToString();
   ExpectSamePolishOptions(back->pipeline.polish, s.pipeline.polish);

@@ -131,12 +131,22 @@ StatusOr<PolishOptions> PolishOptionsFromProto(const v1::PolishSettings& in,
               "in [0, 1)",
               [v](PolishOptions& o) { o.restart_coherence = v; }));
   }
+  if (in.has_depth_tolerance_sigma()) {
+    const double v = in.depth_tolerance_sigma();
+    TOF_RETURN_IF_ERROR(
+        apply("depth_tolerance_sigma",
+              true,
+              Num(v),
+              "a finite share of the standard error >= 0",
+              [v](PolishOptions& o) { o.depth_tolerance_sigma = v; }));
+  }
   return options;
 }
 
 bool HasAnyPolishSetting(const v1::PolishSettings& in) {
   return in.has_max_iterations() || in.has_depth_tolerance_m() ||
-         in.has_residual_restarts() || in.has_restart_coherence();
+         in.has_residual_restarts() || in.has_restart_coherence() ||
+         in.has_depth_tolerance_sigma();
 }
 
 void PolishOptionsToProto(const PolishOptions& options,
@@ -147,6 +157,7 @@ void PolishOptionsToProto(const PolishOptions& options,
   out->set_residual_restarts(
       static_cast<std::uint32_t>(options.residual_restarts));
   out->set_restart_coherence(options.restart_coherence);
+  out->set_depth_tolerance_sigma(options.depth_tolerance_sigma);
 }
 
 }  // namespace

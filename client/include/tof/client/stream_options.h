@@ -34,6 +34,7 @@ struct ReconstructionOptions {
   std::optional<double> polish_tolerance_m;           // >= 0; 1e-7 m
   std::optional<std::uint32_t> polish_restarts;       // [0, 8]; 1
   std::optional<double> polish_restart_coherence;     // [0, 1); 0.5
+  std::optional<double> polish_tolerance_sigma;       // >= 0; 0.01
 };
 
 // "irf,sc" -> {kIrf, kSelfCompensation}. Empty string -> none. Errors name
