@@ -43,8 +43,12 @@ SECONDS_PER_CASE=${TOF_LOADTEST_SECONDS:-10}
 PORT=${TOF_LOADTEST_PORT:-50071}
 TARGET="127.0.0.1:$PORT"
 
+# Release with the service; a new build directory also leaves the
+# benchmarks out, an existing one (a developer's) keeps its other options.
+lean=()
+if [[ ! -f "$BUILD_DIR/CMakeCache.txt" ]]; then lean=(-DTOF_BUILD_BENCHMARKS=OFF); fi
 cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release -DTOF_BUILD_SERVICE=ON \
-  -DTOF_BUILD_BENCHMARKS=OFF >/dev/null
+  "${lean[@]}" >/dev/null
 cmake --build "$BUILD_DIR" --target tof-server tof-client tof-loadgen \
   -j"$(nproc)" >/dev/null
 
