@@ -272,6 +272,8 @@ Status PolishBatch(const FrequencyPlan& plan,
   shape.max_iterations = options.max_iterations;
   shape.depth_tolerance_m = options.depth_tolerance_m;
   shape.depth_tolerance_sigma = options.depth_tolerance_sigma;
+  shape.restart_probe_iterations = kPolishRestartProbeIterations;
+  shape.restart_abandon_ratio = kPolishRestartAbandonRatio;
   shape.initial_damping = options.initial_damping;
   shape.residual_restarts = options.residual_restarts;
   shape.restart_significance = options.restart_coherence * n;

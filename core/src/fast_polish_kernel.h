@@ -49,6 +49,9 @@ struct FastPolishShape {
   int max_iterations = 0;
   double depth_tolerance_m = 0;
   double depth_tolerance_sigma = 0;  // PolishOptions::depth_tolerance_sigma
+  // kPolishRestartProbeIterations, kPolishRestartAbandonRatio (path_polish.h).
+  int restart_probe_iterations = 0;
+  double restart_abandon_ratio = 0;
   double initial_damping = 0;
   int residual_restarts = 0;
   // Gate threshold in units of ||r||^2: PolishOptions::restart_coherence
