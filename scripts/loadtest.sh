@@ -12,13 +12,15 @@
 #   (SIZE x SIZE subpixels, REFINE as tof-loadgen --refine, SAMPLES float32
 #   or uint16). Default: the docs/performance.md table.
 # Environment: TOF_BUILD_DIR (default build-loadtest), TOF_LOADTEST_SECONDS
-# (per case, default 10), TOF_LOADTEST_PORT (default 50071).
+# (per case, default 10), TOF_LOADTEST_PORT (default 50071),
+# TOF_LOADGEN_FLAGS (more tof-loadgen flags for every case, e.g.
+# "--polish-restarts 0").
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 case "${1:-}" in
   -h | --help)
-    sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'
+    sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'
     exit 0
     ;;
 esac
@@ -84,13 +86,15 @@ server_cpu_s() {
 
 echo "# $(git describe --always --dirty 2>/dev/null || echo unknown)," \
   "$(date -u +%Y-%m-%dT%H:%M:%SZ), $(nproc) cores, ${SECONDS_PER_CASE} s per case," \
-  "three-bounce scene, P <= 3 (count per pixel)"
+  "three-bounce scene, P <= 3 (count per pixel)${TOF_LOADGEN_FLAGS:+, tof-loadgen $TOF_LOADGEN_FLAGS}"
 echo "| frame | streams | refine | samples | frames/s | p50 / p95 / p99 ms | lost | server CPU / frame |"
 echo "|---|---|---|---|---|---|---|---|"
 for c in "${cases[@]}"; do
   IFS=: read -r size streams refine samples <<<"$c"
   extra=()
   if [[ "$size" -ge 512 ]]; then extra+=(--prerender 2); fi
+  read -r -a flags <<<"${TOF_LOADGEN_FLAGS:-}"
+  extra+=("${flags[@]}")
   before=$(server_cpu_s)
   "$BUILD_DIR/client/tof-loadgen" --target "$TARGET" --token-file "$work/token" \
     --duration-s "$SECONDS_PER_CASE" --scene three-bounce --max-paths 3 \
