@@ -272,8 +272,11 @@ Status PolishBatch(const FrequencyPlan& plan,
   shape.max_iterations = options.max_iterations;
   shape.depth_tolerance_m = options.depth_tolerance_m;
   shape.depth_tolerance_sigma = options.depth_tolerance_sigma;
-  shape.restart_probe_iterations = kPolishRestartProbeIterations;
-  shape.restart_abandon_ratio = kPolishRestartAbandonRatio;
+  static_assert(internal::kFastPolishRestartProbes == kPolishRestartProbes);
+  for (int i = 0; i < kPolishRestartProbes; ++i) {
+    shape.restart_probe_steps[i] = kPolishRestartProbeSteps[i];
+    shape.restart_abandon_ratio[i] = kPolishRestartAbandonRatio[i];
+  }
   shape.initial_damping = options.initial_damping;
   shape.residual_restarts = options.residual_restarts;
   shape.restart_significance = options.restart_coherence * n;

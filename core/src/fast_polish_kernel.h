@@ -23,6 +23,7 @@ namespace tof::internal {
 inline constexpr int kFastPolishLanes = 8;             // pixels per batch
 inline constexpr int kFastPolishMaxCoefficients = 32;  // N
 inline constexpr int kFastPolishMaxPaths = 3;          // P
+inline constexpr int kFastPolishRestartProbes = 2;     // kPolishRestartProbes
 
 enum class FastPolishStage {
   // From the starting depths: the first descent, then the restart gate
@@ -49,9 +50,9 @@ struct FastPolishShape {
   int max_iterations = 0;
   double depth_tolerance_m = 0;
   double depth_tolerance_sigma = 0;  // PolishOptions::depth_tolerance_sigma
-  // kPolishRestartProbeIterations, kPolishRestartAbandonRatio (path_polish.h).
-  int restart_probe_iterations = 0;
-  double restart_abandon_ratio = 0;
+  // kPolishRestartProbeSteps, kPolishRestartAbandonRatio (path_polish.h).
+  int restart_probe_steps[kFastPolishRestartProbes] = {};
+  double restart_abandon_ratio[kFastPolishRestartProbes] = {};
   double initial_damping = 0;
   int residual_restarts = 0;
   // Gate threshold in units of ||r||^2: PolishOptions::restart_coherence

@@ -389,15 +389,15 @@ __attribute__((noinline)) void Evaluate(const Context& ctx,
 }
 
 // Levenberg-Marquardt from *best (a fit) on the lanes of `active`, as
-// LevenbergMarquardt in path_polish.cc (with its abandon_above); leaves the
-// best fit in *best.
+// LevenbergMarquardt in path_polish.cc (with its restart probes against
+// restart_of, +inf for a first descent); leaves the best fit in *best.
 template <int P>
 __attribute__((noinline)) void Descend(const Context& ctx,
                                        const FastPolishShape& shape,
                                        Fit<P>* best,
                                        Mask active,
                                        Mask* bad,
-                                       Vec abandon_above = Splat(kInf)) {
+                                       Vec restart_of = Splat(kInf)) {
   active &= best->cost < Splat(kInf);
   Vec damping = Splat(-1.0);  // set from J^T J on the first iteration
   Vec iterations = Splat(0.0);
@@ -451,9 +451,11 @@ __attribute__((noinline)) void Descend(const Context& ctx,
     // Converged on a proposed step below the tolerance, taken or not (see
     // LevenbergMarquardt in path_polish.cc).
     active &= ~(converged | (accept & (iterations >= max_iterations)));
-    active &= ~(accept &
-                (iterations == Splat(double{shape.restart_probe_iterations})) &
-                (best->cost > abandon_above));
+    for (int i = 0; i < kFastPolishRestartProbes; ++i) {
+      active &= ~(accept &
+                  (iterations == Splat(double{shape.restart_probe_steps[i]})) &
+                  (best->cost > Splat(shape.restart_abandon_ratio[i]) * restart_of));
+    }
   }
 }
 
@@ -621,8 +623,7 @@ TOF_FPK_INLINE Mask RestartRound(const Context& ctx,
     trial.d[q] = going ? peak : trial.d[q];
     Evaluate<P>(ctx, &trial, bad);
     const Mask started = going & (trial.cost < Splat(kInf));
-    Descend<P>(ctx, shape, &trial, started, bad,
-               Splat(shape.restart_abandon_ratio) * *cost);
+    Descend<P>(ctx, shape, &trial, started, bad, *cost);
     const Mask better =
         started & Physical<P>(trial) & (trial.cost < cost_round);
     Select<P>(better, trial, &best_round);

@@ -169,15 +169,16 @@ bool StepConverged(const PolishOptions& options,
 
 // Levenberg-Marquardt on the depths from `*depths` (whose cost is
 // `start_cost`); returns the final cost and leaves the best depths in
-// `*depths`. A descent whose cost after kPolishRestartProbeIterations
-// accepted steps is above `abandon_above` stops there.
+// `*depths`. A restart's descent passes the cost of the fit it tries to
+// improve as `restart_of` and stops at the probes of path_polish.h
+// (kPolishRestartProbeSteps / kPolishRestartAbandonRatio).
 template <typename Kernel>
 double LevenbergMarquardt(const PolishOptions& options,
                           int p,
                           Kernel* kernel,
                           typename Kernel::VecP* depths,
                           double start_cost,
-                          double abandon_above =
+                          double restart_of =
                               std::numeric_limits<double>::infinity()) {
   double cost = start_cost;
   double damping = -1.0;  // set from J^T J on the first iteration
@@ -219,7 +220,12 @@ double LevenbergMarquardt(const PolishOptions& options,
     }
     if (!accepted) break;  // no descent direction left: at a minimum
     kernel->Fit(best);     // Jacobian of the next iteration needs this fit
-    if (it + 1 == kPolishRestartProbeIterations && cost > abandon_above) break;
+    bool abandoned = false;
+    for (int i = 0; i < kPolishRestartProbes; ++i) {
+      abandoned |= it + 1 == kPolishRestartProbeSteps[i] &&
+                   cost > kPolishRestartAbandonRatio[i] * restart_of;
+    }
+    if (abandoned) break;
   }
   *depths = best;
   return cost;
@@ -309,8 +315,7 @@ void Polish(const FrequencyPlan& plan,
       const double trial_start = kernel.Fit(trial);
       if (!std::isfinite(trial_start)) continue;
       double trial_cost =
-          LevenbergMarquardt(options, p, &kernel, &trial, trial_start,
-                             kPolishRestartAbandonRatio * cost);
+          LevenbergMarquardt(options, p, &kernel, &trial, trial_start, cost);
       kernel.Fit(trial);
       if (!kernel.Physical()) continue;
       if (trial_cost < cost_round) {

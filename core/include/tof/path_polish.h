@@ -37,15 +37,18 @@ namespace tof {
 // descend from its peak.
 inline constexpr int kPolishRestartGridPerFrequency = 4;
 
-// A restart's descent is abandoned when its cost after this many accepted
-// Levenberg-Marquardt steps is still above kPolishRestartAbandonRatio times
-// the cost of the fit the restart tries to improve: it has fallen into a
-// basin far worse than the current one. Measured on every restart of
-// `tof-accuracy efficiency`, `snr` and `multipath` (18,066 descents): all
-// 840 that lowered the cost by more than 1 % were below 83x after two steps,
-// and 60 % of all restart descents are above 100x there.
-inline constexpr int kPolishRestartProbeIterations = 2;
-inline constexpr double kPolishRestartAbandonRatio = 100.0;
+// A restart's descent is abandoned when, after kPolishRestartProbeSteps[i]
+// accepted Levenberg-Marquardt steps, its cost is still above
+// kPolishRestartAbandonRatio[i] times the cost of the fit the restart tries
+// to improve: it is settling into a basin worse than the current one.
+// Measured on every restart descent of `tof-accuracy efficiency`, `snr` and
+// `multipath` (18,066): each of the 840 that lowered the cost by more than
+// 1 % was below 83x after two steps and below 5x after three, and 77 % of
+// all restart descents are above one of the two bounds.
+inline constexpr int kPolishRestartProbes = 2;
+inline constexpr int kPolishRestartProbeSteps[kPolishRestartProbes] = {2, 3};
+inline constexpr double kPolishRestartAbandonRatio[kPolishRestartProbes] = {
+    100.0, 5.0};
 
 struct PolishOptions {
   // Real amplitudes once the IRF is calibrated (the physical model); use
