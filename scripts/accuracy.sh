@@ -79,7 +79,17 @@ Definitions used throughout:
   coherent enough to open it: with restart_coherence = 0 (always restart)
   the 16-frequency, two-path rows below read 1.91 / 1.39 / 1.13 / 1.07 x
   CRLB at 0 / 5 / 10 / 15 dB instead of 2.44 / 1.75 / 2.18 / 1.23, and are
-  the same from 20 dB up.
+  the same from 20 dB up. A descent stops once every step is below 1 % of
+  its depth's standard error estimated from the residual
+  (PolishOptions::depth_tolerance_sigma), and a restart's descent is
+  abandoned when after 2 (3) steps its cost is still above 100x (5x) that
+  of the fit it tries to improve (docs/performance.md, "How polishing is
+  batched"). Against the tables generated before them (873bd1e, whose
+  polishing 7372812 still had), the efficiency, SNR and multipath tables
+  are the same to the third decimal; in the frequency table the polished error moved by at most 1.3 % (N = 2,
+  one path, 0 dB: 674.8 -> 683.2 mm), and the polished two-path
+  resolvability limit from 1.00 to 0.75 m, one more trial of 100 at
+  0.75 m ending within 15 cm (94 -> 95 %).
 
 HEADER
   for experiment in efficiency snr frequencies multipath resolvability timing percentile; do
