@@ -496,24 +496,39 @@ TOF_FPK_INLINE void ResidualSpectrum(const Context& ctx,
   int bits = 0;
   while ((1 << bits) < n) ++bits;
   for (int s = 0; s < 4; ++s) {
-    // Bit-reversed load of r_i exp(+j 2 pi i s / G).
+    // Bit-reversed load of r_i exp(+j 2 pi i s / G) (s = 0: r itself).
     Vec a_re[kMaxN];
     Vec a_im[kMaxN];
     for (int i = 0; i < n; ++i) {
       int reversed = 0;
       for (int b = 0; b < bits; ++b) reversed |= ((i >> b) & 1) << (bits - 1 - b);
+      if (s == 0) {
+        a_re[reversed] = r_re[i];
+        a_im[reversed] = r_im[i];
+        continue;
+      }
       const int u = i * s;  // < G
       const Vec c = Splat(tw_re[u]);
       const Vec t = Splat(tw_im[u]);
       a_re[reversed] = r_re[i] * c - r_im[i] * t;
       a_im[reversed] = r_re[i] * t + r_im[i] * c;
     }
-    // Decimation in time; exp(+j 2 pi k / len) = twiddle[k G / len].
+    // Decimation in time; exp(+j 2 pi k / len) = twiddle[k G / len]. The
+    // k = 0 butterflies multiply by exactly 1, so they only add.
     for (int len = 2; len <= n; len <<= 1) {
       const int half = len >> 1;
       const int stride = grid / len;
       for (int first = 0; first < n; first += len) {
-        for (int k = 0; k < half; ++k) {
+        {
+          const int hi = first + half;
+          const Vec p_re = a_re[hi];
+          const Vec p_im = a_im[hi];
+          a_re[hi] = a_re[first] - p_re;
+          a_im[hi] = a_im[first] - p_im;
+          a_re[first] += p_re;
+          a_im[first] += p_im;
+        }
+        for (int k = 1; k < half; ++k) {
           const Vec c = Splat(tw_re[k * stride]);
           const Vec t = Splat(tw_im[k * stride]);
           const int lo = first + k;
