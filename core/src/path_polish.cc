@@ -115,6 +115,7 @@ class VarProKernel {
   const VecR& residual() const { return r_; }
   double signal_norm() const { return b_.norm(); }
   int frequencies() const { return n_; }
+  int amplitude_parameters() const { return m_; }  // P real, 2P complex
 
  private:
   void BuildA(const VecP& depths) {
@@ -147,16 +148,17 @@ class VarProKernel {
 
 // PolishOptions' stopping test on a proposed step: every |step_q| below
 // depth_tolerance_m, or below depth_tolerance_sigma standard errors,
-// step_q^2 (J^T J)_qq <= sigma^2 cost / (2N - 2P), for an N-frequency fit
-// of p paths.
+// step_q^2 (J^T J)_qq <= sigma^2 cost / (2N - p - m), for an N-frequency
+// fit of p depths and m real amplitude parameters (2N real observations).
 template <typename MatP, typename VecP>
 bool StepConverged(const PolishOptions& options,
                    int p,
+                   int m,
                    int n,
                    const MatP& jtj,
                    double cost,
                    const VecP& step) {
-  const double dof = std::max(1, 2 * n - 2 * p);
+  const double dof = std::max(1, 2 * n - p - m);
   const double noise2 = options.depth_tolerance_sigma *
                         options.depth_tolerance_sigma * cost / dof;
   for (int q = 0; q < p; ++q) {
@@ -204,8 +206,9 @@ double LevenbergMarquardt(const PolishOptions& options,
       // tolerance, taken if it lowers the cost: a smaller one would not
       // move the answer by more, and a rejected one means the gradient is
       // at the cost's rounding level.
-      const bool converged = StepConverged(options, p, kernel->frequencies(), jtj,
-                                           cost, step);
+      const bool converged =
+          StepConverged(options, p, kernel->amplitude_parameters(),
+                        kernel->frequencies(), jtj, cost, step);
       if (trial_cost < cost) {
         accepted = true;
         best = trial;

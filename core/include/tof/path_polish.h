@@ -63,7 +63,8 @@ struct PolishOptions {
   // Also stop when every depth's proposed step is below this share of that
   // depth's standard error as the fit itself estimates it:
   //   |step_q| <= depth_tolerance_sigma * sigma_q,
-  //   sigma_q^2 = (cost / (2N - 2P)) / (J^T J)_qq,
+  //   sigma_q^2 = (cost / (2N - 2P)) / (J^T J)_qq   (2N - 3P with complex
+  //   amplitudes: the real degrees of freedom left),
   // the noise variance per real component estimated from the residual over
   // the Fisher information of d_q (J the Jacobian of the residual with the
   // amplitudes projected out, so 1 / (J^T J)_qq is a lower bound on the
