@@ -89,12 +89,12 @@ echo "# $(git describe --always --dirty 2>/dev/null || echo unknown)," \
   "three-bounce scene, P <= 3 (count per pixel)${TOF_LOADGEN_FLAGS:+, tof-loadgen $TOF_LOADGEN_FLAGS}"
 echo "| frame | streams | refine | samples | frames/s | p50 / p95 / p99 ms | lost | server CPU / frame |"
 echo "|---|---|---|---|---|---|---|---|"
+read -r -a loadgen_flags <<<"${TOF_LOADGEN_FLAGS:-}"
 for c in "${cases[@]}"; do
   IFS=: read -r size streams refine samples <<<"$c"
   extra=()
   if [[ "$size" -ge 512 ]]; then extra+=(--prerender 2); fi
-  read -r -a flags <<<"${TOF_LOADGEN_FLAGS:-}"
-  extra+=("${flags[@]}")
+  extra+=("${loadgen_flags[@]}")
   before=$(server_cpu_s)
   "$BUILD_DIR/client/tof-loadgen" --target "$TARGET" --token-file "$work/token" \
     --duration-s "$SECONDS_PER_CASE" --scene three-bounce --max-paths 3 \

@@ -16,9 +16,10 @@
 //   calibration_version 0 -> latest, max_in_flight 0 -> server default.
 // polish (PolishSettings, proto3 optional fields): each absent field keeps
 // the tof::PolishOptions default (max_iterations 6, depth_tolerance_m 1e-7,
-// residual_restarts 1, restart_coherence 0.5); a present one is checked
-// against the caps below and tof::ValidatePolishOptions. Any field present
-// while refinements do not include polish is an error ("config.polish: ..."),
+// depth_tolerance_sigma 0.01, residual_restarts 1, restart_coherence 0.5);
+// a present one is checked against the caps below and
+// tof::ValidatePolishOptions. Any field present while refinements do not
+// include polish is an error ("config.polish: ..."),
 // not silently ignored; an empty PolishSettings is the same as absent.
 // Required (no default): sensor.rows, sensor.cols, sensor.layout, method,
 // max_paths; calibration_id when a refinement needs calibration data
@@ -101,7 +102,7 @@ StatusOr<StreamSettings> StreamSettingsFromProto(
 
 // The inverse: every field written explicitly (no zero defaults), so the
 // result round-trips through StreamSettingsFromProto. `polish` is written
-// (all four fields) only when the refinements include polish;
+// (all five fields) only when the refinements include polish;
 // PolishOptions::amplitude_model and initial_damping are not on the wire
 // and come back as the library defaults.
 v1::StreamConfig StreamSettingsToProto(const StreamSettings& settings);
