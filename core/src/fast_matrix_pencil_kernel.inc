@@ -301,10 +301,12 @@ void JacobiTopEigenvectors(int n,
   }
 }
 
-template <int P>
+// kN, kL > 0: the shape's N and L fixed at compile time (the loops unroll
+// and the iterate stays in registers); 0: read from the shape.
+template <int P, int kN = 0, int kL = 0>
 void Solve(const FastMpShape& shape, FastMpBatch* batch) {
-  const int N = shape.coefficients;
-  const int L = shape.pencil;
+  const int N = kN > 0 ? kN : shape.coefficients;
+  const int L = kN > 0 ? kL : shape.pencil;
   const int M = N - L;  // forward Hankel rows
   const int n = L + 1;  // Hankel columns
   const int m = n / 2;
@@ -681,19 +683,30 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
   Store(batch->unconverged, unconverged ? Splat(1.0) : Splat(0.0));
 }
 
+// The default plan of the sensor (N = 16 coefficients, L = N / 2) gets its
+// own compiled instance; any other shape runs the generic one.
+template <int P>
+void SolveShape(const FastMpShape& shape, FastMpBatch* batch) {
+  if (shape.coefficients == 16 && shape.pencil == 8) {
+    Solve<P, 16, 8>(shape, batch);
+  } else {
+    Solve<P>(shape, batch);
+  }
+}
+
 }  // namespace
 }  // namespace TOF_FAST_MP_NAMESPACE
 
 void TOF_FAST_MP_ENTRY(const FastMpShape& shape, FastMpBatch* batch) {
   switch (shape.paths) {
     case 1:
-      TOF_FAST_MP_NAMESPACE::Solve<1>(shape, batch);
+      TOF_FAST_MP_NAMESPACE::SolveShape<1>(shape, batch);
       break;
     case 2:
-      TOF_FAST_MP_NAMESPACE::Solve<2>(shape, batch);
+      TOF_FAST_MP_NAMESPACE::SolveShape<2>(shape, batch);
       break;
     case 3:
-      TOF_FAST_MP_NAMESPACE::Solve<3>(shape, batch);
+      TOF_FAST_MP_NAMESPACE::SolveShape<3>(shape, batch);
       break;
     default:
       for (int lane = 0; lane < kFastMpLanes; ++lane) batch->solved[lane] = 0;
