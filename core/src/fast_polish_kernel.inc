@@ -162,6 +162,9 @@ TOF_FPK_INLINE void SinCos(Vec x, Vec* sin_x, Vec* cos_x, Mask* bad) {
   *cos_x = ((quadrant + one) & two) != Mask{} ? -c : c;
 }
 
+// kN > 0: the coefficient count fixed at compile time (the loops over the
+// coefficients unroll); 0: n read from the shape.
+template <int kN>
 struct Context {
   int n = 0;
   int first_harmonic = 0;
@@ -244,13 +247,13 @@ TOF_FPK_INLINE void CholeskySolve(const Vec (&l)[P][P],
 
 // The fit at f->d (see the file comment). With r_re/r_im, also writes the
 // residual r_i and takes the cost from it (explicit, as the reference).
-template <int P>
-__attribute__((noinline)) void Evaluate(const Context& ctx,
+template <int P, int kN>
+__attribute__((noinline)) void Evaluate(const Context<kN>& ctx,
                                         Fit<P>* f,
                                         Mask* bad,
                                         Vec* r_re = nullptr,
                                         Vec* r_im = nullptr) {
-  const int n = ctx.n;
+  const int n = kN > 0 ? kN : ctx.n;
   CVec z[kMaxN][P];
   CVec step[P];
   for (int q = 0; q < P; ++q) {
@@ -391,8 +394,8 @@ __attribute__((noinline)) void Evaluate(const Context& ctx,
 // Levenberg-Marquardt from *best (a fit) on the lanes of `active`, as
 // LevenbergMarquardt in path_polish.cc (with its restart probes against
 // restart_of, +inf for a first descent); leaves the best fit in *best.
-template <int P>
-__attribute__((noinline)) void Descend(const Context& ctx,
+template <int P, int kN>
+__attribute__((noinline)) void Descend(const Context<kN>& ctx,
                                        const FastPolishShape& shape,
                                        Fit<P>* best,
                                        Mask active,
@@ -453,7 +456,8 @@ __attribute__((noinline)) void Descend(const Context& ctx,
     active &= ~(converged | (accept & (iterations >= max_iterations)));
     for (int i = 0; i < kFastPolishRestartProbes; ++i) {
       active &= ~(accept &
-                  (iterations == Splat(double{shape.restart_probe_steps[i]})) &
+                  (iterations ==
+                   Splat(static_cast<double>(shape.restart_probe_steps[i]))) &
                   (best->cost > Splat(shape.restart_abandon_ratio[i]) * restart_of));
     }
   }
@@ -464,13 +468,14 @@ __attribute__((noinline)) void Descend(const Context& ctx,
 // With G = 4N and N a power of two: v = 4 a + s splits Y into four N-point
 // DFTs of r_i exp(+j 2 pi i s / G), each a radix-2 FFT (N/2 log2 N complex
 // products instead of N^2); otherwise the direct sum.
-TOF_FPK_INLINE void ResidualSpectrum(const Context& ctx,
+template <int kN>
+TOF_FPK_INLINE void ResidualSpectrum(const Context<kN>& ctx,
                                      const FastPolishShape& shape,
                                      const Vec* r_re,
                                      const Vec* r_im,
                                      Vec* y_re,
                                      Vec* y_im) {
-  const int n = ctx.n;
+  const int n = kN > 0 ? kN : ctx.n;
   const int grid = shape.grid;
   const double* tw_re = shape.twiddle_re;
   const double* tw_im = shape.twiddle_im;
@@ -553,7 +558,8 @@ TOF_FPK_INLINE void ResidualSpectrum(const Context& ctx,
 // reference's grid (first maximum in grid order, as the reference); its
 // power |sum_i r_i exp(+j w_i t)|^2 in *peak_power. Grid point g is
 // spectrum bin (m g) mod G (FastPolishShape).
-TOF_FPK_INLINE Vec PeakDepth(const Context& ctx,
+template <int kN>
+TOF_FPK_INLINE Vec PeakDepth(const Context<kN>& ctx,
                              const FastPolishShape& shape,
                              const Vec* r_re,
                              const Vec* r_im,
@@ -576,15 +582,17 @@ TOF_FPK_INLINE Vec PeakDepth(const Context& ctx,
 }
 
 // The coefficients of the batch and ||X||^2.
+template <int kN>
 TOF_FPK_INLINE void LoadContext(const FastPolishShape& shape,
                                 const FastPolishBatch& batch,
-                                Context* ctx) {
-  ctx->n = shape.coefficients;
+                                Context<kN>* ctx) {
+  ctx->n = kN > 0 ? kN : shape.coefficients;
   ctx->first_harmonic = shape.first_harmonic;
   ctx->harmonic_step = shape.harmonic_step;
   ctx->base_wavenumber = shape.base_wavenumber;
   Vec norm2 = Splat(0.0);
-  for (int i = 0; i < ctx->n; ++i) {
+  const int n = ctx->n;
+  for (int i = 0; i < n; ++i) {
     ctx->k[i] = shape.base_wavenumber *
                 (shape.first_harmonic + i * shape.harmonic_step);
     ctx->k2_sum += ctx->k[i] * ctx->k[i];
@@ -599,8 +607,8 @@ TOF_FPK_INLINE void LoadContext(const FastPolishShape& shape,
 // periodogram: the lanes of `going` whose peak is coherent enough
 // (PolishOptions::restart_coherence; 0 lets every lane through), with
 // the peak's depth in *peak and the explicit ||r||^2 in *residual_cost.
-template <int P>
-TOF_FPK_INLINE Mask RestartGate(const Context& ctx,
+template <int P, int kN>
+TOF_FPK_INLINE Mask RestartGate(const Context<kN>& ctx,
                                 const FastPolishShape& shape,
                                 const Fit<P>& best,
                                 Mask going,
@@ -623,8 +631,8 @@ TOF_FPK_INLINE Mask RestartGate(const Context& ctx,
 // One restart round on the lanes of `going` (path_polish.cc): each path in
 // turn moved to `peak` and descended again; the best physical fit replaces
 // *best where it lowers *cost. Returns the lanes it improved.
-template <int P>
-TOF_FPK_INLINE Mask RestartRound(const Context& ctx,
+template <int P, int kN>
+TOF_FPK_INLINE Mask RestartRound(const Context<kN>& ctx,
                                  const FastPolishShape& shape,
                                  Vec peak,
                                  Mask going,
@@ -653,8 +661,8 @@ TOF_FPK_INLINE Mask RestartRound(const Context& ctx,
 // Writes a lane's answer: the outcome (-1 where `bad`, 2 where `pending`,
 // else 1 where replaced, 0 where the start is kept), best's depths and
 // amplitudes and the relative residual sqrt(residual_cost) / ||X||.
-template <int P>
-TOF_FPK_INLINE void StoreAnswer(const Context& ctx,
+template <int P, int kN>
+TOF_FPK_INLINE void StoreAnswer(const Context<kN>& ctx,
                                 const Fit<P>& best,
                                 Vec residual_cost,
                                 Mask replaced,
@@ -675,8 +683,8 @@ TOF_FPK_INLINE void StoreAnswer(const Context& ctx,
 
 // The restart rounds on the lanes of `going`, the first with `peak` (its
 // gate already passed in the kDescend stage); later rounds gate again.
-template <int P>
-TOF_FPK_INLINE void RestartRounds(const Context& ctx,
+template <int P, int kN>
+TOF_FPK_INLINE void RestartRounds(const Context<kN>& ctx,
                                   const FastPolishShape& shape,
                                   Vec peak,
                                   Mask going,
@@ -696,9 +704,9 @@ TOF_FPK_INLINE void RestartRounds(const Context& ctx,
 }
 
 // FastPolishStage::kDescend.
-template <int P>
+template <int P, int kN>
 void DescendStage(const FastPolishShape& shape, FastPolishBatch* batch) {
-  Context ctx;
+  Context<kN> ctx;
   LoadContext(shape, *batch, &ctx);
   Mask bad = None();
 
@@ -734,9 +742,9 @@ void DescendStage(const FastPolishShape& shape, FastPolishBatch* batch) {
 }
 
 // FastPolishStage::kRestarts: every lane is a pending one.
-template <int P>
+template <int P, int kN>
 void RestartStage(const FastPolishShape& shape, FastPolishBatch* batch) {
-  Context ctx;
+  Context<kN> ctx;
   LoadContext(shape, *batch, &ctx);
   Mask bad = None();
 
@@ -759,12 +767,23 @@ void RestartStage(const FastPolishShape& shape, FastPolishBatch* batch) {
                  batch);
 }
 
+template <int P, int kN>
+void SolveStage(const FastPolishShape& shape, FastPolishBatch* batch) {
+  if (shape.stage == FastPolishStage::kDescend) {
+    DescendStage<P, kN>(shape, batch);
+  } else {
+    RestartStage<P, kN>(shape, batch);
+  }
+}
+
+// The sensor's plan (N = 16 coefficients) gets its own compiled instance;
+// any other N runs the generic one.
 template <int P>
 void Solve(const FastPolishShape& shape, FastPolishBatch* batch) {
-  if (shape.stage == FastPolishStage::kDescend) {
-    DescendStage<P>(shape, batch);
+  if (shape.coefficients == 16) {
+    SolveStage<P, 16>(shape, batch);
   } else {
-    RestartStage<P>(shape, batch);
+    SolveStage<P, 0>(shape, batch);
   }
 }
 
