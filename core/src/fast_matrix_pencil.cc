@@ -308,6 +308,19 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
       return queues_[paths - 1][static_cast<int>(kind)];
     }
 
+    // Lanes with fewer paths than the first pass come from a call that
+    // counted paths on the same coefficients and kept S (and its iterate)
+    // when the Hankel is small enough.
+    bool ReusesGram(const Queue& q) const {
+      return q.kind == Kind::kIterate && q.paths < max_paths_ &&
+             shape_.eigenvalues &&
+             shape_.pencil + 1 <= internal::kFastMpMaxKeptGramColumns;
+    }
+    int GramEntries() const {
+      const int n = shape_.pencil + 1;
+      return n * (n + 1) / 2;
+    }
+
     Status Enqueue(int paths, Kind kind, int pixel,
                    const FastMpBatch& from, int lane) {
       Queue& q = queue(paths, kind);
@@ -316,11 +329,19 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
         q.batch.y_re[i][q.size] = from.y_re[i][lane];
         q.batch.y_im[i][q.size] = from.y_im[i][lane];
       }
-      if (kind == Kind::kResume) {
+      // A resumed lane continues its iterate; a lane with fewer paths than
+      // the call it comes from starts from that call's leading columns and
+      // reuses its S (FastMpShape::reuse_gram).
+      if (kind == Kind::kResume || ReusesGram(q)) {
         for (int k = 0; k < paths; ++k) {
           for (int i = 0; i <= shape_.pencil; ++i) {
             q.batch.basis[k][i][q.size] = from.basis[k][i][lane];
           }
+        }
+      }
+      if (ReusesGram(q)) {
+        for (int e = 0; e < GramEntries(); ++e) {
+          q.batch.gram[e][q.size] = from.gram[e][lane];
         }
       }
       q.pixel[q.size++] = pixel;
@@ -335,16 +356,21 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
           q.batch.y_re[i][lane] = q.batch.y_re[i][used - 1];
           q.batch.y_im[i][lane] = q.batch.y_im[i][used - 1];
         }
-        for (int k = 0; q.kind == Kind::kResume && k < q.paths; ++k) {
+        const bool basis = q.kind == Kind::kResume || ReusesGram(q);
+        for (int k = 0; basis && k < q.paths; ++k) {
           for (int i = 0; i <= shape_.pencil; ++i) {
             q.batch.basis[k][i][lane] = q.batch.basis[k][i][used - 1];
           }
+        }
+        for (int e = 0; ReusesGram(q) && e < GramEntries(); ++e) {
+          q.batch.gram[e][lane] = q.batch.gram[e][used - 1];
         }
       }
       FastMpShape shape = shape_;
       shape.paths = q.paths;
       shape.resume = q.kind == Kind::kResume;
       shape.exact = q.kind == Kind::kExact;
+      shape.reuse_gram = ReusesGram(q);
       self_->kernel_(shape, &q.batch);
       exact_batches_ += shape.exact ? 1 : 0;
       // Dispatch never feeds q itself (see Drain), so q is reset after.

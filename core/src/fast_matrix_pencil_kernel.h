@@ -18,6 +18,12 @@ inline constexpr int kFastMpMaxPaths = 3;   // P solved in closed form
 // Subspace iterations of a first call, and of a resumed one.
 inline constexpr int kFastMpMaxSubspaceIterations = 6;
 inline constexpr int kFastMpMaxResumeIterations = 12;
+// Hankel column counts n = L + 1 up to this keep their Gram matrix S for
+// the re-solve with a smaller path count (N <= 32 with L = N / 2 gives
+// n <= 17); its upper triangle has n (n + 1) / 2 entries.
+inline constexpr int kFastMpMaxKeptGramColumns = 17;
+inline constexpr int kFastMpMaxKeptGramEntries =
+    kFastMpMaxKeptGramColumns * (kFastMpMaxKeptGramColumns + 1) / 2;
 
 struct FastMpShape {
   int coefficients = 0;  // N (uniform plan), 2 <= N <= kFastMpMaxCoefficients
@@ -39,6 +45,13 @@ struct FastMpShape {
   // Start the iteration from batch->basis (where an earlier call left an
   // unconverged lane) and allow kFastMpMaxResumeIterations more iterations.
   bool resume = false;
+  // A re-solve with fewer paths than an earlier call on the same pixels
+  // (same coefficients, same L): S is read from batch->gram instead of being
+  // built, and the iteration starts from batch->basis, the leading P columns
+  // of the earlier call's iterate (with orthogonal iteration from the fixed
+  // start these are exactly where P columns on their own would be), with a
+  // first call's iteration cap. Requires L + 1 <= kFastMpMaxKeptGramColumns.
+  bool reuse_gram = false;
 };
 
 // Per-batch input and output, lane-minor: value[i][lane].
@@ -72,8 +85,13 @@ struct alignas(64) FastMpBatch {
   double count_bound[kFastMpLanes];  // P when nothing was proven
   double unconverged[kFastMpLanes];
   // In/out: the orthonormal iterate, P columns of L + 1 entries: written for
-  // calls that leave some lane unconverged, read with shape.resume.
+  // calls that leave some lane unconverged or that count paths (P > 1),
+  // read with shape.resume and shape.reuse_gram.
   double basis[kFastMpMaxPaths][kFastMpMaxCoefficients][kFastMpLanes];
+  // In/out: the upper triangle of S, row by row (S_00, S_01, .., S_0L,
+  // S_11, ..): written by calls that count paths (P > 1) when
+  // L + 1 <= kFastMpMaxKeptGramColumns, read with shape.reuse_gram.
+  double gram[kFastMpMaxKeptGramEntries][kFastMpLanes];
   // Diagnostics: subspace iterations the batch ran.
   int subspace_iterations;
 };

@@ -339,10 +339,18 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
   Vec y2 = Splat(0.0);
   for (int i = 0; i < N; ++i) y2 += Abs2(y[i]);
 
-  // 1. S = Re((H Q)^H (H Q)), row by row of G = H Q.
+  // 1. S = Re((H Q)^H (H Q)), row by row of G = H Q (or as an earlier call
+  //    on these coefficients kept it).
   Vec S[kMaxN * kMaxN];
-  for (int i = 0; i < n * n; ++i) S[i] = Splat(0.0);
-  for (int r = 0; r < M; ++r) {
+  if (shape.reuse_gram) {
+    int entry = 0;
+    for (int i = 0; i < n; ++i) {
+      for (int j = i; j < n; ++j) S[i * n + j] = Load(batch->gram[entry++]);
+    }
+  } else {
+    for (int i = 0; i < n * n; ++i) S[i] = Splat(0.0);
+  }
+  for (int r = 0; !shape.reuse_gram && r < M; ++r) {
     Vec gr[kMaxN];
     Vec gi[kMaxN];
     for (int c = 0; c < m; ++c) {
@@ -364,6 +372,15 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
       for (int j = i; j < n; ++j) row[j] += ri * gr[j] + ii * gi[j];
     }
   }
+  // S and the iterate stay in the batch for a re-solve with fewer paths
+  // (FastMpShape::reuse_gram).
+  const bool kept = shape.eigenvalues && P > 1 && n <= kFastMpMaxKeptGramColumns;
+  if (kept && !shape.reuse_gram) {
+    int entry = 0;
+    for (int i = 0; i < n; ++i) {
+      for (int j = i; j < n; ++j) Store(batch->gram[entry++], S[i * n + j]);
+    }
+  }
   Vec trace = Splat(0.0);
   for (int i = 0; i < n; ++i) {
     trace += S[i * n + i];
@@ -378,7 +395,8 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
   Vec yk[kMaxP][kMaxN];
   for (int k = 0; k < P; ++k) {
     for (int i = 0; i < n; ++i) {
-      x[k][i] = shape.resume ? Load(batch->basis[k][i]) : Splat(StartEntry(i, k));
+      x[k][i] = shape.resume || shape.reuse_gram ? Load(batch->basis[k][i])
+                                                 : Splat(StartEntry(i, k));
     }
   }
   const int max_iterations = shape.resume ? kFastMpMaxResumeIterations
@@ -465,6 +483,12 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
     }
   }
   batch->subspace_iterations = iteration;
+  const auto store_basis = [&] {
+    for (int k = 0; k < P; ++k) {
+      for (int i = 0; i < n; ++i) Store(batch->basis[k][i], x[k][i]);
+    }
+  };
+  if (kept && !shape.exact) store_basis();
   const Mask fewer = (count_bound < Splat(static_cast<double>(P))) &
                      ~converged & ~degenerate;
   Store(batch->count_bound,
@@ -499,14 +523,11 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
     Vec exact_values[kMaxP];
     JacobiTopEigenvectors<P>(n, S, x, exact_values);
     for (int k = 0; k < P; ++k) values[k] = exact_values[k];
+    if (kept) store_basis();
   } else {
     unconverged = ~converged & ~degenerate & ~fewer;
     degenerate |= unconverged | fewer;
-    if (!All(~unconverged)) {
-      for (int k = 0; k < P; ++k) {
-        for (int i = 0; i < n; ++i) Store(batch->basis[k][i], x[k][i]);
-      }
-    }
+    if (!kept && !All(~unconverged)) store_basis();
   }
 
   // 3. V = Q E (rows 0..L) and the shift-invariance matrix Phi.
