@@ -283,17 +283,31 @@ __attribute__((noinline)) void Evaluate(const Context<kN>& ctx,
       s2[q][r] = Splat(0.0);
     }
   }
-  // The recurrence runs inside this loop, so the P multiplication chains
-  // (each step waits on the previous) overlap with the accumulations.
+  // The recurrence runs inside this loop, so its multiplication chains
+  // (each step waits on the previous) overlap with the accumulations: two
+  // chains per path (even and odd i, stepping by step^2) and two partial
+  // sums for A^T b and t, so that a single path is not bound by latency.
+  CVec step2[P];
+  Vec atb_odd[P];
+  Vec t_odd[P];
+  for (int q = 0; q < P; ++q) {
+    step2[q] = Mul(step[q], step[q]);
+    atb_odd[q] = Splat(0.0);
+    t_odd[q] = Splat(0.0);
+  }
   for (int i = 0; i < n; ++i) {
     const Vec k = Splat(ctx.k[i]);
     const Vec k2 = Splat(ctx.k[i] * ctx.k[i]);
-    if (i > 0) {
-      for (int q = 0; q < P; ++q) z[i][q] = Mul(z[i - 1][q], step[q]);
+    if (i == 1) {
+      for (int q = 0; q < P; ++q) z[1][q] = Mul(z[0][q], step[q]);
+    } else if (i > 1) {
+      for (int q = 0; q < P; ++q) z[i][q] = Mul(z[i - 2][q], step2[q]);
     }
+    Vec* atb_i = i % 2 == 0 ? atb : atb_odd;
+    Vec* t_i = i % 2 == 0 ? t : t_odd;
     for (int q = 0; q < P; ++q) {
-      atb[q] += z[i][q].re * ctx.x_re[i] + z[i][q].im * ctx.x_im[i];
-      t[q] += k * (z[i][q].re * ctx.x_im[i] - z[i][q].im * ctx.x_re[i]);
+      atb_i[q] += z[i][q].re * ctx.x_re[i] + z[i][q].im * ctx.x_im[i];
+      t_i[q] += k * (z[i][q].re * ctx.x_im[i] - z[i][q].im * ctx.x_re[i]);
       for (int r = q + 1; r < P; ++r) {
         const CVec p = ConjMul(z[i][q], z[i][r]);
         gram[q][r] += p.re;
@@ -303,6 +317,8 @@ __attribute__((noinline)) void Evaluate(const Context<kN>& ctx,
     }
   }
   for (int q = 0; q < P; ++q) {
+    atb[q] += atb_odd[q];
+    t[q] += t_odd[q];
     gram[q][q] = Splat(static_cast<double>(n));
     s2[q][q] = Splat(ctx.k2_sum);
     s1[q][q] = Splat(0.0);
