@@ -44,6 +44,7 @@ add_library(tof_client STATIC
   src/recording.cc
   src/simulated_camera.cc
   src/stream_options.cc
+  src/stream_ledger.cc
   src/stream_runner.cc
   src/target_policy.cc
 )

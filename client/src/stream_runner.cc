@@ -4,24 +4,16 @@
 
 #include <chrono>
 #include <condition_variable>
-#include <deque>
 #include <mutex>
 #include <thread>
 
+#include "stream_ledger.h"
 #include "tof/client/channel.h"
 
 namespace tof::client {
-namespace {
 
-using Clock = std::chrono::steady_clock;
-
-struct InFlight {
-  std::uint64_t index;
-  std::uint64_t frame_id;
-  Clock::time_point sent_at;
-};
-
-}  // namespace
+using internal::StreamLedger;
+using Clock = StreamLedger::Clock;
 
 std::string RpcCodeName(int code) {
   if (auto name = wire::GrpcCodeName(code)) return std::string(*name);
@@ -34,7 +26,6 @@ StreamRunReport RunReconstructStream(
     const FrameSource& source,
     const ResultSink& sink,
     const StreamRunOptions& options) {
-  StreamRunReport report;
   grpc::ClientContext context;
   SetDeadline(options.deadline_s, &context);
   std::unique_ptr<grpc::ClientReaderWriterInterface<tof::v1::ReconstructRequest,
@@ -43,10 +34,8 @@ StreamRunReport RunReconstructStream(
 
   std::mutex mutex;
   std::condition_variable window_open;
-  std::deque<InFlight> in_flight;
+  StreamLedger ledger;  // guarded by `mutex`
   bool reader_done = false;
-  Clock::time_point first_send{};
-  std::uint64_t sent = 0;
 
   tof::v1::ReconstructRequest config_request;
   *config_request.mutable_config() = config;
@@ -65,7 +54,7 @@ StreamRunReport RunReconstructStream(
       StatusOr<bool> more = source(i, frame);
       if (!more.ok()) {
         std::lock_guard lock(mutex);
-        report.source_status = more.status();
+        ledger.SourceFailed(more.status());
         break;
       }
       if (!*more) break;
@@ -79,16 +68,11 @@ StreamRunReport RunReconstructStream(
       if (options.stop != nullptr && options.stop->load()) break;
       {
         std::unique_lock lock(mutex);
-        if (options.max_in_flight > 0) {
-          window_open.wait(lock, [&] {
-            return reader_done || in_flight.size() < options.max_in_flight;
-          });
-        }
+        window_open.wait(lock, [&] {
+          return reader_done || !ledger.WindowFull(options.max_in_flight);
+        });
         if (reader_done) break;
-        const Clock::time_point now = Clock::now();
-        if (sent == 0) first_send = now;
-        in_flight.push_back({i, frame->frame_id(), now});
-        ++sent;
+        ledger.Sent(i, frame->frame_id(), Clock::now());
       }
       if (!stream->Write(request)) {
         // The stream is broken; the frame never left. Its entry stays in
@@ -100,35 +84,14 @@ StreamRunReport RunReconstructStream(
   });
 
   tof::v1::DepthResult result;
-  Clock::time_point last_result{};
   while (stream->Read(&result)) {
-    InFlight entry{};
-    bool expected = false;
+    StreamLedger::Answer answer;
     {
       std::lock_guard lock(mutex);
-      if (!in_flight.empty()) {
-        entry = in_flight.front();
-        in_flight.pop_front();
-        expected = true;
-      }
+      answer = ledger.Received(result, Clock::now());
     }
     window_open.notify_one();
-    last_result = Clock::now();
-    ++report.received;
-    if (!expected || result.frame_id() != entry.frame_id) {
-      ++report.out_of_order;
-    }
-    if (result.status_code() == 0) {
-      ++report.ok;
-    } else {
-      ++report.errors_by_status[RpcCodeName(result.status_code())];
-    }
-    const double latency_s =
-        expected ? std::chrono::duration<double>(last_result - entry.sent_at)
-                       .count()
-                 : 0.0;
-    if (sink) sink(expected ? entry.index : report.received - 1, result,
-                   latency_s);
+    if (sink) sink(answer.index, result, answer.latency_s);
   }
   {
     std::lock_guard lock(mutex);
@@ -138,17 +101,7 @@ StreamRunReport RunReconstructStream(
   // Read() returned false: the call is over, so a Write still pending in
   // the writer fails and the thread ends.
   writer.join();
-  report.final_status = stream->Finish();
-  report.sent = sent;
-  if (!report.final_status.ok()) {
-    ++report.errors_by_status["stream:" +
-                              RpcCodeName(report.final_status.error_code())];
-  }
-  if (report.received > 0) {
-    report.elapsed_s =
-        std::chrono::duration<double>(last_result - first_send).count();
-  }
-  return report;
+  return ledger.Finish(stream->Finish());
 }
 
 }  // namespace tof::client
