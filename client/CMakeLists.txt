@@ -31,6 +31,7 @@ target_link_libraries(tof_client_health_proto PUBLIC
   protobuf::libprotobuf gRPC::grpc++)
 
 add_library(tof_client STATIC
+  src/async_stream_runner.cc
   src/calibration_sweep.cc
   src/channel.cc
   src/depth_output.cc

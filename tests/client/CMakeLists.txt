@@ -9,6 +9,7 @@ tof_add_test(client_unit_test
     options_test.cc
     calibration_sweep_test.cc
     stream_runner_test.cc
+    async_stream_runner_test.cc
     client_pipeline_test.cc
     depth_output_test.cc
   LIBS tof_client)
