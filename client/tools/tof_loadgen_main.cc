@@ -1,7 +1,9 @@
 // tof-loadgen: N concurrent Reconstruct streams against one server, bounded
 // in time and frame count, loopback (or an opted-in private/test host) only.
 // Frames are rendered before the clock starts, so the simulator does not
-// bound the measured throughput.
+// bound the measured throughput; one thread drives every stream through one
+// completion queue (async_stream_runner.h), so the load generator takes
+// little of the CPU it shares with the server.
 
 #include <atomic>
 #include <chrono>
@@ -9,7 +11,6 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
-#include <mutex>
 #include <thread>
 #include <vector>
 
@@ -17,12 +18,12 @@
 
 #include "cli_common.h"
 #include "sim_flags.h"
+#include "tof/client/async_stream_runner.h"
 #include "tof/client/load_options.h"
 #include "tof/client/load_report.h"
 #include "tof/client/progress.h"
 #include "tof/client/simulated_camera.h"
 #include "tof/client/stream_options.h"
-#include "tof/client/stream_runner.h"
 
 namespace tof::client::cli {
 namespace {
@@ -59,15 +60,18 @@ int Run(LoadgenFlags& f) {
   auto channel = ConnectOrPrint(f.connection);
   if (!channel) return kExitBadInput;
 
-  // Pre-render: `prerender` distinct noise realisations per stream.
+  // Pre-render: `prerender` distinct noise realisations per stream, as whole
+  // requests that are sent in place (only frame_id and capture_time_ns
+  // change; the runner lets a stream's request alone until its write is
+  // done).
   const int streams = f.load.streams;
-  std::vector<std::vector<tof::v1::RawFrame>> frames(streams);
+  std::vector<std::vector<tof::v1::ReconstructRequest>> requests(streams);
   for (int s = 0; s < streams; ++s) {
-    frames[s].resize(f.load.prerender);
+    requests[s].resize(f.load.prerender);
     for (int k = 0; k < f.load.prerender; ++k) {
       Status rendered = camera->RenderFrame(
           static_cast<std::uint64_t>(s) * f.load.prerender + k, 0.0,
-          &frames[s][k]);
+          requests[s][k].mutable_frame());
       if (!rendered.ok()) {
         PrintError(rendered);
         return kExitFailure;
@@ -94,7 +98,6 @@ int Run(LoadgenFlags& f) {
   std::atomic<std::uint64_t> total_sent{0};
   std::atomic<std::uint64_t> total_received{0};
   std::atomic<std::uint64_t> total_errors{0};
-  std::vector<StreamRunReport> reports(streams);
   std::vector<std::vector<double>> latencies(streams);
   StreamRunOptions run;
   run.rate_hz = f.load.rate_hz;
@@ -104,44 +107,43 @@ int Run(LoadgenFlags& f) {
   run.deadline_s = f.load.duration_s + 60.0;
 
   const Clock::time_point start = Clock::now();
-  std::vector<std::thread> threads;
+  std::vector<RequestSource> sources;
+  std::vector<ResultSink> sinks;
   for (int s = 0; s < streams; ++s) {
-    threads.emplace_back([&, s] {
-      auto stub = tof::v1::Reconstruction::NewStub(channel);
-      const std::uint64_t limit = f.load.frames_per_stream;
-      FrameSource source = [&, s, limit](std::uint64_t index,
-                                         tof::v1::RawFrame* frame)
-          -> StatusOr<bool> {
-        if (limit > 0 && index >= limit) return false;
-        if (total_sent.fetch_add(1) >= kMaxLoadFrames) return false;
-        *frame = frames[s][index % frames[s].size()];
-        frame->set_frame_id(index);
-        frame->set_capture_time_ns(
-            std::chrono::duration_cast<std::chrono::nanoseconds>(
-                Clock::now() - start)
-                .count());
-        return true;
-      };
-      ResultSink sink = [&, s](std::uint64_t, const tof::v1::DepthResult& r,
-                               double latency_s) {
-        latencies[s].push_back(latency_s);
-        total_received.fetch_add(1);
-        if (r.status_code() != 0) total_errors.fetch_add(1);
-      };
-      reports[s] = RunReconstructStream(*stub, *config, source, sink, run);
+    const std::uint64_t limit = f.load.frames_per_stream;
+    sources.push_back([&, s, limit](std::uint64_t index)
+                          -> StatusOr<const tof::v1::ReconstructRequest*> {
+      if (limit > 0 && index >= limit) return nullptr;
+      if (total_sent.fetch_add(1) >= kMaxLoadFrames) return nullptr;
+      tof::v1::ReconstructRequest& request =
+          requests[s][index % requests[s].size()];
+      tof::v1::RawFrame* frame = request.mutable_frame();
+      frame->set_frame_id(index);
+      frame->set_capture_time_ns(
+          std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() -
+                                                               start)
+              .count());
+      return &request;
+    });
+    sinks.push_back([&, s](std::uint64_t, const tof::v1::DepthResult& r,
+                           double latency_s) {
+      latencies[s].push_back(latency_s);
+      total_received.fetch_add(1);
+      if (r.status_code() != 0) total_errors.fetch_add(1);
     });
   }
 
-  // Progress and the duration bound.
+  // Progress and the duration bound, beside the thread that drives the
+  // streams.
   ProgressLine::Mode mode = f.progress == "always" ? ProgressLine::Mode::kAlways
                             : f.progress == "never" ? ProgressLine::Mode::kNever
                                                     : ProgressLine::Mode::kAuto;
   ProgressLine progress(mode, stderr, 2.0);
-  std::atomic<int> finished{0};
+  std::atomic<bool> finished{false};
   std::thread watcher([&] {
     std::uint64_t last_received = 0;
     Clock::time_point last = start;
-    while (finished.load() < streams) {
+    while (!finished.load()) {
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
       const Clock::time_point now = Clock::now();
       const double elapsed = std::chrono::duration<double>(now - start).count();
@@ -166,10 +168,10 @@ int Run(LoadgenFlags& f) {
       }
     }
   });
-  for (auto& t : threads) {
-    t.join();
-    finished.fetch_add(1);
-  }
+  auto stub = tof::v1::Reconstruction::NewStub(channel);
+  const std::vector<StreamRunReport> reports =
+      RunReconstructStreamsAsync(*stub, *config, sources, sinks, run);
+  finished.store(true);
   watcher.join();
   progress.Finish();
 
