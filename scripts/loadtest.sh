@@ -3,9 +3,11 @@
 # tof-loadgen (Release), starts a server on 127.0.0.1, builds an SC
 # calibration on it from a simulated sweep (`tof-client calib build`), then
 # runs tof-loadgen for each case and prints one table row per case: frames/s,
-# p50 / p95 / p99 latency, frames lost and the server's CPU time per frame
-# (utime + stime from /proc/PID/stat over the run / frames answered). The
-# load generator shares the machine's cores with the server.
+# p50 / p95 / p99 latency, frames lost, the server's CPU time per frame
+# (utime + stime from /proc/PID/stat over the run / frames answered) and the
+# load generator's own (its cpu_ms_per_frame: getrusage user + system over
+# the run / frames answered). The load generator shares the machine's cores
+# with the server.
 #
 # Usage: scripts/loadtest.sh [case...]
 #   case = SIZE:STREAMS:REFINE:SAMPLES, e.g. 1024:1:sc,polish:uint16
@@ -20,7 +22,7 @@ cd "$(dirname "$0")/.."
 
 case "${1:-}" in
   -h | --help)
-    sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'
+    sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'
     exit 0
     ;;
 esac
@@ -87,8 +89,8 @@ server_cpu_s() {
 echo "# $(git describe --always --dirty 2>/dev/null || echo unknown)," \
   "$(date -u +%Y-%m-%dT%H:%M:%SZ), $(nproc) cores, ${SECONDS_PER_CASE} s per case," \
   "three-bounce scene, P <= 3 (count per pixel)${TOF_LOADGEN_FLAGS:+, tof-loadgen $TOF_LOADGEN_FLAGS}"
-echo "| frame | streams | refine | samples | frames/s | p50 / p95 / p99 ms | lost | server CPU / frame |"
-echo "|---|---|---|---|---|---|---|---|"
+echo "| frame | streams | refine | samples | frames/s | p50 / p95 / p99 ms | lost | server CPU / frame | loadgen CPU / frame |"
+echo "|---|---|---|---|---|---|---|---|---|"
 read -r -a loadgen_flags <<<"${TOF_LOADGEN_FLAGS:-}"
 for c in "${cases[@]}"; do
   IFS=: read -r size streams refine samples <<<"$c"
@@ -120,10 +122,10 @@ for c in "${cases[@]}"; do
     END {
       frames = value["latency_ms.n"]
       per = frames > 0 ? 1000 * (after - before) / frames : 0
-      printf "| %d x %d | %d | %s | %s | %.1f | %.1f / %.1f / %.1f | %s | %.2f ms |\n",
+      printf "| %d x %d | %d | %s | %s | %.1f | %.1f / %.1f / %.1f | %s | %.2f ms | %.3f ms |\n",
         size, size, streams, refine, samples,
         value["throughput.frames_per_s"], value["latency_ms.p50"],
         value["latency_ms.p95"], value["latency_ms.p99"],
-        value["loadgen.frames_lost"], per
+        value["loadgen.frames_lost"], per, value["loadgen.cpu_ms_per_frame"]
     }' "$work/loadgen.out"
 done

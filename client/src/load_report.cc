@@ -11,10 +11,12 @@ namespace tof::client {
 LoadReport AggregateLoad(const LoadRunInfo& info,
                          const std::vector<StreamRunReport>& streams,
                          std::vector<double> latencies_s,
-                         double wall_s) {
+                         double wall_s,
+                         double cpu_s) {
   LoadReport out;
   out.info = info;
   out.wall_s = wall_s;
+  out.cpu_s = cpu_s;
   for (const StreamRunReport& s : streams) {
     out.sent += s.sent;
     out.received += s.received;
@@ -36,6 +38,9 @@ LoadReport AggregateLoad(const LoadRunInfo& info,
     out.frames_per_s = static_cast<double>(out.ok) / wall_s;
     out.macro_pixels_per_s =
         out.frames_per_s * static_cast<double>(info.macro_pixels_per_frame);
+  }
+  if (out.received > 0) {
+    out.cpu_ms_per_frame = 1e3 * cpu_s / static_cast<double>(out.received);
   }
   out.latency = Summarize(std::move(latencies_s));
   return out;
@@ -74,6 +79,8 @@ std::string LoadReportToJson(const LoadReport& r) {
   for (const auto& [name, count] : r.errors_by_status) errors[name] = count;
   j["errors_by_status"] = errors;
   j["stream_errors"] = r.stream_errors;
+  j["loadgen_cpu"] = {{"cpu_s", r.cpu_s},
+                      {"ms_per_frame", r.cpu_ms_per_frame}};
   return j.dump(2) + "\n";
 }
 
@@ -119,6 +126,10 @@ std::string LoadReportToText(const LoadReport& r) {
   if (r.out_of_order > 0) {
     out += "out_of_order=" + std::to_string(r.out_of_order) + "\n";
   }
+  std::snprintf(line, sizeof(line),
+                "loadgen cpu_s=%.3f cpu_ms_per_frame=%.3f\n", r.cpu_s,
+                r.cpu_ms_per_frame);
+  out += line;
   out += "loadgen frames_lost=" + std::to_string(r.lost) + "\n";
   return out;
 }

@@ -14,6 +14,8 @@
 #include <thread>
 #include <vector>
 
+#include <sys/resource.h>
+
 #include <CLI/CLI.hpp>
 
 #include "cli_common.h"
@@ -29,6 +31,17 @@ namespace tof::client::cli {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// User + system CPU time of this process (every thread) so far, s.
+double ProcessCpuSeconds() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  const auto seconds = [](const timeval& t) {
+    return static_cast<double>(t.tv_sec) +
+           1e-6 * static_cast<double>(t.tv_usec);
+  };
+  return seconds(usage.ru_utime) + seconds(usage.ru_stime);
+}
 
 struct LoadgenFlags {
   ConnectionFlags connection;
@@ -169,8 +182,10 @@ int Run(LoadgenFlags& f) {
     }
   });
   auto stub = tof::v1::Reconstruction::NewStub(channel);
+  const double cpu_before_s = ProcessCpuSeconds();
   const std::vector<StreamRunReport> reports =
       RunReconstructStreamsAsync(*stub, *config, sources, sinks, run);
+  const double cpu_s = ProcessCpuSeconds() - cpu_before_s;
   finished.store(true);
   watcher.join();
   progress.Finish();
@@ -180,7 +195,8 @@ int Run(LoadgenFlags& f) {
   for (const StreamRunReport& r : reports) wall_s = std::max(wall_s, r.elapsed_s);
   std::vector<double> all;
   for (auto& l : latencies) all.insert(all.end(), l.begin(), l.end());
-  const LoadReport report = AggregateLoad(info, reports, std::move(all), wall_s);
+  const LoadReport report =
+      AggregateLoad(info, reports, std::move(all), wall_s, cpu_s);
 
   if (f.json != "-") std::cout << LoadReportToText(report);
   if (!f.json.empty()) {

@@ -199,8 +199,13 @@ assert r["throughput"]["macro_pixels_per_s"] == r["throughput"]["frames_per_s"] 
 lat = r["latency_s"]
 assert lat["count"] == 60
 assert 0 < lat["p50"] <= lat["p95"] <= lat["p99"] <= lat["max"], lat
+cpu = r["loadgen_cpu"]
+assert cpu["cpu_s"] > 0, cpu
+assert abs(cpu["ms_per_frame"] - 1e3 * cpu["cpu_s"] / 60) < 1e-9, cpu
 PY
     grep -q '^loadgen frames_lost=0$' "$tmp/load.out" || fail "text report"
+    grep -q '^loadgen cpu_s=[0-9.]* cpu_ms_per_frame=[0-9.]*$' "$tmp/load.out" ||
+      fail "no loadgen CPU line in the text report"
     # Public targets are refused before any connection.
     if "$LOADGEN" --target 8.8.8.8:50051 --frames 1 --progress never \
       >/dev/null 2>"$tmp/refused.err"; then

@@ -110,11 +110,13 @@ TEST_P(StreamRunnerTest, StreamFailureCountsLostFrames) {
 
   LoadRunInfo info;
   info.macro_pixels_per_frame = 1024;
-  const LoadReport load = AggregateLoad(info, {r}, {0.1, 0.2}, 2.0);
+  const LoadReport load = AggregateLoad(info, {r}, {0.1, 0.2}, 2.0, 0.5);
   EXPECT_EQ(load.lost, r.sent - 20u);
   EXPECT_EQ(load.failed_streams, 1);
   EXPECT_DOUBLE_EQ(load.frames_per_s, 10.0);
   EXPECT_DOUBLE_EQ(load.macro_pixels_per_s, 10240.0);
+  EXPECT_DOUBLE_EQ(load.cpu_s, 0.5);
+  EXPECT_DOUBLE_EQ(load.cpu_ms_per_frame, 25.0);  // 0.5 s over 20 results
 }
 
 TEST_P(StreamRunnerTest, WindowLimitsFramesInFlight) {

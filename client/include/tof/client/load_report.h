@@ -12,6 +12,10 @@
 //                streams as "stream:<CODE>"
 //   frames_lost  frames sent minus results received (any status); a
 //                healthy server gives 0
+//   loadgen CPU  the load generator's own user + system CPU time over the
+//                run (all its threads, getrusage), and that per result
+//                received: what the measurement takes from the cores it
+//                shares with a local server
 
 #include <cstdint>
 #include <map>
@@ -52,16 +56,22 @@ struct LoadReport {
   double macro_pixels_per_s = 0;
   LatencySummary latency;
   std::vector<std::string> stream_errors;  // final statuses that were not OK
+  double cpu_s = 0;             // the load generator's CPU time, s
+  double cpu_ms_per_frame = 0;  // cpu_s per result received, ms; 0 if none
 };
 
+// `cpu_s`: the load generator's user + system CPU time over the run, s.
 LoadReport AggregateLoad(const LoadRunInfo& info,
                          const std::vector<StreamRunReport>& streams,
                          std::vector<double> latencies_s,
-                         double wall_s);
+                         double wall_s,
+                         double cpu_s);
 
 // One JSON object (indented), keys as in LoadReport; latencies in seconds.
 std::string LoadReportToJson(const LoadReport& report);
-// Human-readable summary; the last line is "loadgen frames_lost=<n>".
+// Human-readable summary of key=value fields; the last line is
+// "loadgen frames_lost=<n>", the one before it "loadgen cpu_s=<s>
+// cpu_ms_per_frame=<ms>".
 std::string LoadReportToText(const LoadReport& report);
 
 }  // namespace tof::client
