@@ -347,9 +347,9 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
     for (int i = 0; i < n; ++i) {
       for (int j = i; j < n; ++j) S[i * n + j] = Load(batch->gram[entry++]);
     }
-  } else {
-    for (int i = 0; i < n * n; ++i) S[i] = Splat(0.0);
   }
+  // Upper triangle only (the lower one is mirrored below); the first row of
+  // G initialises it (M >= 1), so S needs no zeroing.
   for (int r = 0; !shape.reuse_gram && r < M; ++r) {
     Vec gr[kMaxN];
     Vec gi[kMaxN];
@@ -369,7 +369,10 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
       const Vec ri = gr[i];
       const Vec ii = gi[i];
       Vec* row = S + i * n;
-      for (int j = i; j < n; ++j) row[j] += ri * gr[j] + ii * gi[j];
+      for (int j = i; j < n; ++j) {
+        const Vec term = ri * gr[j] + ii * gi[j];
+        row[j] = r == 0 ? term : row[j] + term;
+      }
     }
   }
   // S and the iterate stay in the batch for a re-solve with fewer paths
