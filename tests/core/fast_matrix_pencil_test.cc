@@ -254,44 +254,62 @@ TEST_P(FastMatrixPencilTest, ExtraPassesAreGatheredAcrossTheCall) {
 // every path is above the 5 % rule), max_paths 3. Same count as the
 // reference in >= 99 % of pixels; where the counts agree, the nearest
 // path's depth within 1e-6 m whenever the count equals the truth.
+// With the count estimated, pixels re-solved with fewer paths reuse the
+// counting call's Gram matrix and iterate when the Hankel has at most
+// kFastMpMaxKeptGramColumns columns, and start afresh otherwise; the
+// sensor's plan (N = 16, L = 8) runs its own compiled instance of the
+// kernel, other shapes the generic one. Every combination must agree with
+// the reference.
 TEST_P(FastMatrixPencilTest, EstimatedPathCountMatchesReference) {
-  const FrequencyPlan plan = FrequencyPlan::Default();
-  const MatrixPencilOptions options{0, true, 0.05};
-  auto fast = MakeFast(plan, options);
-  if (!KernelAvailable(*fast)) GTEST_SKIP() << GetParam() << " not on this CPU";
-  auto ref = MakeReference(plan, options);
-  const double range = plan.unambiguous_range_m();
-  std::mt19937_64 rng(8);
-  std::normal_distribution<double> noise(0.0, 0.01 / std::sqrt(2.0));
-  constexpr int kPixels = 600;
-  PhasorMatrix x(plan.size(), kPixels);
-  std::vector<int> truth(kPixels);
-  for (int i = 0; i < kPixels; ++i) {
-    truth[i] = 1 + i % 3;
-    PhasorVector v = Synthesize(plan, RandomScene(rng, truth[i], range, 5.0));
-    for (int l = 0; l < plan.size(); ++l) v[l] += Complex(noise(rng), noise(rng));
-    x.col(i) = v;
-  }
-  std::vector<PixelPaths> out(kPixels);
-  ASSERT_TRUE(fast->EstimateBatch(x, 3, out).ok());
-  int same_count = 0;
-  for (int i = 0; i < kPixels; ++i) {
-    PixelPaths r;
-    ASSERT_TRUE(ref->Estimate(x.col(i), 3, &r).ok());
-    PixelPaths single;
-    ASSERT_TRUE(fast->Estimate(x.col(i), 3, &single).ok());
-    EXPECT_EQ(single.count, out[i].count) << "pixel " << i;
-    if (out[i].count != r.count) continue;
-    ++same_count;
-    if (r.count != truth[i]) continue;
-    for (int k = 0; k < r.count; ++k) {
-      EXPECT_LT(CircularError(out[i].depth_m[k], r.depth_m[k], range), 1e-6)
-          << "pixel " << i << " path " << k;
+  struct Case {
+    int coefficients;
+    int pencil;  // 0: the default L = N / 2
+    const char* what;
+  };
+  for (const Case& c : {Case{16, 0, "sensor plan, kept Gram"},
+                        Case{16, 10, "generic instance, kept Gram"},
+                        Case{32, 24, "generic instance, Hankel too wide to keep"}}) {
+    SCOPED_TRACE(c.what);
+    StatusOr<FrequencyPlan> made = FrequencyPlan::FirstHarmonics(c.coefficients);
+    ASSERT_TRUE(made.ok());
+    const FrequencyPlan& plan = *made;
+    const MatrixPencilOptions options{c.pencil, true, 0.05};
+    auto fast = MakeFast(plan, options);
+    if (!KernelAvailable(*fast)) GTEST_SKIP() << GetParam() << " not on this CPU";
+    auto ref = MakeReference(plan, options);
+    const double range = plan.unambiguous_range_m();
+    std::mt19937_64 rng(8);
+    std::normal_distribution<double> noise(0.0, 0.01 / std::sqrt(2.0));
+    constexpr int kPixels = 600;
+    PhasorMatrix x(plan.size(), kPixels);
+    std::vector<int> truth(kPixels);
+    for (int i = 0; i < kPixels; ++i) {
+      truth[i] = 1 + i % 3;
+      PhasorVector v = Synthesize(plan, RandomScene(rng, truth[i], range, 5.0));
+      for (int l = 0; l < plan.size(); ++l) v[l] += Complex(noise(rng), noise(rng));
+      x.col(i) = v;
     }
-    EXPECT_NEAR(out[i].residual, r.residual, 1e-6) << "pixel " << i;
+    std::vector<PixelPaths> out(kPixels);
+    ASSERT_TRUE(fast->EstimateBatch(x, 3, out).ok());
+    int same_count = 0;
+    for (int i = 0; i < kPixels; ++i) {
+      PixelPaths r;
+      ASSERT_TRUE(ref->Estimate(x.col(i), 3, &r).ok());
+      PixelPaths single;
+      ASSERT_TRUE(fast->Estimate(x.col(i), 3, &single).ok());
+      EXPECT_EQ(single.count, out[i].count) << "pixel " << i;
+      if (out[i].count != r.count) continue;
+      ++same_count;
+      if (r.count != truth[i]) continue;
+      for (int k = 0; k < r.count; ++k) {
+        EXPECT_LT(CircularError(out[i].depth_m[k], r.depth_m[k], range), 1e-6)
+            << "pixel " << i << " path " << k;
+      }
+      EXPECT_NEAR(out[i].residual, r.residual, 1e-6) << "pixel " << i;
+    }
+    EXPECT_GE(same_count, kPixels * 99 / 100);
+    EXPECT_LT(fast->stats().reference_pixels, kPixels / 20u);
   }
-  EXPECT_GE(same_count, kPixels * 99 / 100);
-  EXPECT_LT(fast->stats().reference_pixels, kPixels / 20u);
 }
 
 TEST_P(FastMatrixPencilTest, BatchEqualsSinglePixelCalls) {
