@@ -308,13 +308,12 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
       return queues_[paths - 1][static_cast<int>(kind)];
     }
 
-    // Lanes with fewer paths than the first pass come from a call that
-    // counted paths on the same coefficients and kept S (and its iterate)
-    // when the Hankel is small enough.
+    // Lanes with fewer paths than the first pass come from a call with more
+    // paths (> 1) on the same coefficients and Hankel, which kept S and its
+    // iterate exactly when the first pass did.
     bool ReusesGram(const Queue& q) const {
       return q.kind == Kind::kIterate && q.paths < max_paths_ &&
-             shape_.eigenvalues &&
-             shape_.pencil + 1 <= internal::kFastMpMaxKeptGramColumns;
+             internal::FastMpKeepsGram(shape_);
     }
     int GramEntries() const {
       const int n = shape_.pencil + 1;

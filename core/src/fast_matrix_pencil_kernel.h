@@ -54,6 +54,15 @@ struct FastMpShape {
   bool reuse_gram = false;
 };
 
+// True when a call of this shape leaves S (batch->gram) and its iterate
+// (batch->basis) for a re-solve of its lanes with fewer paths
+// (FastMpShape::reuse_gram): it counts paths, with P > 1, on a Hankel of at
+// most kFastMpMaxKeptGramColumns columns.
+inline bool FastMpKeepsGram(const FastMpShape& shape) {
+  return shape.eigenvalues && shape.paths > 1 &&
+         shape.pencil + 1 <= kFastMpMaxKeptGramColumns;
+}
+
 // Per-batch input and output, lane-minor: value[i][lane].
 struct alignas(64) FastMpBatch {
   // Input: the coefficients y_i = X_{l_i}, i = 0..N-1 (plan order).

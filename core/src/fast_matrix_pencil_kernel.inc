@@ -377,7 +377,7 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
   }
   // S and the iterate stay in the batch for a re-solve with fewer paths
   // (FastMpShape::reuse_gram).
-  const bool kept = shape.eigenvalues && P > 1 && n <= kFastMpMaxKeptGramColumns;
+  const bool kept = FastMpKeepsGram(shape);
   if (kept && !shape.reuse_gram) {
     int entry = 0;
     for (int i = 0; i < n; ++i) {
