@@ -166,7 +166,10 @@ TOF_FPK_INLINE void SinCos(Vec x, Vec* sin_x, Vec* cos_x, Mask* bad) {
 // coefficients unroll); 0: n read from the shape.
 template <int kN>
 struct Context {
-  int n = 0;
+  // N: the compile-time count where there is one (so loops bounded by it
+  // unroll), else the shape's.
+  int Size() const { return kN > 0 ? kN : n; }
+  int n = 0;  // the shape's N (LoadContext)
   int first_harmonic = 0;
   int harmonic_step = 0;
   double base_wavenumber = 0;
@@ -253,7 +256,7 @@ __attribute__((noinline)) void Evaluate(const Context<kN>& ctx,
                                         Mask* bad,
                                         Vec* r_re = nullptr,
                                         Vec* r_im = nullptr) {
-  const int n = kN > 0 ? kN : ctx.n;
+  const int n = ctx.Size();
   CVec z[kMaxN][P];
   CVec step[P];
   for (int q = 0; q < P; ++q) {
@@ -424,7 +427,7 @@ __attribute__((noinline)) void Descend(const Context<kN>& ctx,
   // sigma^2 / (2N - 2P): the residual's cost to the noise variance.
   const Vec noise_scale =
       Splat(shape.depth_tolerance_sigma * shape.depth_tolerance_sigma /
-            (2 * ctx.n - 2 * P > 1 ? 2 * ctx.n - 2 * P : 1));
+            (2 * ctx.Size() - 2 * P > 1 ? 2 * ctx.Size() - 2 * P : 1));
   Fit<P> trial;
   while (Any(active)) {
     Vec trace = best->jtj[0][0];
@@ -491,7 +494,7 @@ TOF_FPK_INLINE void ResidualSpectrum(const Context<kN>& ctx,
                                      const Vec* r_im,
                                      Vec* y_re,
                                      Vec* y_im) {
-  const int n = kN > 0 ? kN : ctx.n;
+  const int n = ctx.Size();
   const int grid = shape.grid;
   const double* tw_re = shape.twiddle_re;
   const double* tw_im = shape.twiddle_im;
@@ -602,12 +605,12 @@ template <int kN>
 TOF_FPK_INLINE void LoadContext(const FastPolishShape& shape,
                                 const FastPolishBatch& batch,
                                 Context<kN>* ctx) {
-  ctx->n = kN > 0 ? kN : shape.coefficients;
+  ctx->n = shape.coefficients;
   ctx->first_harmonic = shape.first_harmonic;
   ctx->harmonic_step = shape.harmonic_step;
   ctx->base_wavenumber = shape.base_wavenumber;
   Vec norm2 = Splat(0.0);
-  const int n = ctx->n;
+  const int n = ctx->Size();
   for (int i = 0; i < n; ++i) {
     ctx->k[i] = shape.base_wavenumber *
                 (shape.first_harmonic + i * shape.harmonic_step);
