@@ -3,6 +3,7 @@
 // items_per_second = macro-pixels/s; frames_per_second for frame benchmarks.
 //
 //   BM_Decode/S                     four-tap raw frame -> phasor cube
+//   BM_DecodeCodes/S                the same from uint16 ADC codes
 //   BM_SelfCompensation/S           C * cube (one matrix product per frame)
 //   BM_Cadzow<P>                    Algorithm 1 per pixel (15 iterations)
 //   BM_PipelineRun/S/threads/P      decode + SC + matrix pencil, worker pool
@@ -22,6 +23,9 @@
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <memory>
 #include <utility>
 #include <vector>
@@ -103,6 +107,31 @@ void BM_Decode(benchmark::State& state) {
       benchmark::Counter(state.iterations(), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_Decode)->Arg(128)->Arg(1024)->Unit(benchmark::kMillisecond);
+
+// The same frame as uint16 ADC codes (the service's usual input): the
+// samples offset and rounded into the code range; decode time does not
+// depend on the values.
+void BM_DecodeCodes(benchmark::State& state) {
+  const Frame frame = MakeFrame(static_cast<int>(state.range(0)), 2);
+  std::vector<std::uint16_t> codes(frame.samples.size());
+  for (std::size_t i = 0; i < codes.size(); ++i) {
+    codes[i] = static_cast<std::uint16_t>(
+        std::clamp(std::lround(frame.samples[i]) + 2048L, 0L, 65535L));
+  }
+  const RawFrameView view{frame.subpixels, frame.subpixels,
+                          SampleLayout::kFourTap, {}, codes};
+  const MosaicTile tile = MosaicTile::Default();
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  for (auto _ : state) {
+    StatusOr<PhasorCube> cube = Decode(view, tile, plan);
+    benchmark::DoNotOptimize(cube->data.data());
+  }
+  const int pixels = frame.macro * frame.macro;
+  state.SetItemsProcessed(state.iterations() * pixels);
+  state.counters["frames_per_second"] =
+      benchmark::Counter(state.iterations(), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_DecodeCodes)->Arg(128)->Arg(1024)->Unit(benchmark::kMillisecond);
 
 void BM_SelfCompensation(benchmark::State& state) {
   const int macro = static_cast<int>(state.range(0)) / kTile;

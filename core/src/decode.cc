@@ -20,7 +20,12 @@ StatusOr<FrameDecoder> FrameDecoder::Create(const MosaicTile& tile,
     ++multiplicity[d.index_of_entry_[i]];
   }
   d.weight_.resize(n);
-  for (int k = 0; k < n; ++k) d.weight_[k] = 1.0 / multiplicity[k];
+  d.one_subpixel_per_harmonic_ = true;
+  for (int k = 0; k < n; ++k) {
+    d.weight_[k] = 1.0 / multiplicity[k];
+    d.one_subpixel_per_harmonic_ =
+        d.one_subpixel_per_harmonic_ && multiplicity[k] == 1;
+  }
   return d;
 }
 
@@ -55,28 +60,31 @@ Status FrameDecoder::CheckFrame(const RawFrameView& frame) const {
   return Status::Ok();
 }
 
-template <typename Sample>
+template <typename Sample, bool kFourTap>
 Status FrameDecoder::DecodeSamples(const RawFrameView& frame,
                                    const Sample* samples,
                                    int first,
                                    Eigen::Ref<PhasorMatrix> out) const {
+  constexpr int spp = kFourTap ? 4 : 2;
   const int macro_cols = frame.cols / tile_width_;
-  const int spp = SamplesPerSubpixel(frame.layout);
-  const bool four_tap = frame.layout == SampleLayout::kFourTap;
-  out.setZero();
+  const int* index = index_of_entry_.data();
+  const double* weight = weight_.data();
+  const std::size_t row_stride = static_cast<std::size_t>(frame.cols) * spp;
+  const bool sum = !one_subpixel_per_harmonic_;
+  if (sum) out.setZero();
+  // Macro-pixel (mr, mc) of output column p, advanced without a division.
+  int mr = first / macro_cols;
+  int mc = first % macro_cols;
   for (int p = 0; p < out.cols(); ++p) {
-    const int mr = (first + p) / macro_cols;
-    const int mc = (first + p) % macro_cols;
     Complex* x = out.col(p).data();
+    const Sample* tile = samples +
+                         static_cast<std::size_t>(mr) * tile_height_ * row_stride +
+                         static_cast<std::size_t>(mc) * tile_width_ * spp;
     for (int tr = 0; tr < tile_height_; ++tr) {
-      const int r = mr * tile_height_ + tr;
-      const Sample* row =
-          samples + (static_cast<std::size_t>(r) * frame.cols +
-                     static_cast<std::size_t>(mc) * tile_width_) * spp;
-      for (int tc = 0; tc < tile_width_; ++tc) {
-        const Sample* v = row + tc * spp;
+      const Sample* v = tile + tr * row_stride;
+      for (int tc = 0; tc < tile_width_; ++tc, v += spp) {
         double re, im;
-        if (four_tap) {
+        if constexpr (kFourTap) {
           // X = (m(0) - m(pi)) + j (m(3pi/2) - m(pi/2))
           re = static_cast<double>(v[0]) - v[1];
           im = static_cast<double>(v[3]) - v[2];
@@ -90,12 +98,22 @@ Status FrameDecoder::DecodeSamples(const RawFrameView& frame,
             (!std::isfinite(re) || !std::isfinite(im))) {
           return InvalidArgument("frame: non-finite sample (NaN or Inf) at "
                                  "subpixel row " +
-                                 std::to_string(r) + ", column " +
+                                 std::to_string(mr * tile_height_ + tr) +
+                                 ", column " +
                                  std::to_string(mc * tile_width_ + tc));
         }
-        const int k = index_of_entry_[tr * tile_width_ + tc];
-        x[k] += Complex(re * weight_[k], im * weight_[k]);
+        const int entry = tr * tile_width_ + tc;
+        const int k = index[entry];
+        if (sum) {
+          x[k] += Complex(re * weight[k], im * weight[k]);
+        } else {
+          x[k] = Complex(re, im);
+        }
       }
+    }
+    if (++mc == macro_cols) {
+      mc = 0;
+      ++mr;
     }
   }
   return Status::Ok();
@@ -104,9 +122,15 @@ Status FrameDecoder::DecodeSamples(const RawFrameView& frame,
 Status FrameDecoder::DecodeRange(const RawFrameView& frame,
                                  int first,
                                  Eigen::Ref<PhasorMatrix> out) const {
-  return frame.has_codes()
-             ? DecodeSamples(frame, frame.codes.data(), first, out)
-             : DecodeSamples(frame, frame.samples.data(), first, out);
+  if (frame.has_codes()) {
+    return DecodeSamples<std::uint16_t, true>(frame, frame.codes.data(), first,
+                                              out);
+  }
+  return frame.layout == SampleLayout::kFourTap
+             ? DecodeSamples<float, true>(frame, frame.samples.data(), first,
+                                          out)
+             : DecodeSamples<float, false>(frame, frame.samples.data(), first,
+                                           out);
 }
 
 StatusOr<PhasorCube> Decode(const RawFrameView& frame,

@@ -40,7 +40,8 @@ class FrameDecoder final {
 
  private:
   FrameDecoder() = default;
-  template <typename Sample>  // float or std::uint16_t
+  // Sample: float or std::uint16_t; kFourTap: frame.layout is kFourTap.
+  template <typename Sample, bool kFourTap>
   Status DecodeSamples(const RawFrameView& frame,
                        const Sample* samples,
                        int first,
@@ -49,6 +50,10 @@ class FrameDecoder final {
   int tile_width_ = 0;
   std::vector<int> index_of_entry_;  // tile entry -> plan index
   std::vector<double> weight_;       // 1 / subpixels per harmonic
+  // Every harmonic on exactly one subpixel of the tile (the sensor's 4 x 4
+  // tile of 16 harmonics): each coefficient is one subpixel's phasor,
+  // stored without the zero fill and the weighted sum.
+  bool one_subpixel_per_harmonic_ = false;
 };
 
 // Decodes `frame` with the repeating `tile` into one X_l vector per
