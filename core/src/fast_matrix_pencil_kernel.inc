@@ -61,7 +61,10 @@ constexpr double kMinRootModulus2 = 1e-20;
 constexpr double kMinCholeskyPivot = 1e-8;   // pivot^2 / N: distinct paths
 constexpr double kInvSqrt2 = 0.70710678118654752440;
 
-TOF_FMP_INLINE Vec Splat(double s) { return Vec{} + s; }
+// s in every lane, as a bare broadcast: s - 0 is s for every s, so the
+// subtraction folds away. (Vec{} + s would keep an add, since
+// -0.0 + 0.0 = +0.0.)
+TOF_FMP_INLINE Vec Splat(double s) { return s - Vec{}; }
 TOF_FMP_INLINE Vec Load(const double* p) {
   Vec v;
   std::memcpy(&v, p, sizeof(Vec));

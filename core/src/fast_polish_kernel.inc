@@ -61,7 +61,10 @@ constexpr double kInf = __builtin_inf();
 // reduction's exact range: the lane goes to the reference.
 constexpr double kMaxPhase = 1e6;
 
-TOF_FPK_INLINE Vec Splat(double s) { return Vec{} + s; }
+// s in every lane, as a bare broadcast: s - 0 is s for every s, so the
+// subtraction folds away. (Vec{} + s would keep an add, since
+// -0.0 + 0.0 = +0.0.)
+TOF_FPK_INLINE Vec Splat(double s) { return s - Vec{}; }
 TOF_FPK_INLINE Vec Load(const double* p) {
   Vec v;
   std::memcpy(&v, p, sizeof(Vec));
