@@ -12,7 +12,8 @@
 # Usage: scripts/loadtest.sh [case...]
 #   case = SIZE:STREAMS:REFINE:SAMPLES, e.g. 1024:1:sc,polish:uint16
 #   (SIZE x SIZE subpixels, REFINE as tof-loadgen --refine, SAMPLES float32
-#   or uint16). Default: the docs/performance.md table.
+#   or uint16 (four-tap), or int16 (the differential readout's signed
+#   codes, --layout differential)). Default: the docs/performance.md table.
 # Environment: TOF_BUILD_DIR (default build-loadtest), TOF_LOADTEST_SECONDS
 # (per case, default 10), TOF_LOADTEST_PORT (default 50071),
 # TOF_LOADGEN_FLAGS (more tof-loadgen flags for every case, e.g.
@@ -22,7 +23,8 @@ cd "$(dirname "$0")/.."
 
 case "${1:-}" in
   -h | --help)
-    sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'
+    # The header comment, whatever its length.
+    awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$0"
     exit 0
     ;;
 esac
@@ -35,7 +37,8 @@ fi
 for c in "${cases[@]}"; do
   IFS=: read -r size streams refine samples <<<"$c"
   if ! [[ "$size" =~ ^[0-9]+$ && "$streams" =~ ^[0-9]+$ && -n "$refine" &&
-          ( "$samples" == float32 || "$samples" == uint16 ) ]]; then
+          ( "$samples" == float32 || "$samples" == uint16 ||
+            "$samples" == int16 ) ]]; then
     echo "loadtest: case '$c' is not SIZE:STREAMS:REFINE:SAMPLES" \
       "(e.g. 1024:1:sc,polish:uint16)" >&2
     exit 2
@@ -96,6 +99,7 @@ for c in "${cases[@]}"; do
   IFS=: read -r size streams refine samples <<<"$c"
   extra=()
   if [[ "$size" -ge 512 ]]; then extra+=(--prerender 2); fi
+  if [[ "$samples" == int16 ]]; then extra+=(--layout differential); fi
   extra+=("${loadgen_flags[@]}")
   before=$(server_cpu_s)
   "$BUILD_DIR/client/tof-loadgen" --target "$TARGET" --token-file "$work/token" \

@@ -3,12 +3,38 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
 #include "tof/wire/raw_frame_codec.h"
 
 namespace tof::client {
+namespace {
+
+// The sensor model's ADC output as integer codes of type Code. The model
+// yields integral values in the code range; anything else would be
+// silently changed by the conversion, so it is an error.
+template <typename Code>
+Status ToCodes(const std::vector<float>& samples,
+               const char* type_name,
+               std::vector<Code>* codes) {
+  constexpr float kMin = static_cast<float>(std::numeric_limits<Code>::min());
+  constexpr float kMax = static_cast<float>(std::numeric_limits<Code>::max());
+  codes->resize(samples.size());
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const float v = samples[i];
+    if (!(v >= kMin && v <= kMax) || v != std::nearbyint(v)) {
+      return Internal("--sample-type " + std::string(type_name) + ": sample " +
+                      std::to_string(i) + " = " + std::to_string(v) +
+                      " is not a 16-bit ADC code");
+    }
+    (*codes)[i] = static_cast<Code>(v);
+  }
+  return Status::Ok();
+}
+
+}  // namespace
 
 Status ValidateSimulationOptions(const SimulationOptions& o) {
   const auto& names = sim::BuiltinSceneNames();
@@ -31,15 +57,24 @@ Status ValidateSimulationOptions(const SimulationOptions& o) {
   if (std::isinf(o.snr_db)) {
     return InvalidArgument("--snr-db must be finite");
   }
-  if (o.sample_type != "float32" && o.sample_type != "uint16") {
+  if (o.sample_type != "float32" && o.sample_type != "uint16" &&
+      o.sample_type != "int16") {
     return InvalidArgument("--sample-type '" + o.sample_type +
-                           "' is not one of float32, uint16");
+                           "' is not one of float32, uint16, int16");
   }
   if (o.sample_type == "uint16" &&
       (o.noise != "sensor" || std::isfinite(o.snr_db) || o.layout != "four-tap")) {
     return InvalidArgument(
         "--sample-type uint16 sends the sensor's ADC codes: it needs --noise "
         "sensor (no --snr-db) and --layout four-tap");
+  }
+  if (o.sample_type == "int16" &&
+      (o.noise != "sensor" || std::isfinite(o.snr_db) ||
+       o.layout != "differential")) {
+    return InvalidArgument(
+        "--sample-type int16 sends the sensor's signed differential ADC "
+        "codes: it needs --noise sensor (no --snr-db) and --layout "
+        "differential");
   }
   StatusOr<SampleLayout> layout = sim::ParseLayout(o.layout);
   if (!layout.ok()) return InvalidArgument("--layout: " + layout.status().message());
@@ -108,21 +143,15 @@ Status SimulatedCamera::RenderFrame(std::uint64_t index,
   RawFrameView view{sensor_.config().rows, sensor_.config().cols,
                     sensor_.config().layout, samples};
   std::vector<std::uint16_t> codes;
+  std::vector<std::int16_t> signed_codes;
   if (options_.sample_type == "uint16") {
-    // The ADC output is integral codes in [0, 2^bits - 1]; anything else
-    // would be silently changed by the conversion, so it is an error.
-    codes.resize(samples.size());
-    for (std::size_t i = 0; i < samples.size(); ++i) {
-      const float v = samples[i];
-      if (!(v >= 0.0f && v <= 65535.0f) || v != std::nearbyint(v)) {
-        return Internal("--sample-type uint16: sample " + std::to_string(i) +
-                        " = " + std::to_string(v) +
-                        " is not a 16-bit ADC code");
-      }
-      codes[i] = static_cast<std::uint16_t>(v);
-    }
+    TOF_RETURN_IF_ERROR(ToCodes(samples, "uint16", &codes));
     view.samples = {};
     view.codes = codes;
+  } else if (options_.sample_type == "int16") {
+    TOF_RETURN_IF_ERROR(ToCodes(samples, "int16", &signed_codes));
+    view.samples = {};
+    view.signed_codes = signed_codes;
   }
   const std::int64_t capture_time_ns =
       frame_rate_hz > 0

@@ -32,9 +32,10 @@ void AddSimulationFlags(CLI::App* app, SimulationOptions* o) {
                   "Raw sample layout: four-tap or differential")
       ->capture_default_str();
   app->add_option("--sample-type", o->sample_type,
-                  "Samples on the wire: float32, or uint16 (the 12-bit ADC "
+                  "Samples on the wire: float32; uint16 (the 12-bit ADC "
                   "codes as read out: half the bytes; four-tap, --noise "
-                  "sensor)")
+                  "sensor); or int16 (the signed codes of the differential "
+                  "readout: half again; differential, --noise sensor)")
       ->capture_default_str();
   app->add_option("--sensor-id", o->sensor_id, "Sensor id sent to the server")
       ->capture_default_str();

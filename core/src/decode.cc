@@ -3,6 +3,7 @@
 #include <cmath>
 #include <string>
 #include <type_traits>
+#include <utility>
 
 namespace tof {
 
@@ -39,13 +40,26 @@ Status FrameDecoder::CheckFrame(const RawFrameView& frame) const {
         std::to_string(tile_height_) + "x" + std::to_string(tile_width_) +
         " mosaic tile");
   }
-  if (frame.has_codes() && !frame.samples.empty()) {
-    return InvalidArgument("frame: holds both float32 samples and uint16 codes");
+  if (frame.sample_kinds() > 1) {
+    std::string kinds;
+    for (auto [present, name] :
+         {std::pair{!frame.samples.empty(), "float32 samples"},
+          std::pair{frame.has_codes(), "uint16 codes"},
+          std::pair{frame.has_signed_codes(), "int16 codes"}}) {
+      if (present) kinds += (kinds.empty() ? "" : " and ") + std::string(name);
+    }
+    return InvalidArgument("frame: holds both " + kinds +
+                           "; a frame carries one kind of samples");
   }
   if (frame.has_codes() && frame.layout != SampleLayout::kFourTap) {
     return InvalidArgument(
         "frame: uint16 ADC codes need the four-tap layout (differential "
         "samples are signed)");
+  }
+  if (frame.has_signed_codes() && frame.layout != SampleLayout::kDifferential) {
+    return InvalidArgument(
+        "frame: int16 ADC codes need the differential layout (four-tap "
+        "samples are unsigned uint16 codes)");
   }
   const int spp = SamplesPerSubpixel(frame.layout);
   const std::size_t expected =
@@ -125,6 +139,10 @@ Status FrameDecoder::DecodeRange(const RawFrameView& frame,
   if (frame.has_codes()) {
     return DecodeSamples<std::uint16_t, true>(frame, frame.codes.data(), first,
                                               out);
+  }
+  if (frame.has_signed_codes()) {
+    return DecodeSamples<std::int16_t, false>(frame, frame.signed_codes.data(),
+                                              first, out);
   }
   return frame.layout == SampleLayout::kFourTap
              ? DecodeSamples<float, true>(frame, frame.samples.data(), first,

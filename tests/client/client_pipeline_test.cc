@@ -3,7 +3,10 @@
 // RMSE against the camera's ground truth. Catches layout and unit mistakes
 // between the simulator's truth planes and the result planes.
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -83,45 +86,83 @@ TEST(ClientPipelineTest, NoiseFreeTwoBounceIsRecoveredExactly) {
   EXPECT_LT(out.rmse.paths[1].rmse_m, 1e-2);
 }
 
-// uint16 ADC codes on the wire carry exactly what float32 carries for the
-// sensor model's ADC output: the same depths, half the bytes.
-TEST(ClientPipelineTest, Uint16CodesGiveTheSameDepthsAsFloat32) {
+// Frame 2 of the two-bounce scene, 32 x 32 subpixels in `layout`, as
+// float32 samples and as `sample_type` ADC codes.
+void RenderAsSamplesAndCodes(const std::string& layout,
+                             const std::string& sample_type,
+                             tof::v1::RawFrame* samples,
+                             tof::v1::RawFrame* codes) {
   SimulationOptions sim_options;
   sim_options.rows = 32;
   sim_options.cols = 32;
   sim_options.scene = "two-bounce";
+  sim_options.layout = layout;
   auto as_float = SimulatedCamera::Create(sim_options);
-  sim_options.sample_type = "uint16";
+  sim_options.sample_type = sample_type;
   auto as_codes = SimulatedCamera::Create(sim_options);
   ASSERT_TRUE(as_float.ok() && as_codes.ok());
-  tof::v1::RawFrame f32, u16;
-  ASSERT_TRUE(as_float->RenderFrame(2, 0, &f32).ok());
-  Status rendered = as_codes->RenderFrame(2, 0, &u16);
+  ASSERT_TRUE(as_float->RenderFrame(2, 0, samples).ok());
+  Status rendered = as_codes->RenderFrame(2, 0, codes);
   ASSERT_TRUE(rendered.ok()) << rendered.ToString();
-  EXPECT_EQ(u16.samples().dtype(), tof::v1::DTYPE_UINT16);
-  EXPECT_EQ(2 * u16.samples().data().size(), f32.samples().data().size());
-  const wire::FrameGeometry geometry{32, 32, SampleLayout::kFourTap, ""};
-  auto a = wire::RawFrameFromProto(f32, geometry);
-  auto b = wire::RawFrameFromProto(u16, geometry);
-  ASSERT_TRUE(a.ok() && b.ok());
+  // Two bytes per sample instead of four.
+  EXPECT_EQ(2 * codes->samples().data().size(), samples->samples().data().size());
+}
+
+// The pipeline (two paths, no refinement) gives the same depths, bit for
+// bit, on both frames.
+void ExpectSameDepths(const RawFrameView& a, const RawFrameView& b) {
   PipelineConfig config;
   config.max_paths = 2;
   auto pipeline = Pipeline::Create(config, nullptr);
   ASSERT_TRUE(pipeline.ok());
-  DepthMaps from_float, from_codes;
-  ASSERT_TRUE((*pipeline)->Run(a->view(), nullptr, &from_float).ok());
-  ASSERT_TRUE((*pipeline)->Run(b->view(), nullptr, &from_codes).ok());
-  ASSERT_EQ(from_float.depth_m.size(), from_codes.depth_m.size());
-  for (std::size_t i = 0; i < from_float.depth_m.size(); ++i) {
-    if (std::isnan(from_float.depth_m[i])) {
-      EXPECT_TRUE(std::isnan(from_codes.depth_m[i])) << i;
+  DepthMaps from_a, from_b;
+  ASSERT_TRUE((*pipeline)->Run(a, nullptr, &from_a).ok());
+  ASSERT_TRUE((*pipeline)->Run(b, nullptr, &from_b).ok());
+  ASSERT_EQ(from_a.depth_m.size(), from_b.depth_m.size());
+  for (std::size_t i = 0; i < from_a.depth_m.size(); ++i) {
+    if (std::isnan(from_a.depth_m[i])) {
+      EXPECT_TRUE(std::isnan(from_b.depth_m[i])) << i;
     } else {
-      EXPECT_EQ(from_float.depth_m[i], from_codes.depth_m[i]) << i;
+      EXPECT_EQ(from_a.depth_m[i], from_b.depth_m[i]) << i;
     }
   }
+}
+
+// uint16 ADC codes on the wire carry exactly what float32 carries for the
+// sensor model's ADC output: the same depths, half the bytes.
+TEST(ClientPipelineTest, Uint16CodesGiveTheSameDepthsAsFloat32) {
+  tof::v1::RawFrame f32, u16;
+  RenderAsSamplesAndCodes("four-tap", "uint16", &f32, &u16);
+  EXPECT_EQ(u16.samples().dtype(), tof::v1::DTYPE_UINT16);
+  const wire::FrameGeometry geometry{32, 32, SampleLayout::kFourTap, ""};
+  auto a = wire::RawFrameFromProto(f32, geometry);
+  auto b = wire::RawFrameFromProto(u16, geometry);
+  ASSERT_TRUE(a.ok() && b.ok());
+  ExpectSameDepths(a->view(), b->view());
   // Codes need the ADC output: electrons (--noise ideal) are refused.
-  sim_options.noise = "ideal";
-  EXPECT_FALSE(SimulatedCamera::Create(sim_options).ok());
+  SimulationOptions ideal;
+  ideal.sample_type = "uint16";
+  ideal.noise = "ideal";
+  EXPECT_FALSE(SimulatedCamera::Create(ideal).ok());
+}
+
+// int16 differential codes carry the differential readout's ADC output
+// exactly: the same depths as its float32 samples, half the bytes (a
+// quarter of four-tap float32's).
+TEST(ClientPipelineTest, Int16DifferentialCodesGiveTheSameDepthsAsFloat32) {
+  tof::v1::RawFrame f32, i16;
+  RenderAsSamplesAndCodes("differential", "int16", &f32, &i16);
+  EXPECT_EQ(i16.samples().dtype(), tof::v1::DTYPE_INT16);
+  EXPECT_EQ(i16.samples().data().size(), 32u * 32u * 2u * 2u);
+  const wire::FrameGeometry geometry{32, 32, SampleLayout::kDifferential, ""};
+  auto a = wire::RawFrameFromProto(f32, geometry);
+  auto b = wire::RawFrameFromProto(i16, geometry);
+  ASSERT_TRUE(a.ok() && b.ok());
+  // The codes are signed: some differences are negative.
+  EXPECT_TRUE(std::any_of(b->view().signed_codes.begin(),
+                          b->view().signed_codes.end(),
+                          [](std::int16_t c) { return c < 0; }));
+  ExpectSameDepths(a->view(), b->view());
 }
 
 TEST(ClientPipelineTest, HarmonicDistortionShowsUpWithoutCompensation) {

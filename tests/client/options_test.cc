@@ -208,6 +208,20 @@ TEST(SimulationOptionsTest, ValidatesEachFlag) {
   });
   ASSERT_FALSE(codes_differential.ok());
   EXPECT_NE(codes_differential.message().find("four-tap"), std::string::npos);
+  EXPECT_TRUE(with([](SimulationOptions& o) {
+                o.sample_type = "int16";
+                o.layout = "differential";
+              }).ok());
+  Status signed_four_tap =
+      with([](SimulationOptions& o) { o.sample_type = "int16"; });
+  ASSERT_FALSE(signed_four_tap.ok());
+  EXPECT_NE(signed_four_tap.message().find("--layout differential"),
+            std::string::npos);
+  EXPECT_FALSE(with([](SimulationOptions& o) {
+                 o.sample_type = "int16";
+                 o.layout = "differential";
+                 o.noise = "ideal";
+               }).ok());
 }
 
 }  // namespace

@@ -175,6 +175,50 @@ TEST(FrameDecoder, Uint16CodesDecodeLikeTheirFloatValues) {
   EXPECT_NE(both.status().message().find("both"), std::string::npos);
 }
 
+// int16 differential codes are the two differences the four-tap decode
+// forms: a differential frame of m(0) - m(pi) and m(pi/2) - m(3pi/2)
+// decodes exactly like the four-tap uint16 frame of those taps.
+TEST(FrameDecoder, Int16DifferentialCodesDecodeLikeTheirFourTapCodes) {
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  const MosaicTile tile = MosaicTile::Default();
+  const int subpixels = 8 * 12;
+  std::vector<std::uint16_t> taps(subpixels * 4);
+  for (std::size_t i = 0; i < taps.size(); ++i) {
+    taps[i] = static_cast<std::uint16_t>((i * 2654435761u) % 4096);
+  }
+  std::vector<std::int16_t> differences(subpixels * 2);
+  for (int s = 0; s < subpixels; ++s) {
+    differences[2 * s] = static_cast<std::int16_t>(taps[4 * s] - taps[4 * s + 1]);
+    differences[2 * s + 1] =
+        static_cast<std::int16_t>(taps[4 * s + 2] - taps[4 * s + 3]);
+  }
+  auto four_tap = Decode({8, 12, SampleLayout::kFourTap, {}, taps}, tile, plan);
+  auto differential = Decode(
+      {8, 12, SampleLayout::kDifferential, {}, {}, differences}, tile, plan);
+  ASSERT_TRUE(four_tap.ok()) << four_tap.status().ToString();
+  ASSERT_TRUE(differential.ok()) << differential.status().ToString();
+  EXPECT_EQ(four_tap->data, differential->data);
+  // Signed codes are differential only, and one kind at a time.
+  auto wrong_layout = Decode(
+      {8, 12, SampleLayout::kFourTap, {}, {},
+       std::span<const std::int16_t>(differences)},
+      tile, plan);
+  ASSERT_FALSE(wrong_layout.ok());
+  EXPECT_NE(wrong_layout.status().message().find("differential layout"),
+            std::string::npos);
+  std::vector<float> floats(differences.begin(), differences.end());
+  auto both = Decode({8, 12, SampleLayout::kDifferential, floats, {}, differences},
+                     tile, plan);
+  ASSERT_FALSE(both.ok());
+  EXPECT_NE(both.status().message().find("float32 samples and int16 codes"),
+            std::string::npos)
+      << both.status().message();
+  auto from_floats =
+      Decode({8, 12, SampleLayout::kDifferential, floats}, tile, plan);
+  ASSERT_TRUE(from_floats.ok());
+  EXPECT_EQ(from_floats->data, differential->data);
+}
+
 TEST(FrameDecoder, NonFiniteSampleInARangeNamesItsSubpixel) {
   const FrequencyPlan plan = FrequencyPlan::Default();
   const MosaicTile tile = MosaicTile::Default();

@@ -140,7 +140,7 @@ TEST_F(ServerTest, MalformedFramesGetTheirOwnErrorAndTheStreamGoesOn) {
     std::uint64_t id;
     const char* message;
   } errors[] = {
-      {1, "frame.samples: expected dtype FLOAT32 (or UINT16 ADC codes), got UINT8"},
+      {1, "frame.samples: expected dtype FLOAT32 (or UINT16 / INT16 ADC codes), got UINT8"},
       {2, "frame.samples: shape [16, 28, 4] != expected [16, 24, 4]"},
       {3, ""},  // decode's NaN message (names the subpixel)
       {4, "frame.samples: shape [16, 24, 4] of FLOAT32 needs 6144 bytes, got 100"},
@@ -419,7 +419,7 @@ TEST_F(ServerTest, UnaryReconstructFrame) {
   grpc::ClientContext context2;
   ASSERT_TRUE(stub_->ReconstructFrame(&context2, request, &r).ok());
   EXPECT_EQ(r.status_code(), static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
-  EXPECT_NE(r.error_message().find("frame.samples: expected dtype FLOAT32 (or UINT16 ADC codes), got FLOAT64"),
+  EXPECT_NE(r.error_message().find("frame.samples: expected dtype FLOAT32 (or UINT16 / INT16 ADC codes), got FLOAT64"),
             std::string::npos);
   EXPECT_EQ(r.frame_id(), 42u);
 }

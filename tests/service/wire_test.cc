@@ -440,6 +440,45 @@ TEST(RawFrameCodec, Uint16CodesRoundTripZeroCopy) {
       "four-tap");
 }
 
+TEST(RawFrameCodec, Int16DifferentialCodesRoundTripZeroCopy) {
+  const FrameGeometry g{4, 8, SampleLayout::kDifferential, ""};
+  std::vector<std::int16_t> codes(4 * 8 * 2);
+  for (std::size_t i = 0; i < codes.size(); ++i) {
+    codes[i] = static_cast<std::int16_t>(static_cast<int>(i * 37 % 4096) - 2048);
+  }
+  RawFrameView view{4, 8, SampleLayout::kDifferential, {}, {}, codes};
+  v1::RawFrame frame;
+  ASSERT_TRUE(RawFrameToProto(view, 3, 0, &frame).ok());
+  EXPECT_EQ(frame.samples().dtype(), v1::DTYPE_INT16);
+  EXPECT_EQ(frame.samples().data().size(), codes.size() * 2);
+  StatusOr<DecodedRawFrame> decoded = RawFrameFromProto(frame, g);
+  ASSERT_TRUE(decoded.ok()) << decoded.status().ToString();
+  EXPECT_TRUE(decoded->zero_copy());
+  EXPECT_TRUE(decoded->view().samples.empty());
+  EXPECT_TRUE(decoded->view().codes.empty());
+  ASSERT_EQ(decoded->view().signed_codes.size(), codes.size());
+  for (std::size_t i = 0; i < codes.size(); ++i) {
+    ASSERT_EQ(decoded->view().signed_codes[i], codes[i]) << i;
+  }
+  // Signed codes are the differential readout: the four-tap layout cannot
+  // carry them, and a view holds one kind of samples.
+  const FrameGeometry four_tap{4, 8, SampleLayout::kFourTap, ""};
+  ASSERT_TRUE(PackInt16(std::vector<std::int16_t>(4 * 8 * 4), {4, 8, 4},
+                        frame.mutable_samples())
+                  .ok());
+  EXPECT_ERROR_HAS(RawFrameFromProto(frame, four_tap).status(),
+                   "frame.samples: INT16 codes need the DIFFERENTIAL layout");
+  EXPECT_ERROR_HAS(RawFrameToProto({4, 8, SampleLayout::kFourTap, {}, {},
+                                    std::span<const std::int16_t>(codes)},
+                                   0, 0, &frame),
+                   "differential");
+  const std::vector<float> floats(codes.size());
+  EXPECT_ERROR_HAS(RawFrameToProto({4, 8, SampleLayout::kDifferential, floats,
+                                    {}, codes},
+                                   0, 0, &frame),
+                   "more than one kind");
+}
+
 TEST(RawFrameCodec, ErrorsNameFrameSamples) {
   const FrameGeometry g{8, 8, SampleLayout::kFourTap, ""};
   v1::RawFrame frame;
@@ -447,7 +486,7 @@ TEST(RawFrameCodec, ErrorsNameFrameSamples) {
                         frame.mutable_samples())
                   .ok());
   EXPECT_ERROR_HAS(RawFrameFromProto(frame, g).status(),
-                   "frame.samples: expected dtype FLOAT32 (or UINT16 ADC codes), got UINT8");
+                   "frame.samples: expected dtype FLOAT32 (or UINT16 / INT16 ADC codes), got UINT8");
   ASSERT_TRUE(PackFloat32(std::vector<float>(8 * 8 * 2), {8, 8, 2},
                           frame.mutable_samples())
                   .ok());
@@ -460,7 +499,7 @@ TEST(RawFrameCodec, ErrorsNameFrameSamples) {
                    "frame.samples: expected rank 3, got rank 1");
   frame.clear_samples();
   EXPECT_ERROR_HAS(RawFrameFromProto(frame, g).status(),
-                   "frame.samples: expected dtype FLOAT32 (or UINT16 ADC codes), got "
+                   "frame.samples: expected dtype FLOAT32 (or UINT16 / INT16 ADC codes), got "
                    "UNSPECIFIED");
   EXPECT_ERROR_HAS(RawFrameToProto({8, 8, SampleLayout::kFourTap,
                                     std::span<const float>()},

@@ -22,8 +22,9 @@ class FrameDecoder final {
 
   // Errors (INVALID_ARGUMENT) when rows/cols are not positive multiples of
   // the tile size, the sample count is not
-  // rows * cols * SamplesPerSubpixel(layout), or uint16 codes come with the
-  // differential layout or together with float samples.
+  // rows * cols * SamplesPerSubpixel(layout), the frame holds more than one
+  // kind of samples, uint16 codes come with the differential layout, or
+  // int16 codes with the four-tap layout.
   Status CheckFrame(const RawFrameView& frame) const;
 
   // Decodes macro-pixels first, first + 1, ..., first + out.cols() - 1
@@ -40,7 +41,8 @@ class FrameDecoder final {
 
  private:
   FrameDecoder() = default;
-  // Sample: float or std::uint16_t; kFourTap: frame.layout is kFourTap.
+  // Sample: float, std::uint16_t (four-tap) or std::int16_t (differential);
+  // kFourTap: frame.layout is kFourTap.
   template <typename Sample, bool kFourTap>
   Status DecodeSamples(const RawFrameView& frame,
                        const Sample* samples,

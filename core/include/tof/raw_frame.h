@@ -12,9 +12,11 @@
 //   k = 0: m(0) - m(pi), k = 1: m(pi/2) - m(3pi/2).
 // Units are arbitrary (electrons, volts or ADC codes); the phasor inherits them.
 //
-// Samples come as float32, or as unsigned 16-bit ADC codes (what a capture
-// gateway reads off a 12-bit sensor: half the bytes of float32, exact).
-// Codes are four-tap only: differential samples are signed.
+// Samples come as float32, or as 16-bit integer ADC codes (what a capture
+// gateway reads off a 12-bit sensor: half the bytes of float32, exact):
+// unsigned codes of the four taps (four-tap layout), or the signed codes of
+// the differential readout (differential layout; half the bytes again, and
+// exactly the two differences the decode uses).
 
 #include <cstddef>
 #include <cstdint>
@@ -29,18 +31,28 @@ constexpr int SamplesPerSubpixel(SampleLayout layout) {
 }
 
 // A non-owning view of a raw frame. The caller keeps the samples alive.
-// At most one of `samples` (float32) and `codes` (uint16 ADC codes) is
-// non-empty; the one in use is indexed as described above.
+// At most one of `samples` (float32), `codes` (uint16 four-tap ADC codes)
+// and `signed_codes` (int16 differential ADC codes) is non-empty; the one
+// in use is indexed as described above.
 struct RawFrameView {
   int rows = 0;  // subpixel rows
   int cols = 0;  // subpixel columns
   SampleLayout layout = SampleLayout::kFourTap;
   std::span<const float> samples;
   std::span<const std::uint16_t> codes = {};
+  std::span<const std::int16_t> signed_codes = {};
 
   bool has_codes() const { return !codes.empty(); }
+  bool has_signed_codes() const { return !signed_codes.empty(); }
+  // Kinds of samples present (1 for a well-formed non-empty frame).
+  int sample_kinds() const {
+    return (samples.empty() ? 0 : 1) + (has_codes() ? 1 : 0) +
+           (has_signed_codes() ? 1 : 0);
+  }
   std::size_t sample_count() const {
-    return has_codes() ? codes.size() : samples.size();
+    return has_codes()          ? codes.size()
+           : has_signed_codes() ? signed_codes.size()
+                                : samples.size();
   }
 };
 

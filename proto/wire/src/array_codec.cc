@@ -102,6 +102,7 @@ std::size_t DTypeSize(v1::DType dtype) {
     case v1::DTYPE_UINT8:
       return 1;
     case v1::DTYPE_UINT16:
+    case v1::DTYPE_INT16:
       return 2;
     case v1::DTYPE_INT32:
       return 4;
@@ -209,6 +210,13 @@ StatusOr<TypedArray<std::uint16_t>> UnpackUint16(const v1::Array& array,
                                      expected_rank);
 }
 
+StatusOr<TypedArray<std::int16_t>> UnpackInt16(const v1::Array& array,
+                                               std::string_view field,
+                                               int expected_rank) {
+  return UnpackScalar<std::int16_t>(array, v1::DTYPE_INT16, field,
+                                    expected_rank);
+}
+
 StatusOr<std::vector<double>> UnpackFloat64Vector(const v1::Array& array,
                                                   std::string_view field,
                                                   int expected_size) {
@@ -290,6 +298,12 @@ Status PackUint16(std::span<const std::uint16_t> values,
                   const Shape& shape,
                   v1::Array* out) {
   return PackScalar(values, shape, v1::DTYPE_UINT16, out);
+}
+
+Status PackInt16(std::span<const std::int16_t> values,
+                 const Shape& shape,
+                 v1::Array* out) {
+  return PackScalar(values, shape, v1::DTYPE_INT16, out);
 }
 
 void PackPhasorVector(const PhasorVector& values, v1::Array* out) {

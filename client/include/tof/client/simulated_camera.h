@@ -36,9 +36,11 @@ struct SimulationOptions {
   double snr_db = std::numeric_limits<double>::quiet_NaN();
   std::uint64_t seed = 1;         // temporal noise seed
   std::string layout = "four-tap";  // or "differential"
-  // Samples on the wire: "float32", or "uint16" (the sensor model's 12-bit
+  // Samples on the wire: "float32", "uint16" (the sensor model's 12-bit
   // ADC codes as they are read out: half the bytes; needs --noise sensor
-  // and the four-tap layout).
+  // and the four-tap layout) or "int16" (the signed codes of the
+  // differential readout: a quarter of four-tap float32's bytes; needs
+  // --noise sensor and the differential layout).
   std::string sample_type = "float32";
   std::string sensor_id = "sim-sensor";
 };

@@ -70,6 +70,9 @@ StatusOr<TypedArray<std::uint8_t>> UnpackUint8(const v1::Array& array,
 StatusOr<TypedArray<std::uint16_t>> UnpackUint16(const v1::Array& array,
                                                  std::string_view field,
                                                  int expected_rank = -1);
+StatusOr<TypedArray<std::int16_t>> UnpackInt16(const v1::Array& array,
+                                               std::string_view field,
+                                               int expected_rank = -1);
 // A float64 vector of exactly `expected_size` entries (any size if < 0).
 StatusOr<std::vector<double>> UnpackFloat64Vector(const v1::Array& array,
                                                   std::string_view field,
@@ -99,6 +102,9 @@ Status PackUint8(std::span<const std::uint8_t> values,
 Status PackUint16(std::span<const std::uint16_t> values,
                   const Shape& shape,
                   v1::Array* out);
+Status PackInt16(std::span<const std::int16_t> values,
+                 const Shape& shape,
+                 v1::Array* out);
 // complex128 [n].
 void PackPhasorVector(const PhasorVector& values, v1::Array* out);
 // complex128 [rows][cols], written row-major.
