@@ -129,6 +129,19 @@ case $scenario in
       truth_path1.png truth_path2.png; do
       [[ -s $tmp/out/$f ]] || fail "missing output $f"
     done
+    # The differential readout's signed ADC codes (int16, a quarter of the
+    # float32 four-tap bytes) with SC: the same accuracy bounds.
+    "$CLIENT" --target "$target" stream --scene two-bounce --frames 2 \
+      --rate-hz 0 --correlation realistic --refine sc \
+      --calibration-id default --max-paths 2 --layout differential \
+      --sample-type int16 --save none --progress never >"$tmp/int16.out" ||
+      fail "stream (int16 differential) failed: $(cat "$tmp/int16.out")"
+    grep -q '^frames sent=2 received=2 ok=2 errors=none' "$tmp/int16.out" ||
+      fail "int16: not all frames came back OK"
+    less_than "$(field "$tmp/int16.out" "rmse path=1 " m)" \
+      "${TOF_E2E_SC_PATH1_MAX_M:-0.02}" "path 1 RMSE (sc, int16 differential)"
+    less_than "$(field "$tmp/int16.out" "rmse path=2 " m)" \
+      "${TOF_E2E_SC_PATH2_MAX_M:-0.10}" "path 2 RMSE (sc, int16 differential)"
     # Noise-free ideal sensor without refinement: the matrix pencil is exact.
     "$CLIENT" --target "$target" stream --scene two-bounce --frames 2 \
       --rate-hz 0 --correlation ideal --noise ideal --max-paths 2 \
