@@ -48,8 +48,10 @@ Status FrameDecoder::CheckFrame(const RawFrameView& frame) const {
           std::pair{frame.has_signed_codes(), "int16 codes"}}) {
       if (present) kinds += (kinds.empty() ? "" : " and ") + std::string(name);
     }
-    return InvalidArgument("frame: holds both " + kinds +
-                           "; a frame carries one kind of samples");
+    return InvalidArgument(
+        std::string("frame: holds ") +
+        (frame.sample_kinds() == 2 ? "both " : "") + kinds +
+        "; a frame carries one kind of samples");
   }
   if (frame.has_codes() && frame.layout != SampleLayout::kFourTap) {
     return InvalidArgument(
