@@ -53,6 +53,35 @@ void FitAmplitudes(const FrequencyPlan& plan,
     paths->residual = norm > 0 ? 1.0 : 0.0;
     return;
   }
+  constexpr int kMaxClosedForm = 64;
+  if (p == 1 && n <= kMaxClosedForm) {
+    // One path: the least-squares amplitude of x ~ a v, v_l =
+    // exp(-j w_l t), is v^H x / v^H v, in closed form (no QR, no
+    // allocation); the same solution as the general case below.
+    const double t = DepthToDelay(paths->depth_m[0]);
+    // On a uniform plan v_{l+1} = v_l exp(-j s w0 t): one complex product
+    // per entry instead of a sine and a cosine (rounding grows by ~1 ulp
+    // per step, far below any noise).
+    const int step = plan.HarmonicStep();
+    const Complex shift =
+        step > 0 ? std::polar(1.0, -kTwoPi * plan.base_frequency_hz() * step * t)
+                 : Complex(0);
+    Complex v[kMaxClosedForm];
+    Complex vhx = 0;
+    double vhv = 0;
+    for (int l = 0; l < n; ++l) {
+      v[l] = l > 0 && step > 0 ? v[l - 1] * shift
+                               : std::polar(1.0, -plan.angular_frequency(l) * t);
+      vhx += std::conj(v[l]) * x[l];
+      vhv += std::norm(v[l]);
+    }
+    const Complex a = vhx / vhv;
+    if (set_amplitudes) paths->amplitude[0] = std::abs(a);
+    double r2 = 0;
+    for (int l = 0; l < n; ++l) r2 += std::norm(x[l] - a * v[l]);
+    paths->residual = norm > 0 ? std::sqrt(r2) / norm : 0.0;
+    return;
+  }
   PhasorMatrix v(n, p);
   for (int k = 0; k < p; ++k) {
     const double t = DepthToDelay(paths->depth_m[k]);

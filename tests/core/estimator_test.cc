@@ -6,6 +6,8 @@
 #include <memory>
 #include <vector>
 
+#include <Eigen/QR>
+
 #include <gtest/gtest.h>
 
 #include "support/phasor_model.h"
@@ -301,6 +303,28 @@ TEST(Baseline, IsBiasedByMultipathWhereThePencilIsNot) {
   ASSERT_TRUE((*MakeMatrixPencilEstimator(plan))->Estimate(x, 2, &mp).ok());
   EXPECT_GT(std::abs(base.depth_m[0] - 1.0), 0.5);
   EXPECT_LT(std::abs(mp.depth_m[0] - 1.0), 1e-3);
+}
+
+// The residual of a one-path estimate is that of the least-squares fit of
+// the path's amplitude at its depth (here by Householder QR): on a uniform
+// plan (the closed form's power recurrence) and a non-uniform one.
+TEST(Baseline, ResidualIsTheOnePathLeastSquaresResidual) {
+  for (const FrequencyPlan& plan :
+       {FrequencyPlan::Default(), *FrequencyPlan::Create(4e6, {1, 2, 4, 7, 11})}) {
+    const PhasorVector x = IdealPhasors(plan, {{3.0, 1.0}, {9.5, 0.4}});
+    PixelPaths out;
+    ASSERT_TRUE((*MakeBaselineEstimator(plan))->Estimate(x, 1, &out).ok());
+    ASSERT_EQ(out.count, 1);
+    PhasorMatrix v(plan.size(), 1);
+    const double t = DepthToDelay(out.depth_m[0]);
+    for (int l = 0; l < plan.size(); ++l) {
+      v(l, 0) = std::polar(1.0, -plan.angular_frequency(l) * t);
+    }
+    const PhasorVector a = v.colPivHouseholderQr().solve(x);
+    const double expected = (x - v * a).norm() / x.norm();
+    EXPECT_GT(expected, 0.05);  // the second path is left in the residual
+    EXPECT_NEAR(out.residual, expected, 1e-12) << plan.size() << " frequencies";
+  }
 }
 
 }  // namespace
