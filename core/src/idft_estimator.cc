@@ -34,7 +34,7 @@ class IdftEstimator final : public Estimator {
     // max_cycles oscillations per period, so its bumps are >= period /
     // max_cycles wide. A coarse grid of kCoarsePointsPerCycle points per
     // such oscillation sees every bump as a coarse local maximum; only the
-    // fine grid around those is evaluated (see Magnitudes).
+    // fine grid around those is evaluated (see FindPeaks).
     double max_cycles = 1.0;
     for (int l = 0; l < n; ++l) {
       max_cycles = std::max(max_cycles,
@@ -56,19 +56,21 @@ class IdftEstimator final : public Estimator {
         name(), x, plan_.size(), max_paths, max_supported_paths()));
     *out = PixelPaths{};
     std::vector<Peak> peaks;
-    double strongest = 0;
+    double strongest = 0;  // largest |x_n|^2
     FindPeaks(x, &peaks, &strongest);
     if (!(strongest > 0)) {
       out->residual = 0.0;
       return Status::Ok();
     }
-    // Peaks above the threshold, strongest first.
-    const double floor = options_.relative_peak_threshold * strongest;
+    // Peaks above the threshold (on |x_n|, so squared on |x_n|^2),
+    // strongest first.
+    const double floor = options_.relative_peak_threshold *
+                         options_.relative_peak_threshold * strongest;
     peaks.erase(std::remove_if(peaks.begin(), peaks.end(),
-                               [&](const Peak& p) { return !(p.magnitude >= floor); }),
+                               [&](const Peak& p) { return !(p.power >= floor); }),
                 peaks.end());
     std::stable_sort(peaks.begin(), peaks.end(), [](const Peak& a, const Peak& b) {
-      return a.magnitude > b.magnitude;
+      return a.power > b.power;
     });
     const int g = grid_size_;
     std::vector<Peak> chosen;
@@ -87,7 +89,7 @@ class IdftEstimator final : public Estimator {
     out->count = static_cast<int>(chosen.size());
     for (int k = 0; k < out->count; ++k) {
       out->depth_m[k] = DelayToDepth(chosen[k].index * step_s_);
-      out->amplitude[k] = chosen[k].magnitude;
+      out->amplitude[k] = std::sqrt(chosen[k].power);
     }
     SortPathsByDepth(out);
     internal::FitAmplitudes(plan_, x, /*set_amplitudes=*/false, out);
@@ -100,15 +102,18 @@ class IdftEstimator final : public Estimator {
 
   struct Peak {
     int index;         // grid point n
-    double magnitude;  // |x_n|
+    double power;  // |x_n|^2
   };
 
-  double MagnitudeAt(const Eigen::Ref<const PhasorVector>& x, int n) const {
-    return std::abs((kernel_.row(n) * x).value());
+  // |x_n|^2. The search compares squares: the same order as |x_n| without
+  // a hypot per grid point (which took half the estimator's time).
+  double PowerAt(const Eigen::Ref<const PhasorVector>& x, int n) const {
+    return std::norm((kernel_.row(n) * x).value());
   }
 
   // Local maxima of |x_n| on the circular grid (|x_n| >= left neighbour,
-  // > right neighbour), in grid order, and the largest |x_n|. Small grids:
+  // > right neighbour), in grid order, with their |x_n|^2, and the largest
+  // |x_n|^2 in *strongest. Small grids:
   // every point. Otherwise a coarse pass, then the fine grid in windows of
   // +- kWindowCoarseCells coarse cells around each coarse local maximum
   // (merged where they touch). Every local maximum of the fine grid lies
@@ -127,7 +132,7 @@ class IdftEstimator final : public Estimator {
     if (!options_.full_grid && coarse_step_ >= 4) {
       const int coarse = (g + coarse_step_ - 1) / coarse_step_;
       std::vector<double> sampled(coarse);
-      for (int k = 0; k < coarse; ++k) sampled[k] = MagnitudeAt(x, k * coarse_step_);
+      for (int k = 0; k < coarse; ++k) sampled[k] = PowerAt(x, k * coarse_step_);
       const int half = kWindowCoarseCells * coarse_step_;
       for (int k = 0; k < coarse; ++k) {
         const double m = sampled[k];
@@ -151,11 +156,11 @@ class IdftEstimator final : public Estimator {
       if (covered >= g / 2) windows.clear();  // as costly as the full grid
     }
     if (windows.empty()) {
-      const Eigen::VectorXd magnitude = (kernel_ * x).cwiseAbs();
-      *strongest = magnitude.maxCoeff();
+      const Eigen::VectorXd power = (kernel_ * x).cwiseAbs2();
+      *strongest = power.maxCoeff();
       for (int i = 0; i < g; ++i) {
-        const double m = magnitude[i];
-        if (m >= magnitude[(i + g - 1) % g] && m > magnitude[(i + 1) % g]) {
+        const double m = power[i];
+        if (m >= power[(i + g - 1) % g] && m > power[(i + 1) % g]) {
           peaks->push_back({i, m});
         }
       }
@@ -167,7 +172,7 @@ class IdftEstimator final : public Estimator {
       const int length = std::min(w.end - w.begin, g);
       values.resize(length);
       for (int j = 0; j < length; ++j) {
-        values[j] = MagnitudeAt(x, ((w.begin + j) % g + g) % g);
+        values[j] = PowerAt(x, ((w.begin + j) % g + g) % g);
         *strongest = std::max(*strongest, values[j]);
       }
       for (int j = 1; j + 1 < length; ++j) {
