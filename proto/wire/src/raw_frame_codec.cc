@@ -2,10 +2,41 @@
 
 #include <bit>
 #include <cstring>
+#include <span>
+#include <string>
+#include <vector>
 
 #include "tof/wire/array_codec.h"
 
 namespace tof::wire {
+namespace {
+
+// Points *view at the array's elements: straight into its bytes (zero
+// copy) on a little-endian host when they are aligned for T, else into
+// *copy, unpacked (and checked) by `unpack`.
+template <typename T>
+Status ViewOrCopy(const v1::Array& array,
+                  const std::string& name,
+                  StatusOr<TypedArray<T>> (*unpack)(const v1::Array&,
+                                                    std::string_view, int),
+                  std::vector<T>* copy,
+                  std::span<const T>* view) {
+  const std::string& bytes = array.data();
+  const bool aligned =
+      reinterpret_cast<std::uintptr_t>(bytes.data()) % sizeof(T) == 0;
+  if (std::endian::native == std::endian::little && aligned) {
+    *view = std::span<const T>(reinterpret_cast<const T*>(bytes.data()),
+                               bytes.size() / sizeof(T));
+    return Status::Ok();
+  }
+  StatusOr<TypedArray<T>> unpacked = unpack(array, name, 3);
+  if (!unpacked.ok()) return unpacked.status();
+  *copy = std::move(unpacked->values);
+  *view = std::span<const T>(*copy);
+  return Status::Ok();
+}
+
+}  // namespace
 
 StatusOr<DecodedRawFrame> RawFrameFromProto(const v1::RawFrame& frame,
                                             const FrameGeometry& geometry,
@@ -40,46 +71,16 @@ StatusOr<DecodedRawFrame> RawFrameFromProto(const v1::RawFrame& frame,
   out.view_.rows = geometry.rows;
   out.view_.cols = geometry.cols;
   out.view_.layout = geometry.layout;
-  const std::string& bytes = frame.samples().data();
-  const std::size_t itemsize =
-      codes || signed_codes ? sizeof(std::uint16_t) : sizeof(float);
-  const std::size_t count = bytes.size() / itemsize;
-  // Zero copy: a view straight into the message's bytes.
-  const bool aligned =
-      reinterpret_cast<std::uintptr_t>(bytes.data()) % itemsize == 0;
-  if (std::endian::native == std::endian::little && aligned) {
-    if (codes) {
-      out.view_.codes = std::span<const std::uint16_t>(
-          reinterpret_cast<const std::uint16_t*>(bytes.data()), count);
-    } else if (signed_codes) {
-      out.view_.signed_codes = std::span<const std::int16_t>(
-          reinterpret_cast<const std::int16_t*>(bytes.data()), count);
-    } else {
-      out.view_.samples = std::span<const float>(
-          reinterpret_cast<const float*>(bytes.data()), count);
-    }
-    return out;
-  }
-  if (codes) {
-    StatusOr<TypedArray<std::uint16_t>> copy =
-        UnpackUint16(frame.samples(), name, 3);
-    if (!copy.ok()) return copy.status();
-    out.codes_copy_ = std::move(copy->values);
-    out.view_.codes = std::span<const std::uint16_t>(out.codes_copy_);
-    return out;
-  }
-  if (signed_codes) {
-    StatusOr<TypedArray<std::int16_t>> copy =
-        UnpackInt16(frame.samples(), name, 3);
-    if (!copy.ok()) return copy.status();
-    out.signed_codes_copy_ = std::move(copy->values);
-    out.view_.signed_codes = std::span<const std::int16_t>(out.signed_codes_copy_);
-    return out;
-  }
-  StatusOr<TypedArray<float>> copy = UnpackFloat32(frame.samples(), name, 3);
-  if (!copy.ok()) return copy.status();
-  out.copy_ = std::move(copy->values);
-  out.view_.samples = std::span<const float>(out.copy_);
+  Status attached =
+      codes ? ViewOrCopy<std::uint16_t>(frame.samples(), name, UnpackUint16,
+                                        &out.codes_copy_, &out.view_.codes)
+      : signed_codes
+          ? ViewOrCopy<std::int16_t>(frame.samples(), name, UnpackInt16,
+                                     &out.signed_codes_copy_,
+                                     &out.view_.signed_codes)
+          : ViewOrCopy<float>(frame.samples(), name, UnpackFloat32, &out.copy_,
+                              &out.view_.samples);
+  if (!attached.ok()) return attached;
   return out;
 }
 
