@@ -93,18 +93,23 @@ Frame MakeFrame(int subpixels, int paths) {
   return f;
 }
 
-void BM_Decode(benchmark::State& state) {
-  const Frame frame = MakeFrame(static_cast<int>(state.range(0)), 2);
+// The timed loop of the decode benchmarks: `view` (macro x macro
+// macro-pixels) decoded into a phasor cube per iteration.
+void RunDecode(benchmark::State& state, const RawFrameView& view, int macro) {
   const MosaicTile tile = MosaicTile::Default();
   const FrequencyPlan plan = FrequencyPlan::Default();
   for (auto _ : state) {
-    StatusOr<PhasorCube> cube = Decode(frame.view(), tile, plan);
+    StatusOr<PhasorCube> cube = Decode(view, tile, plan);
     benchmark::DoNotOptimize(cube->data.data());
   }
-  const int pixels = frame.macro * frame.macro;
-  state.SetItemsProcessed(state.iterations() * pixels);
+  state.SetItemsProcessed(state.iterations() * macro * macro);
   state.counters["frames_per_second"] =
       benchmark::Counter(state.iterations(), benchmark::Counter::kIsRate);
+}
+
+void BM_Decode(benchmark::State& state) {
+  const Frame frame = MakeFrame(static_cast<int>(state.range(0)), 2);
+  RunDecode(state, frame.view(), frame.macro);
 }
 BENCHMARK(BM_Decode)->Arg(128)->Arg(1024)->Unit(benchmark::kMillisecond);
 
@@ -118,18 +123,9 @@ void BM_DecodeCodes(benchmark::State& state) {
     codes[i] = static_cast<std::uint16_t>(
         std::clamp(std::lround(frame.samples[i]) + 2048L, 0L, 65535L));
   }
-  const RawFrameView view{frame.subpixels, frame.subpixels,
-                          SampleLayout::kFourTap, {}, codes};
-  const MosaicTile tile = MosaicTile::Default();
-  const FrequencyPlan plan = FrequencyPlan::Default();
-  for (auto _ : state) {
-    StatusOr<PhasorCube> cube = Decode(view, tile, plan);
-    benchmark::DoNotOptimize(cube->data.data());
-  }
-  const int pixels = frame.macro * frame.macro;
-  state.SetItemsProcessed(state.iterations() * pixels);
-  state.counters["frames_per_second"] =
-      benchmark::Counter(state.iterations(), benchmark::Counter::kIsRate);
+  RunDecode(state,
+            {frame.subpixels, frame.subpixels, SampleLayout::kFourTap, {}, codes},
+            frame.macro);
 }
 BENCHMARK(BM_DecodeCodes)->Arg(128)->Arg(1024)->Unit(benchmark::kMillisecond);
 
