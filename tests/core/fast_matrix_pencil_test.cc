@@ -28,6 +28,17 @@ using testing::RandomScene;
 using testing::Synthesize;
 using Scene = testing::RandomPaths;
 
+// The scene's coefficients plus complex white noise, each part drawn from
+// `noise`.
+PhasorVector NoisyCoefficients(const FrequencyPlan& plan,
+                               const Scene& scene,
+                               std::mt19937_64& rng,
+                               std::normal_distribution<double>& noise) {
+  PhasorVector v = Synthesize(plan, scene);
+  for (int l = 0; l < plan.size(); ++l) v[l] += Complex(noise(rng), noise(rng));
+  return v;
+}
+
 // Distance on the depth circle [0, range).
 double CircularError(double a, double b, double range) {
   const double d = std::fmod(std::abs(a - b), range);
@@ -113,9 +124,7 @@ TEST_P(FastMatrixPencilTest, NoisyDepthRmseWithinFivePercentOfReference) {
     std::vector<Scene> scenes;
     for (int trial = 0; trial < kTrials; ++trial) {
       scenes.push_back(RandomScene(rng, p, range, 4.0));
-      PhasorVector x = Synthesize(plan, scenes.back());
-      for (int l = 0; l < plan.size(); ++l) x[l] += Complex(noise(rng), noise(rng));
-      batch.col(trial) = x;
+      batch.col(trial) = NoisyCoefficients(plan, scenes.back(), rng, noise);
     }
     std::vector<PixelPaths> fast_out(kTrials);
     const FastMatrixPencilStats before = fast->stats();
@@ -168,9 +177,7 @@ TEST_P(FastMatrixPencilTest, OnePathSceneAskedForThreeMatchesReference) {
   for (int i = 0; i < kPixels; ++i) {
     const Scene scene = RandomScene(rng, 1, range, 1.0);
     truth[i] = scene.depth_m[0];
-    PhasorVector v = Synthesize(plan, scene);
-    for (int l = 0; l < plan.size(); ++l) v[l] += Complex(noise(rng), noise(rng));
-    x.col(i) = v;
+    x.col(i) = NoisyCoefficients(plan, scene, rng, noise);
   }
   std::vector<PixelPaths> out(kPixels);
   ASSERT_TRUE(fast->EstimateBatch(x, 3, out).ok());
@@ -227,10 +234,8 @@ TEST_P(FastMatrixPencilTest, ExtraPassesAreGatheredAcrossTheCall) {
   for (int i = 0; i < kPixels; ++i) {
     const bool single_path = i % 8 == 3;
     one_path += single_path;
-    PhasorVector v =
-        Synthesize(plan, RandomScene(rng, single_path ? 1 : 3, range, 2.0));
-    for (int l = 0; l < plan.size(); ++l) v[l] += Complex(noise(rng), noise(rng));
-    x.col(i) = v;
+    x.col(i) = NoisyCoefficients(
+        plan, RandomScene(rng, single_path ? 1 : 3, range, 2.0), rng, noise);
   }
   std::vector<PixelPaths> out(kPixels);
   ASSERT_TRUE(fast->EstimateBatch(x, 3, out).ok());
@@ -285,9 +290,8 @@ TEST_P(FastMatrixPencilTest, EstimatedPathCountMatchesReference) {
     std::vector<int> truth(kPixels);
     for (int i = 0; i < kPixels; ++i) {
       truth[i] = 1 + i % 3;
-      PhasorVector v = Synthesize(plan, RandomScene(rng, truth[i], range, 5.0));
-      for (int l = 0; l < plan.size(); ++l) v[l] += Complex(noise(rng), noise(rng));
-      x.col(i) = v;
+      x.col(i) = NoisyCoefficients(
+          plan, RandomScene(rng, truth[i], range, 5.0), rng, noise);
     }
     std::vector<PixelPaths> out(kPixels);
     ASSERT_TRUE(fast->EstimateBatch(x, 3, out).ok());
@@ -321,9 +325,7 @@ TEST_P(FastMatrixPencilTest, BatchEqualsSinglePixelCalls) {
   // 21 pixels: two full batches and a partial one.
   PhasorMatrix x(plan.size(), 21);
   for (int i = 0; i < x.cols(); ++i) {
-    PhasorVector v = Synthesize(plan, RandomScene(rng, 2, 37.0, 4.0));
-    for (int l = 0; l < plan.size(); ++l) v[l] += Complex(noise(rng), noise(rng));
-    x.col(i) = v;
+    x.col(i) = NoisyCoefficients(plan, RandomScene(rng, 2, 37.0, 4.0), rng, noise);
   }
   std::vector<PixelPaths> batch(x.cols());
   ASSERT_TRUE(fast->EstimateBatch(x, 2, batch).ok());
@@ -434,8 +436,8 @@ TEST_P(FastMatrixPencilTest, ExplicitPencilParameterMatchesReference) {
     if (!KernelAvailable(*fast)) GTEST_SKIP() << GetParam() << " not on this CPU";
     auto ref = MakeReference(plan, options);
     for (int trial = 0; trial < 20; ++trial) {
-      PhasorVector x = Synthesize(plan, RandomScene(rng, 3, 37.0, 5.0));
-      for (int l = 0; l < plan.size(); ++l) x[l] += Complex(noise(rng), noise(rng));
+      const PhasorVector x =
+          NoisyCoefficients(plan, RandomScene(rng, 3, 37.0, 5.0), rng, noise);
       PixelPaths f;
       PixelPaths r;
       ASSERT_TRUE(fast->Estimate(x, 3, &f).ok());
