@@ -9,8 +9,10 @@
 
 #include "cli_common.h"
 #include "commands.h"
+#include "tof/wire/resident_message_buffers.h"
 
 int main(int argc, char** argv) {
+  tof::wire::KeepMessageBuffersResident();
   using namespace tof::client::cli;
   CLI::App app{
       "tof-client: stream simulated or recorded iToF frames to a tof-server, "

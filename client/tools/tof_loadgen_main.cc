@@ -26,6 +26,7 @@
 #include "tof/client/progress.h"
 #include "tof/client/simulated_camera.h"
 #include "tof/client/stream_options.h"
+#include "tof/wire/resident_message_buffers.h"
 
 namespace tof::client::cli {
 namespace {
@@ -221,6 +222,8 @@ int Run(LoadgenFlags& f) {
 }  // namespace tof::client::cli
 
 int main(int argc, char** argv) {
+  // Load generator CPU per 128^2 frame 0.12-0.14 -> 0.10-0.12 ms.
+  tof::wire::KeepMessageBuffersResident();
   using namespace tof::client;
   using namespace tof::client::cli;
   SetProgramName("tof-loadgen");

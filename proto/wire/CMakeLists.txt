@@ -6,6 +6,7 @@ add_library(tof_wire STATIC
   src/depth_result_codec.cc
   src/enums.cc
   src/raw_frame_codec.cc
+  src/resident_message_buffers.cc
   src/stream_config.cc
 )
 target_include_directories(tof_wire PUBLIC

@@ -1,6 +1,5 @@
 // tof-server: the gRPC reconstruction service. See server/README.md.
 
-#include <malloc.h>
 #include <pthread.h>
 
 #include <csignal>
@@ -11,26 +10,11 @@
 #include "tof/server/logging.h"
 #include "tof/server/options.h"
 #include "tof/server/tof_server.h"
-
-namespace {
-
-// Every frame allocates its request's sample bytes (8 MiB for a 1024 x 1024
-// uint16 four-tap frame) and its response maps (~2 MiB), and frees them when
-// answered. glibc's defaults give such blocks back to the kernel on free
-// (mmap, heap trimming), so the next frame faults every page in again: at
-// 1024^2 that was ~16 ms of server CPU per frame (page faults and zeroing
-// inside memcpy; docs/performance.md). Keeping up to 128 MiB of freed heap
-// and serving blocks below 32 MiB (glibc's upper limit) from it reuses the
-// same pages frame after frame.
-void KeepFrameBuffersResident() {
-  mallopt(M_MMAP_THRESHOLD, 32 << 20);
-  mallopt(M_TRIM_THRESHOLD, 128 << 20);
-}
-
-}  // namespace
+#include "tof/wire/resident_message_buffers.h"
 
 int main(int argc, char** argv) {
-  KeepFrameBuffersResident();
+  // ~16 ms of server CPU per 1024^2 frame without it (docs/performance.md).
+  tof::wire::KeepMessageBuffersResident();
   using tof::server::ParseOutcome;
   tof::server::ParsedOptions parsed =
       tof::server::ParseServerOptions(argc, argv, tof::server::ServerVersion());
