@@ -42,6 +42,13 @@ class IdftEstimator final : public Estimator {
     }
     coarse_step_ = static_cast<int>(
         std::floor(grid_size_ / (kCoarsePointsPerCycle * max_cycles)));
+    if (coarse_step_ >= kMinCoarseStep) {
+      const int coarse = (grid_size_ + coarse_step_ - 1) / coarse_step_;
+      coarse_kernel_.resize(coarse, n);
+      for (int k = 0; k < coarse; ++k) {
+        coarse_kernel_.row(k) = kernel_.row(k * coarse_step_);
+      }
+    }
   }
 
   std::string_view name() const override { return "idft"; }
@@ -99,6 +106,8 @@ class IdftEstimator final : public Estimator {
  private:
   static constexpr double kCoarsePointsPerCycle = 16.0;
   static constexpr int kWindowCoarseCells = 2;  // fine grid +- this around
+  // Below this many fine points per coarse point the whole grid is cheaper.
+  static constexpr int kMinCoarseStep = 4;
 
   struct Peak {
     int index;         // grid point n
@@ -113,49 +122,22 @@ class IdftEstimator final : public Estimator {
 
   // Local maxima of |x_n| on the circular grid (|x_n| >= left neighbour,
   // > right neighbour), in grid order, with their |x_n|^2, and the largest
-  // |x_n|^2 in *strongest. Small grids:
-  // every point. Otherwise a coarse pass, then the fine grid in windows of
-  // +- kWindowCoarseCells coarse cells around each coarse local maximum
-  // (merged where they touch). Every local maximum of the fine grid lies
-  // inside such a window with both neighbours (a bump of |x(t)| spans >=
-  // kCoarsePointsPerCycle coarse points), and so does the largest point, so
-  // the result is the full grid's (tests/core/estimator_test.cc compares).
+  // |x_n|^2 in *strongest. Small grids: every point. Otherwise a coarse pass
+  // of kCoarsePointsPerCycle points per oscillation of the fastest term:
+  // a bump of |x(t)| spans at least that many coarse points, so every bump
+  // shows as a coarse local maximum, and the fine grid within one coarse
+  // cell of it rises to a single top and falls. Its local maximum there is
+  // the first point that is higher than its right neighbour: a binary
+  // search (2 log2(2 coarse_step) points instead of the whole cell pair).
+  // Where the point found is not a local maximum (the bump is not single-
+  // topped at this resolution), the fine grid within kWindowCoarseCells
+  // cells is evaluated point by point. The result is the full grid's
+  // (tests/core/estimator_test.cc compares, lambda 100 and 1000).
   void FindPeaks(const Eigen::Ref<const PhasorVector>& x,
                  std::vector<Peak>* peaks,
                  double* strongest) const {
     const int g = grid_size_;
-    struct Window {
-      int begin;  // first grid point, may be < 0 (circular)
-      int end;    // one past the last, begin < end <= begin + g
-    };
-    std::vector<Window> windows;
-    if (!options_.full_grid && coarse_step_ >= 4) {
-      const int coarse = (g + coarse_step_ - 1) / coarse_step_;
-      std::vector<double> sampled(coarse);
-      for (int k = 0; k < coarse; ++k) sampled[k] = PowerAt(x, k * coarse_step_);
-      const int half = kWindowCoarseCells * coarse_step_;
-      for (int k = 0; k < coarse; ++k) {
-        const double m = sampled[k];
-        if (m >= sampled[(k + coarse - 1) % coarse] &&
-            m >= sampled[(k + 1) % coarse]) {
-          const int centre = k * coarse_step_;
-          if (!windows.empty() && centre - half <= windows.back().end) {
-            windows.back().end = centre + half + 1;  // touches: merge
-          } else {
-            windows.push_back({centre - half, centre + half + 1});
-          }
-        }
-      }
-      // The last window may reach around to the first.
-      if (windows.size() > 1 && windows.back().end >= windows.front().begin + g) {
-        windows.front().begin = windows.back().begin - g;
-        windows.pop_back();
-      }
-      int covered = 0;
-      for (const Window& w : windows) covered += w.end - w.begin;
-      if (covered >= g / 2) windows.clear();  // as costly as the full grid
-    }
-    if (windows.empty()) {
+    if (options_.full_grid || coarse_step_ < kMinCoarseStep) {
       const Eigen::VectorXd power = (kernel_ * x).cwiseAbs2();
       *strongest = power.maxCoeff();
       for (int i = 0; i < g; ++i) {
@@ -166,21 +148,54 @@ class IdftEstimator final : public Estimator {
       }
       return;
     }
+    const auto wrap = [g](int i) { return ((i % g) + g) % g; };
+    const auto power_at = [&](int i) { return PowerAt(x, wrap(i)); };
+    const int s = coarse_step_;
+    const int coarse = static_cast<int>(coarse_kernel_.rows());
+    const Eigen::VectorXd sampled = (coarse_kernel_ * x).cwiseAbs2();
     *strongest = 0;
-    std::vector<double> values;
-    for (const Window& w : windows) {
-      const int length = std::min(w.end - w.begin, g);
-      values.resize(length);
-      for (int j = 0; j < length; ++j) {
-        values[j] = PowerAt(x, ((w.begin + j) % g + g) % g);
-        *strongest = std::max(*strongest, values[j]);
+    const auto add = [&](int index, double power) {
+      index = wrap(index);
+      for (const Peak& p : *peaks) {
+        if (p.index == index) return;  // reached from two coarse maxima
       }
-      for (int j = 1; j + 1 < length; ++j) {
+      peaks->push_back({index, power});
+      *strongest = std::max(*strongest, power);
+    };
+    for (int k = 0; k < coarse; ++k) {
+      const double m = sampled[k];
+      if (!(m >= sampled[(k + coarse - 1) % coarse] &&
+            m >= sampled[(k + 1) % coarse])) {
+        continue;
+      }
+      const int centre = k * s;
+      // First i in [centre - s, centre + s) with |x_i| > |x_{i+1}|.
+      int lo = centre - s;
+      int hi = centre + s;
+      while (lo < hi) {
+        const int mid = lo + (hi - lo) / 2;
+        if (power_at(mid) > power_at(mid + 1)) {
+          hi = mid;
+        } else {
+          lo = mid + 1;
+        }
+      }
+      const double top = power_at(lo);
+      if (top >= power_at(lo - 1) && top > power_at(lo + 1)) {
+        add(lo, top);
+        continue;
+      }
+      const int half = kWindowCoarseCells * s;
+      std::vector<double> values(2 * half + 1);
+      for (int j = 0; j <= 2 * half; ++j) values[j] = power_at(centre - half + j);
+      for (int j = 1; j < 2 * half; ++j) {
         if (values[j] >= values[j - 1] && values[j] > values[j + 1]) {
-          peaks->push_back({((w.begin + j) % g + g) % g, values[j]});
+          add(centre - half + j, values[j]);
         }
       }
     }
+    std::sort(peaks->begin(), peaks->end(),
+              [](const Peak& a, const Peak& b) { return a.index < b.index; });
   }
 
   FrequencyPlan plan_;
@@ -193,6 +208,9 @@ class IdftEstimator final : public Estimator {
   // grid x N, row-major: the coarse-to-fine search reads single rows.
   Eigen::Matrix<Complex, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>
       kernel_;
+  // Its rows 0, coarse_step_, 2 coarse_step_, ...: the coarse pass is one
+  // product. Empty when the search evaluates the whole grid.
+  Eigen::MatrixXcd coarse_kernel_;
 };
 
 }  // namespace
