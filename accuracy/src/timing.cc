@@ -22,6 +22,13 @@ StatusOr<ExperimentResult> RunTiming(const SimBench& bench,
   specs.push_back({{"MP", Method::kMatrixPencil, {R::kIrf}, false, 0}, 16, 1});
   specs.push_back(
       {{"MP+polish", Method::kMatrixPencil, {R::kIrf}, true, 0}, 16, 1});
+  // What the service runs: the same estimators in the batch kernels.
+  specs.push_back({{"MP batched", Method::kMatrixPencil, {R::kIrf}, false, 0,
+                    /*batched=*/true},
+                   16, 1});
+  specs.push_back({{"MP+polish batched", Method::kMatrixPencil, {R::kIrf},
+                    true, 0, /*batched=*/true},
+                   16, 1});
 
   Table table;
   table.name = "fig12_timing";
@@ -62,8 +69,11 @@ StatusOr<ExperimentResult> RunTiming(const SimBench& bench,
       "Simulated sensor with harmonic distortion and noise, IRF calibrated, "
       "16 frequencies. One path: " + std::to_string(options.positions) +
       " targets over the range; two paths: 1 m (a = 1) and a second (1/4) "
-      "over [3, 35) m. Time = estimator (+ polish) wall time per pixel on "
-      "one thread of this machine, averaged over " +
+      "over [3, 35) m. MP and MP+polish are the reference implementations, "
+      "pixel by pixel (the paper's algorithms as written); 'batched' are the "
+      "same estimators in the batch kernels the service runs "
+      "(docs/performance.md). Time = estimator (+ polish) wall time per "
+      "pixel on one thread of this machine, averaged over " +
       std::to_string(options.frames) +
       " frames (machine-dependent; the ordering is what carries over). "
       "Plot: `accuracy-timing.png`.";

@@ -4,7 +4,9 @@
 //    Fig. 13 on the ideal model);
 //  - SC and SC+Cadzow lower the error under the simulator's harmonic
 //    distortion (Table III);
-//  - the matrix pencil beats the IDFT on the second path (Table II).
+//  - the matrix pencil beats the IDFT on the second path (Table II);
+// and that the batch kernels score as the reference implementations (Fig. 12
+// times both).
 
 #include <cmath>
 #include <vector>
@@ -149,6 +151,32 @@ TEST(TrendsTest, PolishingLowersTheErrorAfterSelfCompensation) {
   for (int k = 0; k < 2; ++k) {
     EXPECT_LT(eval->stats[1][k].rmse(), eval->stats[0][k].rmse()) << k;
   }
+}
+
+// The "batched" rows of Fig. 12 run the service's kernels; they must score
+// as the reference (depth RMSE within 5 %, the kernels' stated tolerance on
+// noisy data), or the figure would time something else.
+TEST(TrendsTest, BatchKernelsScoreAsTheReference) {
+  const std::vector<EvalSpec> specs = {
+      {{"MP", Method::kMatrixPencil, {R::kIrf}, false, 0}, 16, 2},
+      {{"MP batched", Method::kMatrixPencil, {R::kIrf}, false, 0, true}, 16, 2},
+      {{"MP+polish", Method::kMatrixPencil, {R::kIrf}, true, 0}, 16, 2},
+      {{"MP+polish batched", Method::kMatrixPencil, {R::kIrf}, true, 0, true},
+       16, 2},
+  };
+  auto eval = Evaluate(Bench(), specs, TwoPaths(50), 2, 27);
+  ASSERT_TRUE(eval.ok()) << eval.status().ToString();
+  for (int reference : {0, 2}) {
+    for (int k = 0; k < 2; ++k) {
+      const double want = eval->stats[reference][k].rmse();
+      EXPECT_NEAR(eval->stats[reference + 1][k].rmse(), want, 0.05 * want)
+          << specs[reference + 1].method.label << ", path " << k;
+    }
+  }
+  // Only the matrix pencil has batch kernels.
+  const std::vector<EvalSpec> idft = {
+      {{"IDFT batched", Method::kIdft, {R::kIrf}, false, 1000, true}, 16, 1}};
+  EXPECT_FALSE(Evaluate(Bench(), idft, TwoPaths(2), 1, 27).ok());
 }
 
 }  // namespace

@@ -23,6 +23,11 @@ struct MethodSpec {
   std::vector<Refinement> refinements;  // kIrf, kSelfCompensation, ...
   bool polish = false;                  // PolishPaths after estimation
   double idft_lambda = 1000.0;
+  // Matrix pencil only: the service's batch kernels on the whole cube
+  // (FastMatrixPencilEstimator::EstimateBatch, then PolishBatch) instead of
+  // the reference's per-pixel Estimate and PolishPaths. The same answers
+  // within the kernels' tolerances; the timings are what differ.
+  bool batched = false;
 };
 
 struct MethodRun {
