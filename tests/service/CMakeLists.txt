@@ -35,6 +35,10 @@ tof_add_test(wire_test
   SOURCES wire_test.cc
   LIBS tof_wire)
 
+tof_add_test(resident_message_buffers_test
+  SOURCES resident_message_buffers_test.cc
+  LIBS tof_wire)
+
 tof_add_test(calibration_store_test
   SOURCES calibration_store_test.cc
   LIBS tof_server)
