@@ -34,7 +34,10 @@ groups:
           summary: "p99 frame time above 100 ms: add replicas or cores"
 
       - alert: TofQueueWaitP95High
-        # Frames wait for a worker: the pod is saturated.
+        # Frames wait for a worker: the pod is saturated. Only frames that
+        # go to the pool wait there (larger than --inline-frame-subpixels,
+        # or all with --inline-frame-subpixels 0); small frames run on the
+        # gRPC thread that read them and wait, if at all, in the transport.
         expr: |
           histogram_quantile(0.95,
             sum by (le) (rate(tof_queue_wait_seconds_bucket[5m]))) > 0.05

@@ -145,6 +145,13 @@ ParsedOptions ParseServerOptions(int argc,
                  "stops reading a stream when it is full (a stream may ask "
                  "for fewer)")
       ->check(CLI::Range(1u, 1024u));
+  app.add_option("--inline-frame-subpixels", o.inline_frame_subpixels,
+                 "frames of at most this many subpixels (rows x cols) are "
+                 "reconstructed in one piece on the gRPC thread that read "
+                 "them (no hand-off to the workers: the small-frame fast "
+                 "path); larger ones are split over the --workers pool; 0 = "
+                 "every frame on the pool")
+      ->check(CLI::Range(std::size_t{0}, std::size_t{1} << 40));
   app.add_option("--max-message-bytes", o.max_message_bytes,
                  "largest gRPC message accepted or sent, bytes; larger "
                  "requests get RESOURCE_EXHAUSTED (a 1024x1024 four-tap "

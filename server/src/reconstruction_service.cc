@@ -24,15 +24,17 @@ void UpdatePeak(std::atomic<std::int64_t>* peak, std::int64_t value) {
 // One Reconstruct stream.
 //
 // Concurrency: reactions (OnReadDone, OnWriteDone, OnCancel) may run
-// concurrently with each other and with pool threads finishing frames. All
-// state lives under mu_. Every gRPC operation (StartRead, StartWrite,
+// concurrently with each other and with threads finishing frames (pool
+// threads, or an OnReadDone that runs a small frame after releasing mu_:
+// gRPC calls OnDone only once every reaction has returned). All state lives
+// under mu_. Every gRPC operation (StartRead, StartWrite,
 // Finish) is issued by Pump(), which one thread at a time runs: it decides
 // under the lock and acts outside it, and loops while others changed the
 // state meanwhile. So no operation is ever started after Finish, and the
 // lock is never held across a call into gRPC.
 //
-// Lifetime: refs_ counts pool tasks and running pumps; the object deletes
-// itself once gRPC called OnDone and refs_ is 0.
+// Lifetime: refs_ counts frames and configs being processed and running
+// pumps; the object deletes itself once gRPC called OnDone and refs_ is 0.
 class ReconstructStream final
     : public grpc::ServerBidiReactor<v1::ReconstructRequest, v1::DepthResult> {
  public:
@@ -45,6 +47,7 @@ class ReconstructStream final
   }
 
   void OnReadDone(bool ok) override {
+    std::optional<FrameTask> here;  // a frame to reconstruct on this thread
     {
       std::lock_guard<std::mutex> lock(mu_);
       read_in_flight_ = false;
@@ -53,10 +56,14 @@ class ReconstructStream final
       } else if (!configured_) {
         HandleConfigLocked();
       } else {
-        HandleFrameLocked();
+        here = HandleFrameLocked();
       }
     }
+    // The next read starts first, so the stream's next frame can arrive
+    // (and be reconstructed on another thread) while this one runs.
     Pump();
+    // Last: RunFrame's Release may delete this reactor.
+    if (here) RunFrame(std::move(*here));
   }
 
   void OnWriteDone(bool ok) override {
@@ -154,52 +161,70 @@ class ReconstructStream final
                   session_->max_in_flight);
   }
 
-  void HandleFrameLocked() {
+  // A frame accepted by the stream, to be reconstructed.
+  struct FrameTask {
+    std::uint64_t seq;
+    std::shared_ptr<v1::RawFrame> frame;
+    std::shared_ptr<const Session> session;
+    Clock::time_point received;
+    bool empty_request;  // neither config nor frame
+    bool split;          // over the pool (large frames) or in one piece
+  };
+
+  // Accepts the frame just read. Returns it when it is to be reconstructed
+  // on the calling (gRPC) thread; otherwise it has gone to the pool.
+  std::optional<FrameTask> HandleFrameLocked() {
     if (reading_.has_config()) {
       EndLocked(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
                              "config: sent again after the first request; a "
                              "stream has one configuration"));
-      return;
+      return std::nullopt;
     }
-    const std::uint64_t seq = next_seq_++;
     ++in_flight_;
     ++refs_;
     service_->metrics_->frames_in_flight().Increment();
     service_->stats_.frames_read.fetch_add(1);
     UpdatePeak(&service_->stats_.peak_stream_in_flight, in_flight_);
+    FrameTask task;
+    task.seq = next_seq_++;
     // Moving the frame out is cheap (the sample bytes are not copied).
-    auto frame = std::make_shared<v1::RawFrame>();
-    if (reading_.has_frame()) frame->Swap(reading_.mutable_frame());
-    const bool empty_request = reading_.kind_case() ==
-                               v1::ReconstructRequest::KIND_NOT_SET;
+    task.frame = std::make_shared<v1::RawFrame>();
+    if (reading_.has_frame()) task.frame->Swap(reading_.mutable_frame());
+    task.empty_request =
+        reading_.kind_case() == v1::ReconstructRequest::KIND_NOT_SET;
     reading_.Clear();
-    const Clock::time_point received = Clock::now();
-    std::shared_ptr<const Session> session = session_;
-    service_->pool_->Submit([this, seq, frame, session, received, empty_request] {
-      RunFrame(seq, *frame, *session, received, empty_request);
-    });
+    task.received = Clock::now();
+    task.session = session_;
+    const auto& geometry = session_->settings.geometry;
+    const std::size_t subpixels = static_cast<std::size_t>(geometry.rows) *
+                                  static_cast<std::size_t>(geometry.cols);
+    task.split = subpixels > service_->inline_max_subpixels_;
+    if (!task.split) {
+      service_->stats_.frames_inline.fetch_add(1);
+      return task;
+    }
+    service_->pool_->Submit(
+        [this, task = std::move(task)]() mutable { RunFrame(std::move(task)); });
+    return std::nullopt;
   }
 
-  // On a pool thread.
-  void RunFrame(std::uint64_t seq,
-                const v1::RawFrame& frame,
-                const Session& session,
-                Clock::time_point received,
-                bool empty_request) {
+  // On a pool thread, or on the gRPC thread that read the frame.
+  void RunFrame(FrameTask task) {
     v1::DepthResult result;
     if (!cancelled_.load()) {
-      if (empty_request) {
+      if (task.empty_request) {
         result.set_status_code(static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
         result.set_error_message("request: carries neither config nor frame");
         service_->metrics_->frames_error().Increment();
       } else {
-        ProcessFrame(session, frame, service_->pool_, service_->metrics_,
-                     received, Clock::now(), &result);
+        ProcessFrame(*task.session, *task.frame,
+                     task.split ? service_->pool_ : nullptr, service_->metrics_,
+                     task.received, Clock::now(), &result);
       }
     }
     {
       std::lock_guard<std::mutex> lock(mu_);
-      ready_.emplace(seq, std::move(result));
+      ready_.emplace(task.seq, std::move(result));
     }
     Pump();
     Release();
@@ -315,8 +340,13 @@ class ReconstructStream final
 ReconstructionService::ReconstructionService(const CalibrationStore* store,
                                              WorkerPool* pool,
                                              Metrics* metrics,
-                                             SessionLimits limits)
-    : store_(store), pool_(pool), metrics_(metrics), limits_(limits) {}
+                                             SessionLimits limits,
+                                             std::size_t inline_max_subpixels)
+    : store_(store),
+      pool_(pool),
+      metrics_(metrics),
+      limits_(limits),
+      inline_max_subpixels_(inline_max_subpixels) {}
 
 grpc::ServerBidiReactor<v1::ReconstructRequest, v1::DepthResult>*
 ReconstructionService::Reconstruct(grpc::CallbackServerContext* context) {

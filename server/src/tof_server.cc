@@ -75,7 +75,8 @@ Status TofServer::Start(const ServerOptions& options,
   limits.max_in_flight = options.max_in_flight;
   limits.max_message_bytes = options.max_message_bytes;
   s->reconstruction_ = std::make_unique<ReconstructionService>(
-      s->store_.get(), s->pool_.get(), s->metrics_.get(), limits);
+      s->store_.get(), s->pool_.get(), s->metrics_.get(), limits,
+      options.inline_frame_subpixels);
   s->calibration_ = std::make_unique<CalibrationServiceImpl>(
       s->store_.get(), s->authorizer_.get(), s->metrics_.get(),
       s->io_pool_.get());
@@ -105,12 +106,14 @@ Status TofServer::Start(const ServerOptions& options,
   }
   SetServing(s->server_.get(), true);
   spdlog::info(
-      "tof-server {} listening on {} (port {}, {}), metrics on {}, {} workers, "
+      "tof-server {} listening on {} (port {}, {}), metrics on {}, {} workers "
+      "(frames up to {} subpixels on the gRPC threads), "
       "max {} frames in flight per stream, max message {} bytes, "
       "calibrations in {} ({} versions), calibration writes {}",
       ServerVersion(), options.listen, s->port_, s->tls_ ? (options.tls_client_ca.empty() ? "TLS" : "mutual TLS") : "plaintext",
       options.metrics_listen.empty() ? "(disabled)" : options.metrics_listen,
-      s->pool_->size(), options.max_in_flight, options.max_message_bytes,
+      s->pool_->size(), options.inline_frame_subpixels, options.max_in_flight,
+      options.max_message_bytes,
       options.calibration_dir, s->store_->version_count(),
       !options.token.empty()                  ? "need the bearer token"
       : options.allow_unauthenticated_writes ? "are open (unauthenticated)"

@@ -35,6 +35,7 @@ TEST(ServerOptions, DefaultsAreTheDocumentedOnes) {
   EXPECT_EQ(o.calibration_dir, "./calibrations");
   EXPECT_EQ(o.workers, 0u);
   EXPECT_EQ(o.max_in_flight, 8u);
+  EXPECT_EQ(o.inline_frame_subpixels, 256u * 256u);
   EXPECT_EQ(o.max_message_bytes, 64u * kMebibyte);
   EXPECT_EQ(o.grace_period_s, 10.0);
   EXPECT_EQ(o.log_level, "info");
@@ -47,7 +48,8 @@ TEST(ServerOptions, FlagsAreParsed) {
       {"--listen", "0.0.0.0:6000", "--metrics-listen", "", "--calibration-dir", "/x",
        "--token-file", "/t", "--allow-unauthenticated-writes", "--tls-cert", "c",
        "--tls-key", "k", "--tls-client-ca", "ca", "--workers", "3",
-       "--max-in-flight", "2", "--max-message-bytes", "1048576",
+       "--max-in-flight", "2", "--inline-frame-subpixels", "0",
+       "--max-message-bytes", "1048576",
        "--grace-period-s", "2.5", "--log-level", "debug", "--log-format", "json"});
   ASSERT_EQ(p.outcome, ParseOutcome::kRun);
   const ServerOptions& o = p.options;
@@ -61,6 +63,7 @@ TEST(ServerOptions, FlagsAreParsed) {
   EXPECT_EQ(o.tls_client_ca, "ca");
   EXPECT_EQ(o.workers, 3u);
   EXPECT_EQ(o.max_in_flight, 2u);
+  EXPECT_EQ(o.inline_frame_subpixels, 0u);
   EXPECT_EQ(o.max_message_bytes, 1048576u);
   EXPECT_EQ(o.grace_period_s, 2.5);
   EXPECT_EQ(o.log_level, "debug");
@@ -74,6 +77,7 @@ TEST(ServerOptions, BadValuesAreUsageErrors) {
         {"--max-in-flight", "0"},
         {"--max-message-bytes", "12"},
         {"--workers", "many"},
+        {"--inline-frame-subpixels", "-1"},
         {"--no-such-flag"}}) {
     const ParsedOptions p = Parse(args);
     EXPECT_EQ(p.outcome, ParseOutcome::kExit) << args[0];

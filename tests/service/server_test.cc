@@ -70,6 +70,40 @@ class ServerTest : public ::testing::Test {
     EXPECT_GE(r.timings().total_seconds(), r.timings().queue_wait_seconds());
   }
 
+  static constexpr int kFrames = 24;
+
+  // Streams kFrames frames and checks every result, in order, and that the
+  // stream's bookkeeping is back to zero after.
+  void ExpectStreamAnswersEveryFrameInOrder() {
+    grpc::ClientContext context;
+    std::unique_ptr<Stream> stream = stub_->Reconstruct(&context);
+    std::thread writer([&] {
+      ASSERT_TRUE(stream->Write(ConfigRequest(MakeConfig(kRows, kCols))));
+      for (int i = 0; i < kFrames; ++i) {
+        ASSERT_TRUE(stream->Write(FrameRequest(MakeFrame(100 + i, kRows, kCols))));
+      }
+      stream->WritesDone();
+    });
+    v1::DepthResult result;
+    int received = 0;
+    while (stream->Read(&result)) {
+      ExpectTwoPathResult(result, 100 + received);
+      ++received;
+    }
+    writer.join();
+    const grpc::Status status = stream->Finish();
+    EXPECT_TRUE(status.ok()) << status.error_message();
+    EXPECT_EQ(received, kFrames);
+    EXPECT_LE(server_->stats().peak_stream_in_flight.load(),
+              static_cast<std::int64_t>(options_.max_in_flight));
+    EXPECT_EQ(server_->metrics().frames_ok().Value(), kFrames);
+    EXPECT_EQ(server_->metrics().macropixels_ok().Value(),
+              kFrames * (kRows / 4) * (kCols / 4));
+    EXPECT_TRUE(WaitFor([&] { return server_->stats().live_streams == 0; }));
+    EXPECT_EQ(server_->metrics().frames_in_flight().Value(), 0);
+    EXPECT_EQ(server_->metrics().active_streams().Value(), 0);
+  }
+
   TempDir dir_;
   server::ServerOptions options_;
   std::unique_ptr<server::TofServer> server_;
@@ -77,35 +111,21 @@ class ServerTest : public ::testing::Test {
   std::unique_ptr<v1::Reconstruction::Stub> stub_;
 };
 
+// Small frames are reconstructed on the gRPC thread that read them.
 TEST_F(ServerTest, StreamedFramesComeBackCompleteAndInOrder) {
-  constexpr int kFrames = 24;
-  grpc::ClientContext context;
-  std::unique_ptr<Stream> stream = stub_->Reconstruct(&context);
-  std::thread writer([&] {
-    ASSERT_TRUE(stream->Write(ConfigRequest(MakeConfig(kRows, kCols))));
-    for (int i = 0; i < kFrames; ++i) {
-      ASSERT_TRUE(stream->Write(FrameRequest(MakeFrame(100 + i, kRows, kCols))));
-    }
-    stream->WritesDone();
-  });
-  v1::DepthResult result;
-  int received = 0;
-  while (stream->Read(&result)) {
-    ExpectTwoPathResult(result, 100 + received);
-    ++received;
-  }
-  writer.join();
-  const grpc::Status status = stream->Finish();
-  EXPECT_TRUE(status.ok()) << status.error_message();
-  EXPECT_EQ(received, kFrames);
-  EXPECT_LE(server_->stats().peak_stream_in_flight.load(),
-            static_cast<std::int64_t>(options_.max_in_flight));
-  EXPECT_EQ(server_->metrics().frames_ok().Value(), kFrames);
-  EXPECT_EQ(server_->metrics().macropixels_ok().Value(),
-            kFrames * (kRows / 4) * (kCols / 4));
-  EXPECT_TRUE(WaitFor([&] { return server_->stats().live_streams == 0; }));
-  EXPECT_EQ(server_->metrics().frames_in_flight().Value(), 0);
-  EXPECT_EQ(server_->metrics().active_streams().Value(), 0);
+  ASSERT_GE(options_.inline_frame_subpixels,
+            static_cast<std::size_t>(kRows * kCols));
+  ExpectStreamAnswersEveryFrameInOrder();
+  EXPECT_EQ(server_->stats().frames_inline.load(), kFrames);
+}
+
+// The same on the worker pool, split over it (as large frames are).
+TEST_F(ServerTest, StreamedFramesOnThePoolComeBackCompleteAndInOrder) {
+  server::ServerOptions o = TestOptions(dir_);
+  o.inline_frame_subpixels = 0;
+  Restart(o);
+  ExpectStreamAnswersEveryFrameInOrder();
+  EXPECT_EQ(server_->stats().frames_inline.load(), 0);
 }
 
 TEST_F(ServerTest, MalformedFramesGetTheirOwnErrorAndTheStreamGoesOn) {

@@ -27,6 +27,9 @@ struct ServerOptions {
   std::string tls_client_ca;  // PEM CA bundle; set -> clients must present a cert
   unsigned workers = 0;       // 0 = every core
   unsigned max_in_flight = 8;  // frames per stream read but not yet written
+  // Frames up to this many subpixels are reconstructed on the gRPC thread
+  // that read them; larger ones on the worker pool. 0 = all on the pool.
+  std::size_t inline_frame_subpixels = 256 * 256;
   std::size_t max_message_bytes = 64 * kMebibyte;
   double grace_period_s = 10.0;
   std::string log_level = "info";   // trace|debug|info|warn|error

@@ -3,19 +3,26 @@
 //
 // Reconstruct: one reactor per stream. The first request must carry the
 // StreamConfig (a bad one ends the stream with INVALID_ARGUMENT naming the
-// field); every later request a RawFrame. Frames go to the worker pool; the
-// results leave in frame order, one write in flight at a time. A stream has
+// field); every later request a RawFrame. A frame of at most
+// inline_max_subpixels subpixels is reconstructed in one piece on the gRPC
+// thread whose read delivered it, after that thread has started the
+// stream's next read (so consecutive frames of one stream run on different
+// threads): no hand-off and no wake-up per frame, which at 128 x 128 cost
+// more than a tenth of the server's CPU (docs/performance.md). Larger frames
+// go to the worker pool and are split over it. The results leave in frame
+// order, one write in flight at a time. A stream has
 // at most max_in_flight frames read but not yet answered: when it is full
 // the reactor stops reading, so HTTP/2 flow control pushes back on the
 // client (memory per stream is bounded by max_in_flight frames + results).
 // A malformed frame gets status_code/error_message in its own result and
 // the stream goes on. Client cancellation and deadlines end the stream; the
-// session is freed once the last pool task referencing it has returned.
+// session is freed once the last frame referencing it has returned.
 //
 // ReconstructFrame: the same for one frame; a malformed frame is reported
 // in the result (RPC status OK), a bad config as the RPC status.
 
 #include <atomic>
+#include <cstddef>
 #include <cstdint>
 
 #include "tof/server/calibration_store.h"
@@ -31,16 +38,20 @@ struct ReconstructionStats {
   std::atomic<std::int64_t> live_streams{0};  // reactors not yet destroyed
   std::atomic<std::int64_t> frames_read{0};   // frames accepted, all streams
   std::atomic<std::int64_t> peak_stream_in_flight{0};  // max over streams
+  // Frames reconstructed on the gRPC thread that read them (the rest: pool).
+  std::atomic<std::int64_t> frames_inline{0};
 };
 
 class ReconstructionService final
     : public v1::Reconstruction::CallbackService {
  public:
   // All pointers must outlive every RPC (and every pool task) of the service.
+  // inline_max_subpixels: see above; 0 sends every frame to the pool.
   ReconstructionService(const CalibrationStore* store,
                         WorkerPool* pool,
                         Metrics* metrics,
-                        SessionLimits limits);
+                        SessionLimits limits,
+                        std::size_t inline_max_subpixels);
 
   grpc::ServerBidiReactor<v1::ReconstructRequest, v1::DepthResult>*
   Reconstruct(grpc::CallbackServerContext* context) override;
@@ -58,6 +69,7 @@ class ReconstructionService final
   WorkerPool* pool_;
   Metrics* metrics_;
   SessionLimits limits_;
+  std::size_t inline_max_subpixels_;
   ReconstructionStats stats_;
 };
 
