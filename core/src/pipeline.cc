@@ -5,6 +5,7 @@
 #include <chrono>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include "tof/baseline_estimator.h"
 #include "tof/cadzow.h"
@@ -353,22 +354,26 @@ Status Pipeline::RunFused(int rows,
       }
     }
   }
-  // Blocks of kBlock macro-pixels: large enough that the estimator's extra
-  // passes (pixels with fewer paths, unconverged ones) fill whole batches,
-  // small enough to stay in cache.
-  constexpr int kBlock = 256;
+  // Blocks of up to kBlock macro-pixels: every block ends with partly
+  // filled batches in the estimator's extra passes (pixels with fewer
+  // paths, unconverged ones) and in polishing's, so the larger the fewer;
+  // 1024 x 16 coefficients (256 KiB, twice) still sit in L2. A share of the
+  // pool gets whole blocks of at least kMinShare.
+  constexpr int kBlock = 1024;
+  constexpr int kMinShare = 256;
   TOF_RETURN_IF_ERROR(ForEachPixelBlock(
-      rows * cols, pool, kBlock, [&](int begin, int end) -> Status {
-        PixelPaths paths[kBlock];
-        PhasorMatrix work(n, kBlock);
-        PhasorMatrix product(n, kBlock);
-        for (int b = begin; b < end; b += kBlock) {
-          const int count = std::min(kBlock, end - b);
+      rows * cols, pool, kMinShare, [&](int begin, int end) -> Status {
+        const int block_size = std::min(kBlock, end - begin);
+        std::vector<PixelPaths> paths(static_cast<std::size_t>(block_size));
+        PhasorMatrix work(n, block_size);
+        PhasorMatrix product(n, block_size);
+        for (int b = begin; b < end; b += block_size) {
+          const int count = std::min(block_size, end - b);
           const auto t0 = Clock::now();
           auto block = work.leftCols(count);
           TOF_RETURN_IF_ERROR(source(b, block));
           const auto t1 = Clock::now();
-          const std::span<PixelPaths> results(paths, count);
+          const std::span<PixelPaths> results(paths.data(), count);
           if (linear) {
             // The coefficients the estimates were solved for: the product
             // (written by the kernel) or the block itself.
@@ -420,8 +425,7 @@ Status Pipeline::RunFused(int rows,
               batch_estimator->EstimateBatch(block, config_.max_paths, results));
           if (polish) {
             TOF_RETURN_IF_ERROR(
-                PolishBatch(config_.plan, block, config_.polish,
-                            std::span<PixelPaths>(paths, count)));
+                PolishBatch(config_.plan, block, config_.polish, results));
           }
           for (int i = 0; i < count; ++i) StorePaths(b + i, paths[i], &maps);
           const auto t3 = Clock::now();
