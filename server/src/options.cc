@@ -1,5 +1,6 @@
 #include "tof/server/options.h"
 
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
@@ -150,8 +151,10 @@ ParsedOptions ParseServerOptions(int argc,
                  "reconstructed in one piece on the gRPC thread that read "
                  "them (no hand-off to the workers: the small-frame fast "
                  "path); larger ones are split over the --workers pool; 0 = "
-                 "every frame on the pool")
-      ->check(CLI::Range(std::size_t{0}, std::size_t{1} << 40));
+                 "every frame on the pool; -1 = auto: 65536 with at most 2 "
+                 "workers, else 0 (gRPC's callback threads, "
+                 "max(2, min(16, cores / 2)), cannot use more cores)")
+      ->check(CLI::Range(std::int64_t{-1}, std::int64_t{1} << 40));
   app.add_option("--max-message-bytes", o.max_message_bytes,
                  "largest gRPC message accepted or sent, bytes; larger "
                  "requests get RESOURCE_EXHAUSTED (a 1024x1024 four-tap "
@@ -195,6 +198,15 @@ Status ResolveToken(ServerOptions* options) {
     options->token = Trim(env);
   }
   return Status::Ok();
+}
+
+std::size_t InlineFrameSubpixels(const ServerOptions& options,
+                                 unsigned workers) {
+  if (options.inline_frame_subpixels != kInlineFrameSubpixelsAuto) {
+    return static_cast<std::size_t>(std::max<std::int64_t>(
+        0, options.inline_frame_subpixels));
+  }
+  return workers <= 2 ? kDefaultInlineFrameSubpixels : 0;
 }
 
 Status ValidateServerOptions(const ServerOptions& o) {

@@ -76,7 +76,7 @@ Status TofServer::Start(const ServerOptions& options,
   limits.max_message_bytes = options.max_message_bytes;
   s->reconstruction_ = std::make_unique<ReconstructionService>(
       s->store_.get(), s->pool_.get(), s->metrics_.get(), limits,
-      options.inline_frame_subpixels);
+      InlineFrameSubpixels(options, s->pool_->size()));
   s->calibration_ = std::make_unique<CalibrationServiceImpl>(
       s->store_.get(), s->authorizer_.get(), s->metrics_.get(),
       s->io_pool_.get());
@@ -112,7 +112,8 @@ Status TofServer::Start(const ServerOptions& options,
       "calibrations in {} ({} versions), calibration writes {}",
       ServerVersion(), options.listen, s->port_, s->tls_ ? (options.tls_client_ca.empty() ? "TLS" : "mutual TLS") : "plaintext",
       options.metrics_listen.empty() ? "(disabled)" : options.metrics_listen,
-      s->pool_->size(), options.inline_frame_subpixels, options.max_in_flight,
+      s->pool_->size(), InlineFrameSubpixels(options, s->pool_->size()),
+      options.max_in_flight,
       options.max_message_bytes,
       options.calibration_dir, s->store_->version_count(),
       !options.token.empty()                  ? "need the bearer token"

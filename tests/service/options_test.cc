@@ -35,7 +35,7 @@ TEST(ServerOptions, DefaultsAreTheDocumentedOnes) {
   EXPECT_EQ(o.calibration_dir, "./calibrations");
   EXPECT_EQ(o.workers, 0u);
   EXPECT_EQ(o.max_in_flight, 8u);
-  EXPECT_EQ(o.inline_frame_subpixels, 256u * 256u);
+  EXPECT_EQ(o.inline_frame_subpixels, kInlineFrameSubpixelsAuto);
   EXPECT_EQ(o.max_message_bytes, 64u * kMebibyte);
   EXPECT_EQ(o.grace_period_s, 10.0);
   EXPECT_EQ(o.log_level, "info");
@@ -70,6 +70,21 @@ TEST(ServerOptions, FlagsAreParsed) {
   EXPECT_EQ(o.log_format, "json");
 }
 
+// Auto: small frames on gRPC's callback threads only where those (at least
+// two) cover every worker; an explicit value always wins.
+TEST(ServerOptions, InlineFrameThresholdFollowsThePoolSize) {
+  ServerOptions o;
+  ASSERT_EQ(o.inline_frame_subpixels, kInlineFrameSubpixelsAuto);
+  EXPECT_EQ(InlineFrameSubpixels(o, 1), kDefaultInlineFrameSubpixels);
+  EXPECT_EQ(InlineFrameSubpixels(o, 2), kDefaultInlineFrameSubpixels);
+  EXPECT_EQ(InlineFrameSubpixels(o, 3), 0u);
+  EXPECT_EQ(InlineFrameSubpixels(o, 16), 0u);
+  o.inline_frame_subpixels = 0;
+  EXPECT_EQ(InlineFrameSubpixels(o, 2), 0u);
+  o.inline_frame_subpixels = 1000;
+  EXPECT_EQ(InlineFrameSubpixels(o, 16), 1000u);
+}
+
 TEST(ServerOptions, BadValuesAreUsageErrors) {
   for (std::vector<const char*> args :
        {std::vector<const char*>{"--log-level", "loud"},
@@ -77,7 +92,7 @@ TEST(ServerOptions, BadValuesAreUsageErrors) {
         {"--max-in-flight", "0"},
         {"--max-message-bytes", "12"},
         {"--workers", "many"},
-        {"--inline-frame-subpixels", "-1"},
+        {"--inline-frame-subpixels", "-2"},
         {"--no-such-flag"}}) {
     const ParsedOptions p = Parse(args);
     EXPECT_EQ(p.outcome, ParseOutcome::kExit) << args[0];

@@ -113,7 +113,7 @@ class ServerTest : public ::testing::Test {
 
 // Small frames are reconstructed on the gRPC thread that read them.
 TEST_F(ServerTest, StreamedFramesComeBackCompleteAndInOrder) {
-  ASSERT_GE(options_.inline_frame_subpixels,
+  ASSERT_GE(server::InlineFrameSubpixels(options_, options_.workers),
             static_cast<std::size_t>(kRows * kCols));
   ExpectStreamAnswersEveryFrameInOrder();
   EXPECT_EQ(server_->stats().frames_inline.load(), kFrames);

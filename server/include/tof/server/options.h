@@ -14,6 +14,9 @@ namespace tof::server {
 
 inline constexpr std::size_t kMebibyte = 1024 * 1024;
 
+inline constexpr std::int64_t kInlineFrameSubpixelsAuto = -1;
+inline constexpr std::size_t kDefaultInlineFrameSubpixels = 256 * 256;
+
 struct ServerOptions {
   std::string listen = "127.0.0.1:50051";       // host:port; port 0 = any
   std::string metrics_listen = "127.0.0.1:9464";  // "" disables /metrics
@@ -28,14 +31,22 @@ struct ServerOptions {
   unsigned workers = 0;       // 0 = every core
   unsigned max_in_flight = 8;  // frames per stream read but not yet written
   // Frames up to this many subpixels are reconstructed on the gRPC thread
-  // that read them; larger ones on the worker pool. 0 = all on the pool.
-  std::size_t inline_frame_subpixels = 256 * 256;
+  // that read them; larger ones on the worker pool. 0 = all on the pool;
+  // kInlineFrameSubpixelsAuto: InlineFrameSubpixels() decides.
+  std::int64_t inline_frame_subpixels = kInlineFrameSubpixelsAuto;
   std::size_t max_message_bytes = 64 * kMebibyte;
   double grace_period_s = 10.0;
   std::string log_level = "info";   // trace|debug|info|warn|error
   std::string log_format = "text";  // text|json
   std::string config;  // the JSON file the values came from, if any
 };
+
+// The inline threshold in effect for a pool of `workers` threads: the
+// option when set; for auto, kDefaultInlineFrameSubpixels with at most two
+// workers, else 0. gRPC 1.51 runs callbacks on max(2, min(16, cores / 2))
+// threads, so frames run there can use every worker's core only when there
+// are at most two; with more, the pool's threads would sit idle.
+std::size_t InlineFrameSubpixels(const ServerOptions& options, unsigned workers);
 
 // What ParseServerOptions decided.
 enum class ParseOutcome {
