@@ -105,15 +105,19 @@ Status TofServer::Start(const ServerOptions& options,
                            ": cannot listen on this address");
   }
   SetServing(s->server_.get(), true);
+  const std::size_t inline_max = InlineFrameSubpixels(options, s->pool_->size());
+  const std::string inline_frames =
+      inline_max == 0 ? "every frame on them"
+                      : "frames up to " + std::to_string(inline_max) +
+                            " subpixels on the gRPC threads";
   spdlog::info(
       "tof-server {} listening on {} (port {}, {}), metrics on {}, {} workers "
-      "(frames up to {} subpixels on the gRPC threads), "
+      "({}), "
       "max {} frames in flight per stream, max message {} bytes, "
       "calibrations in {} ({} versions), calibration writes {}",
       ServerVersion(), options.listen, s->port_, s->tls_ ? (options.tls_client_ca.empty() ? "TLS" : "mutual TLS") : "plaintext",
       options.metrics_listen.empty() ? "(disabled)" : options.metrics_listen,
-      s->pool_->size(), InlineFrameSubpixels(options, s->pool_->size()),
-      options.max_in_flight,
+      s->pool_->size(), inline_frames, options.max_in_flight,
       options.max_message_bytes,
       options.calibration_dir, s->store_->version_count(),
       !options.token.empty()                  ? "need the bearer token"
