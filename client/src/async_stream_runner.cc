@@ -68,6 +68,9 @@ struct Stream {
   StreamRunReport report;
   Clock::time_point schedule_start{};  // t_0 of t_i = t_0 + i / rate_hz
   std::uint64_t next_index = 0;
+  // Frame next_index, produced and waiting for its due time (valid until
+  // the source is called again), or null.
+  const tof::v1::ReconstructRequest* ready = nullptr;
   bool started = false;         // StartCall completed
   bool config_written = false;  // frames may follow
   bool sending = true;          // more frames (or the half-close) may follow
@@ -234,34 +237,42 @@ class Driver final {
   // Writes stream `s`'s next frame, or sets its pacing alarm, or leaves it
   // waiting for its window (a result reopens it). Returns false when the
   // stream has nothing more to send: stopped, the source is exhausted or
-  // failed.
+  // failed. A paced frame is produced once the window has room and then
+  // waits for its due time, so the end of the source is known right after
+  // the last frame has gone out, not one period later (as the blocking
+  // runner does).
   bool SendNext(Stream& s, Clock::time_point now) {
     if (Stopped()) return false;
     if (s.ledger.WindowFull(options_.max_in_flight)) return true;
+    if (s.ready == nullptr) {
+      StatusOr<const tof::v1::ReconstructRequest*> request =
+          (*s.source)(s.next_index);
+      if (!request.ok()) {
+        s.ledger.SourceFailed(request.status());
+        return false;
+      }
+      if (*request == nullptr) return false;
+      s.ready = *request;
+    }
     if (options_.rate_hz > 0) {
       const std::chrono::duration<double> offset_s(
           static_cast<double>(s.next_index) / options_.rate_hz);
       const Clock::time_point due =
           s.schedule_start +
           std::chrono::duration_cast<Clock::duration>(offset_s);
+      now = Clock::now();  // producing the frame took time
       if (now < due) {
         s.pace_pending = true;
         s.pace.Set(&cq_, MonotonicDeadlineIn(due - now), &s.paced_tag);
         return true;
       }
     }
-    StatusOr<const tof::v1::ReconstructRequest*> request =
-        (*s.source)(s.next_index);
-    if (!request.ok()) {
-      s.ledger.SourceFailed(request.status());
-      return false;
-    }
-    if (*request == nullptr) return false;
     if (Stopped()) return false;  // raised while the frame was produced
-    s.ledger.Sent(s.next_index, (*request)->frame().frame_id(), Clock::now());
+    s.ledger.Sent(s.next_index, s.ready->frame().frame_id(), Clock::now());
     ++s.next_index;
     s.write_pending = true;
-    s.call->Write(**request, &s.written_tag);
+    s.call->Write(*s.ready, &s.written_tag);
+    s.ready = nullptr;
     return true;
   }
 

@@ -38,10 +38,13 @@ class AsyncStreamRunnerTest : public FakeServerTest {
   }
 
   // One stream of endless frames; `stop` is raised 100 ms after its source
-  // has produced `frames` frames, while the stream is idle. Expects exactly
-  // those frames sent and answered and a clean end; a runner that never
-  // notices the stop ends at the deadline (30 s) instead of hanging.
-  void ExpectStopEndsSendingAfter(StreamRunOptions options, int frames) {
+  // has produced `frames` + `held` frames, while the stream is idle (`held`:
+  // frames produced and waiting for their slot, which a stop drops unsent).
+  // Expects exactly `frames` frames sent and answered and a clean end; a
+  // runner that never notices the stop ends at the deadline (30 s) instead
+  // of hanging.
+  void ExpectStopEndsSendingAfter(StreamRunOptions options, int frames,
+                                  int held = 0) {
     std::atomic<bool> stop{false};
     std::atomic<int> produced{0};
     const std::vector<RequestSource> sources{RequestsFromFrames(
@@ -53,7 +56,7 @@ class AsyncStreamRunnerTest : public FakeServerTest {
     options.stop = &stop;
     options.deadline_s = 30;
     std::thread stopper([&] {
-      while (produced.load() < frames) std::this_thread::yield();
+      while (produced.load() < frames + held) std::this_thread::yield();
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
       stop = true;
     });
@@ -62,7 +65,7 @@ class AsyncStreamRunnerTest : public FakeServerTest {
     ASSERT_EQ(reports.size(), 1u);
     const StreamRunReport& r = reports[0];
     EXPECT_TRUE(r.final_status.ok()) << r.final_status.error_message();
-    EXPECT_EQ(produced.load(), frames);
+    EXPECT_EQ(produced.load(), frames + held);
     EXPECT_EQ(r.sent, static_cast<std::uint64_t>(frames));
     EXPECT_EQ(r.received, static_cast<std::uint64_t>(frames));
   }
@@ -155,10 +158,12 @@ TEST_F(AsyncStreamRunnerTest, StopEndsSendingWhileWaitingForTheWindow) {
 
 // Frame 1 is due 100 s after frame 0: only the stop can end the wait
 // before the deadline.
+// Frame 0 goes out at once; frame 1 is produced and waits 100 s for its
+// slot, and the stop ends the stream without it.
 TEST_F(AsyncStreamRunnerTest, StopEndsSendingWhileWaitingForTheSchedule) {
   StreamRunOptions options;
   options.rate_hz = 0.01;
-  ExpectStopEndsSendingAfter(options, 1);
+  ExpectStopEndsSendingAfter(options, 1, /*held=*/1);
 }
 
 TEST_F(AsyncStreamRunnerTest, SourceErrorStopsOnlyItsStream) {
@@ -210,32 +215,58 @@ TEST_F(AsyncStreamRunnerTest, DeadlineEndsAStreamTheServerNeverAnswers) {
 }
 
 // Frame i goes out no earlier than t_0 + i / rate_hz, t_0 no earlier than
-// the call.
+// the call: its result cannot come back before.
 TEST_F(AsyncStreamRunnerTest, RatePacesEachStreamOnItsSchedule) {
   constexpr int kStreams = 2;
   constexpr std::uint64_t kFrames = 20;
   constexpr double kRateHz = 100;
-  std::vector<Clock::time_point> last_produced(kStreams);
   std::vector<RequestSource> sources;
+  std::vector<ResultSink> sinks;
+  std::vector<std::vector<double>> answered_s(kStreams);
+  const Clock::time_point start = Clock::now();
   for (int s = 0; s < kStreams; ++s) {
     sources.push_back(RequestsFromFrames(
-        [&, s](std::uint64_t i, tof::v1::RawFrame* f) -> StatusOr<bool> {
+        [](std::uint64_t i, tof::v1::RawFrame* f) -> StatusOr<bool> {
           if (i >= kFrames) return false;
-          last_produced[s] = Clock::now();
           f->set_frame_id(i);
           return true;
         }));
+    sinks.push_back([&, s](std::uint64_t, const tof::v1::DepthResult&, double) {
+      answered_s[s].push_back(
+          std::chrono::duration<double>(Clock::now() - start).count());
+    });
   }
+  StreamRunOptions options;
+  options.rate_hz = kRateHz;
+  const std::vector<StreamRunReport> reports = Run(sources, sinks, options);
+  for (int s = 0; s < kStreams; ++s) {
+    EXPECT_TRUE(reports[s].final_status.ok());
+    EXPECT_EQ(reports[s].received, kFrames);
+    ASSERT_EQ(answered_s[s].size(), kFrames);
+    for (std::uint64_t i = 0; i < kFrames; ++i) {
+      EXPECT_GE(answered_s[s][i], i / kRateHz) << "stream " << s << " frame " << i;
+    }
+  }
+}
+
+// The stream half-closes once its last frame has gone out: the source's end
+// is known without waiting for the slot of a frame that does not exist.
+TEST_F(AsyncStreamRunnerTest, PacedStreamEndsWithItsLastFrame) {
+  constexpr std::uint64_t kFrames = 3;
+  constexpr double kRateHz = 2;  // frames at 0, 0.5 and 1.0 s
+  const std::vector<RequestSource> sources = Sources(1, kFrames);
   StreamRunOptions options;
   options.rate_hz = kRateHz;
   const Clock::time_point start = Clock::now();
   const std::vector<StreamRunReport> reports = Run(sources, {}, options);
-  for (int s = 0; s < kStreams; ++s) {
-    EXPECT_TRUE(reports[s].final_status.ok());
-    EXPECT_EQ(reports[s].received, kFrames);
-    EXPECT_GE(std::chrono::duration<double>(last_produced[s] - start).count(),
-              (kFrames - 1) / kRateHz);
-  }
+  const double took_s =
+      std::chrono::duration<double>(Clock::now() - start).count();
+  ASSERT_EQ(reports.size(), 1u);
+  EXPECT_TRUE(reports[0].final_status.ok());
+  EXPECT_EQ(reports[0].received, kFrames);
+  EXPECT_GE(took_s, (kFrames - 1) / kRateHz);
+  // One period late would be >= 1.5 s.
+  EXPECT_LT(took_s, kFrames / kRateHz - 0.1) << "ended a period late";
 }
 
 TEST_F(AsyncStreamRunnerTest, NoStreamsIsANoOp) {
