@@ -17,7 +17,8 @@
 # Environment: TOF_BUILD_DIR (default build-loadtest), TOF_LOADTEST_SECONDS
 # (per case, default 10), TOF_LOADTEST_PORT (default 50071),
 # TOF_LOADGEN_FLAGS (more tof-loadgen flags for every case, e.g.
-# "--polish-restarts 0").
+# "--polish-restarts 0"), TOF_SERVER_FLAGS (more tof-server flags, e.g.
+# "--inline-frame-subpixels 0" for the worker-pool path of every frame).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -69,12 +70,21 @@ trap cleanup EXIT
 mkdir -p "$work/calibrations"
 head -c 32 /dev/urandom | base64 >"$work/token"
 
+read -r -a server_flags <<<"${TOF_SERVER_FLAGS:-}"
 "$BUILD_DIR/server/tof-server" --listen "$TARGET" --metrics-listen "" \
   --calibration-dir "$work/calibrations" --token-file "$work/token" \
-  --max-message-bytes 67108864 >"$work/server.log" 2>&1 &
+  --max-message-bytes 67108864 "${server_flags[@]}" >"$work/server.log" 2>&1 &
 server_pid=$!
+# Ours must be the server that answers: one already listening on the port
+# would pass the health check in its place.
 for _ in $(seq 50); do
-  if "$BUILD_DIR/client/tof-client" --target "$TARGET" \
+  if ! kill -0 "$server_pid" 2>/dev/null; then
+    echo "loadtest: tof-server exited (port $TARGET in use?):" >&2
+    cat "$work/server.log" >&2
+    exit 1
+  fi
+  if grep -q "listening on" "$work/server.log" &&
+     "$BUILD_DIR/client/tof-client" --target "$TARGET" \
        --token-file "$work/token" health >/dev/null 2>&1; then
     break
   fi
@@ -91,7 +101,7 @@ server_cpu_s() {
 
 echo "# $(git describe --always --dirty 2>/dev/null || echo unknown)," \
   "$(date -u +%Y-%m-%dT%H:%M:%SZ), $(nproc) cores, ${SECONDS_PER_CASE} s per case," \
-  "three-bounce scene, P <= 3 (count per pixel)${TOF_LOADGEN_FLAGS:+, tof-loadgen $TOF_LOADGEN_FLAGS}"
+  "three-bounce scene, P <= 3 (count per pixel)${TOF_LOADGEN_FLAGS:+, tof-loadgen $TOF_LOADGEN_FLAGS}${TOF_SERVER_FLAGS:+, tof-server $TOF_SERVER_FLAGS}"
 echo "| frame | streams | refine | samples | frames/s | p50 / p95 / p99 ms | lost | server CPU / frame | loadgen CPU / frame |"
 echo "|---|---|---|---|---|---|---|---|---|"
 read -r -a loadgen_flags <<<"${TOF_LOADGEN_FLAGS:-}"

@@ -92,6 +92,10 @@ Status TofServer::Start(const ServerOptions& options,
   });
   grpc::ServerBuilder builder;
   builder.AddListeningPort(options.listen, creds, &s->port_);
+  // gRPC sets SO_REUSEPORT by default, so a second server on the same port
+  // would start and silently take part of the first one's connections.
+  // Without it the second gets "cannot listen on this address".
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
   const int max_bytes = static_cast<int>(
       std::min<std::size_t>(options.max_message_bytes, INT_MAX));
   builder.SetMaxReceiveMessageSize(max_bytes);

@@ -525,6 +525,19 @@ TEST_F(ServerTest, HealthIsServingAndReflectionListsTheServices) {
   EXPECT_TRUE(stream->Finish().ok());
 }
 
+// A second server on a port in use fails to start, with the address in the
+// error, instead of sharing the port's connections (SO_REUSEPORT).
+TEST_F(ServerTest, ASecondServerOnTheSamePortFailsToStart) {
+  TempDir other_dir;
+  server::ServerOptions o = TestOptions(other_dir);
+  o.listen = "127.0.0.1:" + std::to_string(server_->port());
+  std::unique_ptr<server::TofServer> second;
+  const Status s = server::TofServer::Start(o, &second);
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find(o.listen), std::string::npos) << s.ToString();
+  EXPECT_EQ(second, nullptr);
+}
+
 TEST_F(ServerTest, ShutdownLetsInFlightFramesFinish) {
   constexpr int kFrames = 8;
   grpc::ClientContext context;
