@@ -64,6 +64,11 @@ StatusOr<MethodRun> RunMethod(const MethodSpec& spec,
   }
   if (!estimator.ok()) return estimator.status();
   const int paths = std::min(max_paths, (*estimator)->max_supported_paths());
+  // The batch interface of the estimator made above (batched specs only).
+  const auto* batch_estimator =
+      spec.batched
+          ? static_cast<const FastMatrixPencilEstimator*>(estimator->get())
+          : nullptr;
 
   MethodRun run;
   PhasorCube cube = input;
@@ -104,8 +109,8 @@ StatusOr<MethodRun> RunMethod(const MethodSpec& spec,
     // are as large as a few hundred pixels' work.
     const int warm = std::min(cube.pixel_count(), 8);
     std::vector<PixelPaths> scratch(warm);
-    const auto& fast = static_cast<const FastMatrixPencilEstimator&>(**estimator);
-    TOF_RETURN_IF_ERROR(fast.EstimateBatch(cube.data.leftCols(warm), paths, scratch));
+    TOF_RETURN_IF_ERROR(
+        batch_estimator->EstimateBatch(cube.data.leftCols(warm), paths, scratch));
     if (spec.polish) {
       TOF_RETURN_IF_ERROR(PolishBatch(plan, cube.data.leftCols(warm),
                                       PolishOptions{}, scratch));
@@ -113,8 +118,7 @@ StatusOr<MethodRun> RunMethod(const MethodSpec& spec,
   }
   start = Clock::now();
   if (spec.batched) {
-    const auto& fast = static_cast<const FastMatrixPencilEstimator&>(**estimator);
-    TOF_RETURN_IF_ERROR(fast.EstimateBatch(cube.data, paths, run.paths));
+    TOF_RETURN_IF_ERROR(batch_estimator->EstimateBatch(cube.data, paths, run.paths));
   } else {
     for (int i = 0; i < cube.pixel_count(); ++i) {
       TOF_RETURN_IF_ERROR(

@@ -253,6 +253,7 @@ class Driver final {
       }
       if (*request == nullptr) return false;
       s.ready = *request;
+      now = Clock::now();  // producing the frame took time
     }
     if (options_.rate_hz > 0) {
       const std::chrono::duration<double> offset_s(
@@ -260,7 +261,6 @@ class Driver final {
       const Clock::time_point due =
           s.schedule_start +
           std::chrono::duration_cast<Clock::duration>(offset_s);
-      now = Clock::now();  // producing the frame took time
       if (now < due) {
         s.pace_pending = true;
         s.pace.Set(&cq_, MonotonicDeadlineIn(due - now), &s.paced_tag);

@@ -70,13 +70,13 @@ Status TofServer::Start(const ServerOptions& options,
   s->authorizer_ = std::make_unique<WriteAuthorizer>(
       options.token, options.allow_unauthenticated_writes);
   s->pool_ = std::make_unique<WorkerPool>(options.workers);
+  const std::size_t inline_max = InlineFrameSubpixels(options, s->pool_->size());
   s->io_pool_ = std::make_unique<WorkerPool>(1);
   SessionLimits limits;
   limits.max_in_flight = options.max_in_flight;
   limits.max_message_bytes = options.max_message_bytes;
   s->reconstruction_ = std::make_unique<ReconstructionService>(
-      s->store_.get(), s->pool_.get(), s->metrics_.get(), limits,
-      InlineFrameSubpixels(options, s->pool_->size()));
+      s->store_.get(), s->pool_.get(), s->metrics_.get(), limits, inline_max);
   s->calibration_ = std::make_unique<CalibrationServiceImpl>(
       s->store_.get(), s->authorizer_.get(), s->metrics_.get(),
       s->io_pool_.get());
@@ -109,7 +109,6 @@ Status TofServer::Start(const ServerOptions& options,
                            ": cannot listen on this address");
   }
   SetServing(s->server_.get(), true);
-  const std::size_t inline_max = InlineFrameSubpixels(options, s->pool_->size());
   const std::string inline_frames =
       inline_max == 0 ? "every frame on them"
                       : "frames up to " + std::to_string(inline_max) +
