@@ -2,11 +2,13 @@
 // Internal: the structure-of-arrays batch kernel behind
 // FastMatrixPencilEstimator (see tof/fast_matrix_pencil.h for the method).
 //
-// One call solves kFastMpLanes macro-pixels at once; every arithmetic step is
-// a kFastMpLanes-wide vector operation. The same source
-// (fast_matrix_pencil_kernel.inc) is compiled once per instruction set
-// (generic x86-64, AVX2+FMA, AVX-512) and the best one the CPU supports is
-// picked at run time, so a default (portable) build still uses wide vectors.
+// One call solves kFastMpLanes macro-pixels at once, in slices as wide as
+// the instruction set's vector registers (8 lanes with AVX-512, 4 with AVX2,
+// 2 with SSE2); every arithmetic step is one vector operation per slice. The
+// same source (fast_matrix_pencil_kernel.inc) is compiled once per
+// instruction set (generic x86-64, AVX2+FMA, AVX-512) and the best one the
+// CPU supports is picked at run time, so a default (portable) build still
+// uses wide vectors.
 // Each instruction-set variant lives in its own namespace, so no inline
 // function compiled for a wider ISA can leak into the generic code path.
 

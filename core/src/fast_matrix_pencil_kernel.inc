@@ -1,7 +1,8 @@
 // The fast forward-backward matrix pencil, kFastMpLanes pixels at a time.
 // Included by fast_matrix_pencil_kernel_<isa>.cc, which defines
-// TOF_FAST_MP_NAMESPACE (a namespace unique to the instruction set) and
-// TOF_FAST_MP_ENTRY (the entry point declared in fast_matrix_pencil_kernel.h).
+// TOF_FAST_MP_NAMESPACE (a namespace unique to the instruction set),
+// TOF_FAST_MP_ENTRY (the entry point declared in fast_matrix_pencil_kernel.h)
+// and TOF_FAST_MP_VECTOR_LANES (doubles per vector register).
 // Uses GCC/Clang vector extensions only: no Eigen, no std templates, so the
 // code compiled with wide-ISA flags cannot be shared with other translation
 // units through inline-function merging.
@@ -40,7 +41,13 @@ namespace {
 
 #define TOF_FMP_INLINE inline __attribute__((always_inline))
 
-constexpr int W = kFastMpLanes;
+// Lanes per vector: the width of the instruction set's registers
+// (TOF_FAST_MP_VECTOR_LANES doubles, set by the including file). A batch of
+// kFastMpLanes pixels is solved as kFastMpLanes / W slices of W lanes each:
+// GCC 12 lowers generic vectors wider than the registers to memory round
+// trips and scalar masks, which made an 8-lane AVX2 build slower than SSE2.
+constexpr int W = TOF_FAST_MP_VECTOR_LANES;
+static_assert(kFastMpLanes % W == 0, "a batch is a whole number of slices");
 constexpr int kMaxN = kFastMpMaxCoefficients;
 constexpr int kMaxP = kFastMpMaxPaths;
 
@@ -307,7 +314,7 @@ void JacobiTopEigenvectors(int n,
 // kN, kL > 0: the shape's N and L fixed at compile time (the loops unroll
 // and the iterate stays in registers); 0: read from the shape.
 template <int P, int kN = 0, int kL = 0>
-void Solve(const FastMpShape& shape, FastMpBatch* batch) {
+void Solve(const FastMpShape& shape, int lane0, FastMpBatch* batch) {
   const int N = kN > 0 ? kN : shape.coefficients;
   const int L = kN > 0 ? kL : shape.pencil;
   const int M = N - L;  // forward Hankel rows
@@ -319,7 +326,7 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
 
   CVec y[kMaxN];
   for (int i = 0; i < N; ++i) {
-    y[i] = {Load(batch->y_re[i]), Load(batch->y_im[i])};
+    y[i] = {Load(batch->y_re[i] + lane0), Load(batch->y_im[i] + lane0)};
   }
   if (shape.transform_re != nullptr) {
     // y <- T y (e.g. self-compensation), N^2 complex multiply-adds per lane.
@@ -335,8 +342,8 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
     }
     for (int i = 0; i < N; ++i) {
       y[i] = t[i];
-      Store(batch->y_re[i], y[i].re);
-      Store(batch->y_im[i], y[i].im);
+      Store(batch->y_re[i] + lane0, y[i].re);
+      Store(batch->y_im[i] + lane0, y[i].im);
     }
   }
   Vec y2 = Splat(0.0);
@@ -348,7 +355,9 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
   if (shape.reuse_gram) {
     int entry = 0;
     for (int i = 0; i < n; ++i) {
-      for (int j = i; j < n; ++j) S[i * n + j] = Load(batch->gram[entry++]);
+      for (int j = i; j < n; ++j) {
+        S[i * n + j] = Load(batch->gram[entry++] + lane0);
+      }
     }
   }
   // Upper triangle only (the lower one is mirrored below); the first row of
@@ -384,7 +393,9 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
   if (kept && !shape.reuse_gram) {
     int entry = 0;
     for (int i = 0; i < n; ++i) {
-      for (int j = i; j < n; ++j) Store(batch->gram[entry++], S[i * n + j]);
+      for (int j = i; j < n; ++j) {
+        Store(batch->gram[entry++] + lane0, S[i * n + j]);
+      }
     }
   }
   Vec trace = Splat(0.0);
@@ -401,8 +412,9 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
   Vec yk[kMaxP][kMaxN];
   for (int k = 0; k < P; ++k) {
     for (int i = 0; i < n; ++i) {
-      x[k][i] = shape.resume || shape.reuse_gram ? Load(batch->basis[k][i])
-                                                 : Splat(StartEntry(i, k));
+      x[k][i] = shape.resume || shape.reuse_gram
+                    ? Load(batch->basis[k][i] + lane0)
+                    : Splat(StartEntry(i, k));
     }
   }
   const int max_iterations = shape.resume ? kFastMpMaxResumeIterations
@@ -488,22 +500,24 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
       break;
     }
   }
-  batch->subspace_iterations = iteration;
+  if (lane0 == 0 || iteration > batch->subspace_iterations) {
+    batch->subspace_iterations = iteration;  // the batch's slowest slice
+  }
   const auto store_basis = [&] {
     for (int k = 0; k < P; ++k) {
-      for (int i = 0; i < n; ++i) Store(batch->basis[k][i], x[k][i]);
+      for (int i = 0; i < n; ++i) Store(batch->basis[k][i] + lane0, x[k][i]);
     }
   };
   if (kept && !shape.exact) store_basis();
   const Mask fewer = (count_bound < Splat(static_cast<double>(P))) &
                      ~converged & ~degenerate;
-  Store(batch->count_bound,
+  Store(batch->count_bound + lane0,
         fewer ? count_bound : Splat(static_cast<double>(P)));
   if (!shape.exact && All(degenerate | fewer)) {
     // Nothing left to solve in this call (e.g. every lane has fewer paths).
-    for (int k = 0; k < P; ++k) Store(batch->eigenvalue[k], Splat(0.0));
-    Store(batch->solved, Splat(0.0));
-    Store(batch->unconverged, Splat(0.0));
+    for (int k = 0; k < P; ++k) Store(batch->eigenvalue[k] + lane0, Splat(0.0));
+    Store(batch->solved + lane0, Splat(0.0));
+    Store(batch->unconverged + lane0, Splat(0.0));
     return;
   }
   // Top-P eigenvalues of S (for the path-count rule): those of the Ritz
@@ -701,23 +715,26 @@ void Solve(const FastMpShape& shape, FastMpBatch* batch) {
   for (int k = 0; k < P; ++k) {
     const Vec magnitude = Sqrt(Abs2(amp[k]));
     degenerate |= ~Finite(magnitude);
-    Store(batch->root_phase[k], Atan2(u[k].im, u[k].re));
-    Store(batch->amplitude[k], magnitude);
+    Store(batch->root_phase[k] + lane0, Atan2(u[k].im, u[k].re));
+    Store(batch->amplitude[k] + lane0, magnitude);
   }
-  Store(batch->residual, residual);
-  for (int k = 0; k < P; ++k) Store(batch->eigenvalue[k], values[k]);
-  Store(batch->solved, degenerate ? Splat(0.0) : Splat(1.0));
-  Store(batch->unconverged, unconverged ? Splat(1.0) : Splat(0.0));
+  Store(batch->residual + lane0, residual);
+  for (int k = 0; k < P; ++k) Store(batch->eigenvalue[k] + lane0, values[k]);
+  Store(batch->solved + lane0, degenerate ? Splat(0.0) : Splat(1.0));
+  Store(batch->unconverged + lane0, unconverged ? Splat(1.0) : Splat(0.0));
 }
 
 // The default plan of the sensor (N = 16 coefficients, L = N / 2) gets its
-// own compiled instance; any other shape runs the generic one.
+// own compiled instance; any other shape runs the generic one. Each slice of
+// W lanes is solved on its own (its loops stop when its lanes are done).
 template <int P>
 void SolveShape(const FastMpShape& shape, FastMpBatch* batch) {
-  if (shape.coefficients == 16 && shape.pencil == 8) {
-    Solve<P, 16, 8>(shape, batch);
-  } else {
-    Solve<P>(shape, batch);
+  for (int lane0 = 0; lane0 < kFastMpLanes; lane0 += W) {
+    if (shape.coefficients == 16 && shape.pencil == 8) {
+      Solve<P, 16, 8>(shape, lane0, batch);
+    } else {
+      Solve<P>(shape, lane0, batch);
+    }
   }
 }
 

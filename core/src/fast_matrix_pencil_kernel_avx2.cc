@@ -7,6 +7,7 @@
 #if defined(__AVX2__)
 #define TOF_FAST_MP_NAMESPACE avx2
 #define TOF_FAST_MP_ENTRY FastMpKernelAvx2
+#define TOF_FAST_MP_VECTOR_LANES 4  // doubles per register
 #include "fast_matrix_pencil_kernel.inc"
 #else
 namespace tof::internal {

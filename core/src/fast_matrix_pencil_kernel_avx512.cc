@@ -7,6 +7,7 @@
 #if defined(__AVX512F__)
 #define TOF_FAST_MP_NAMESPACE avx512
 #define TOF_FAST_MP_ENTRY FastMpKernelAvx512
+#define TOF_FAST_MP_VECTOR_LANES 8  // doubles per register
 #include "fast_matrix_pencil_kernel.inc"
 #else
 namespace tof::internal {

@@ -1,7 +1,8 @@
 // The batched polishing kernel, kFastPolishLanes pixels at a time.
 // Included by fast_polish_kernel_<isa>.cc, which defines
-// TOF_FAST_POLISH_NAMESPACE (a namespace unique to the instruction set) and
-// TOF_FAST_POLISH_ENTRY (the entry point declared in fast_polish_kernel.h).
+// TOF_FAST_POLISH_NAMESPACE (a namespace unique to the instruction set),
+// TOF_FAST_POLISH_ENTRY (the entry point declared in fast_polish_kernel.h)
+// and TOF_FAST_POLISH_VECTOR_LANES (doubles per vector register).
 // GCC/Clang vector extensions only (no Eigen, no std templates), so code
 // compiled with wide-ISA flags cannot leak into other translation units.
 //
@@ -46,7 +47,14 @@ namespace {
 
 #define TOF_FPK_INLINE inline __attribute__((always_inline))
 
-constexpr int W = kFastPolishLanes;
+// Lanes per vector: the width of the instruction set's registers
+// (TOF_FAST_POLISH_VECTOR_LANES doubles, set by the including file). A
+// batch of kFastPolishLanes pixels is polished as kFastPolishLanes / W
+// slices of W lanes; as every lane's arithmetic is its own, the answers do
+// not depend on W. (GCC 12 lowers generic vectors wider than the registers
+// to memory round trips and scalar masks.)
+constexpr int W = TOF_FAST_POLISH_VECTOR_LANES;
+static_assert(kFastPolishLanes % W == 0, "a batch is a whole number of slices");
 constexpr int kMaxN = kFastPolishMaxCoefficients;
 
 typedef double Vec __attribute__((vector_size(W * sizeof(double))));
@@ -607,6 +615,7 @@ TOF_FPK_INLINE Vec PeakDepth(const Context<kN>& ctx,
 template <int kN>
 TOF_FPK_INLINE void LoadContext(const FastPolishShape& shape,
                                 const FastPolishBatch& batch,
+                                int lane0,
                                 Context<kN>* ctx) {
   ctx->n = shape.coefficients;
   ctx->first_harmonic = shape.first_harmonic;
@@ -618,8 +627,8 @@ TOF_FPK_INLINE void LoadContext(const FastPolishShape& shape,
     ctx->k[i] = shape.base_wavenumber *
                 (shape.first_harmonic + i * shape.harmonic_step);
     ctx->k2_sum += ctx->k[i] * ctx->k[i];
-    ctx->x_re[i] = Load(batch.x_re[i]);
-    ctx->x_im[i] = Load(batch.x_im[i]);
+    ctx->x_re[i] = Load(batch.x_re[i] + lane0);
+    ctx->x_im[i] = Load(batch.x_im[i] + lane0);
     norm2 += ctx->x_re[i] * ctx->x_re[i] + ctx->x_im[i] * ctx->x_im[i];
   }
   ctx->norm2 = norm2;
@@ -690,16 +699,17 @@ TOF_FPK_INLINE void StoreAnswer(const Context<kN>& ctx,
                                 Mask replaced,
                                 Mask pending,
                                 Mask bad,
+                                int lane0,
                                 FastPolishBatch* batch) {
   const Vec kept_or_replaced = replaced ? Splat(1.0) : Splat(0.0);
   const Vec outcome =
       bad ? Splat(-1.0) : (pending ? Splat(2.0) : kept_or_replaced);
-  Store(batch->outcome, outcome);
+  Store(batch->outcome + lane0, outcome);
   for (int q = 0; q < P; ++q) {
-    Store(batch->depth[q], best.d[q]);
-    Store(batch->amplitude[q], Abs(best.a[q]));
+    Store(batch->depth[q] + lane0, best.d[q]);
+    Store(batch->amplitude[q] + lane0, Abs(best.a[q]));
   }
-  Store(batch->residual,
+  Store(batch->residual + lane0,
         Sqrt(residual_cost) / Max(Sqrt(ctx.norm2), Splat(1e-300)));
 }
 
@@ -727,13 +737,14 @@ TOF_FPK_INLINE void RestartRounds(const Context<kN>& ctx,
 
 // FastPolishStage::kDescend.
 template <int P, int kN>
-void DescendStage(const FastPolishShape& shape, FastPolishBatch* batch) {
+void DescendStage(const FastPolishShape& shape, int lane0,
+                  FastPolishBatch* batch) {
   Context<kN> ctx;
-  LoadContext(shape, *batch, &ctx);
+  LoadContext(shape, *batch, lane0, &ctx);
   Mask bad = None();
 
   Fit<P> start;
-  for (int q = 0; q < P; ++q) start.d[q] = Load(batch->depth[q]);
+  for (int q = 0; q < P; ++q) start.d[q] = Load(batch->depth[q] + lane0);
   Evaluate<P>(ctx, &start, &bad);
   // No signal, or a degenerate start: keep the start.
   const Mask valid = (ctx.norm2 > Splat(0.0)) & (start.cost < Splat(kInf));
@@ -741,7 +752,7 @@ void DescendStage(const FastPolishShape& shape, FastPolishBatch* batch) {
   Fit<P> best = start;
   Descend<P>(ctx, shape, &best, valid, &bad);
   const Vec cost = Physical<P>(best) ? best.cost : Splat(kInf);
-  Store(batch->start_cost, start.cost);
+  Store(batch->start_cost + lane0, start.cost);
 
   // The output residual comes from the explicit fit at the best depths (as
   // the reference's refit); the restart gate computes it anyway.
@@ -751,7 +762,7 @@ void DescendStage(const FastPolishShape& shape, FastPolishBatch* batch) {
     Vec peak;
     pending = RestartGate<P>(ctx, shape, best, valid, &peak, &residual_cost,
                              &bad);
-    Store(batch->peak_depth, peak);
+    Store(batch->peak_depth + lane0, peak);
   } else {
     Vec r_re[kMaxN];
     Vec r_im[kMaxN];
@@ -760,52 +771,56 @@ void DescendStage(const FastPolishShape& shape, FastPolishBatch* batch) {
     residual_cost = final_fit.cost;
   }
   StoreAnswer<P>(ctx, best, residual_cost, valid & (cost < start.cost),
-                 pending, bad, batch);
+                 pending, bad, lane0, batch);
 }
 
 // FastPolishStage::kRestarts: every lane is a pending one.
 template <int P, int kN>
-void RestartStage(const FastPolishShape& shape, FastPolishBatch* batch) {
+void RestartStage(const FastPolishShape& shape, int lane0,
+                  FastPolishBatch* batch) {
   Context<kN> ctx;
-  LoadContext(shape, *batch, &ctx);
+  LoadContext(shape, *batch, lane0, &ctx);
   Mask bad = None();
 
   // The kDescend call's best fit, recomputed from its depths (the same
   // arithmetic, so the same fit bit for bit).
   Fit<P> best;
-  for (int q = 0; q < P; ++q) best.d[q] = Load(batch->depth[q]);
+  for (int q = 0; q < P; ++q) best.d[q] = Load(batch->depth[q] + lane0);
   Evaluate<P>(ctx, &best, &bad);
   Vec cost = Physical<P>(best) ? best.cost : Splat(kInf);
-  const Vec start_cost = Load(batch->start_cost);
+  const Vec start_cost = Load(batch->start_cost + lane0);
   const Mask all = Mask{} == Mask{};
-  RestartRounds<P>(ctx, shape, Load(batch->peak_depth), all, &best, &cost,
-                   &bad);
+  RestartRounds<P>(ctx, shape, Load(batch->peak_depth + lane0), all, &best,
+                   &cost, &bad);
 
   Vec r_re[kMaxN];
   Vec r_im[kMaxN];
   Fit<P> final_fit = best;
   Evaluate<P>(ctx, &final_fit, &bad, r_re, r_im);
   StoreAnswer<P>(ctx, best, final_fit.cost, cost < start_cost, None(), bad,
-                 batch);
+                 lane0, batch);
 }
 
 template <int P, int kN>
-void SolveStage(const FastPolishShape& shape, FastPolishBatch* batch) {
+void SolveStage(const FastPolishShape& shape, int lane0,
+                FastPolishBatch* batch) {
   if (shape.stage == FastPolishStage::kDescend) {
-    DescendStage<P, kN>(shape, batch);
+    DescendStage<P, kN>(shape, lane0, batch);
   } else {
-    RestartStage<P, kN>(shape, batch);
+    RestartStage<P, kN>(shape, lane0, batch);
   }
 }
 
 // The sensor's plan (N = 16 coefficients) gets its own compiled instance;
-// any other N runs the generic one.
+// any other N runs the generic one. One slice of W lanes at a time.
 template <int P>
 void Solve(const FastPolishShape& shape, FastPolishBatch* batch) {
-  if (shape.coefficients == 16) {
-    SolveStage<P, 16>(shape, batch);
-  } else {
-    SolveStage<P, 0>(shape, batch);
+  for (int lane0 = 0; lane0 < kFastPolishLanes; lane0 += W) {
+    if (shape.coefficients == 16) {
+      SolveStage<P, 16>(shape, lane0, batch);
+    } else {
+      SolveStage<P, 0>(shape, lane0, batch);
+    }
   }
 }
 

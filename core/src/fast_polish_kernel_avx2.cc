@@ -7,6 +7,7 @@
 #if defined(__AVX2__)
 #define TOF_FAST_POLISH_NAMESPACE avx2
 #define TOF_FAST_POLISH_ENTRY FastPolishKernelAvx2
+#define TOF_FAST_POLISH_VECTOR_LANES 4  // doubles per register
 #include "fast_polish_kernel.inc"
 #else
 namespace tof::internal {

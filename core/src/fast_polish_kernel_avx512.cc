@@ -7,6 +7,7 @@
 #if defined(__AVX512F__)
 #define TOF_FAST_POLISH_NAMESPACE avx512
 #define TOF_FAST_POLISH_ENTRY FastPolishKernelAvx512
+#define TOF_FAST_POLISH_VECTOR_LANES 8  // doubles per register
 #include "fast_polish_kernel.inc"
 #else
 namespace tof::internal {

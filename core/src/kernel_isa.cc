@@ -11,11 +11,13 @@ KernelIsa SelectKernelIsa() {
 #if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__) && \
     defined(TOF_KERNEL_X86_VARIANTS)
   __builtin_cpu_init();
-  if (want == "avx512" && __builtin_cpu_supports("avx512f")) {
+  // The AVX-512 variant is compiled with F, DQ and VL.
+  if (want == "avx512" && __builtin_cpu_supports("avx512f") &&
+      __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl")) {
     return KernelIsa::kAvx512;
   }
-  if (want == "avx2" && __builtin_cpu_supports("avx2") &&
-      __builtin_cpu_supports("fma")) {
+  if ((want == "avx512" || want == "avx2") &&
+      __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {
     return KernelIsa::kAvx2;
   }
 #endif

@@ -8,11 +8,11 @@ namespace tof::internal {
 
 enum class KernelIsa { kGeneric, kAvx2, kAvx512 };
 
-// AVX-512 when the CPU has it, else generic. The environment variable
-// TOF_FAST_MP_ISA=generic|avx2|avx512 requests one (for measurements and
-// tests); a request the CPU cannot run gives generic. AVX2 is never picked
-// automatically: with GCC 12 its 8-lane masks lower to scalar code and it
-// measured slower than generic (docs/performance.md). Read at every call.
+// The widest variant the CPU runs: AVX-512, else AVX2 + FMA, else generic.
+// The environment variable TOF_FAST_MP_ISA=generic|avx2|avx512 caps it (for
+// measurements and tests): a request the CPU cannot run gives the widest
+// narrower variant it can, so a request is honoured exactly when
+// KernelIsaName() of the result equals it. Read at every call.
 KernelIsa SelectKernelIsa();
 
 // "generic", "avx2" or "avx512".

@@ -11,6 +11,7 @@
 
 #define TOF_FAST_MP_NAMESPACE atan2_test
 #define TOF_FAST_MP_ENTRY FastMpKernelUnderTest
+#define TOF_FAST_MP_VECTOR_LANES 2
 #include "../../core/src/fast_matrix_pencil_kernel.inc"
 
 namespace tof::internal {
