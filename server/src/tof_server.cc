@@ -9,6 +9,8 @@
 #include <grpcpp/server_builder.h>
 #include <spdlog/spdlog.h>
 
+#include "tof/fast_polish.h"
+
 #ifndef TOF_VERSION
 #define TOF_VERSION "unknown"
 #endif
@@ -126,6 +128,10 @@ Status TofServer::Start(const ServerOptions& options,
       !options.token.empty()                  ? "need the bearer token"
       : options.allow_unauthenticated_writes ? "are open (unauthenticated)"
                                               : "are disabled (no token)");
+  // Both batch kernels (matrix pencil, polishing) use the same dispatcher.
+  spdlog::info("fast kernels: {} variant (the widest this CPU runs of "
+               "generic, avx2, avx512; TOF_FAST_MP_ISA caps it)",
+               PolishBatchKernelIsa());
   *out = std::move(s);
   return Status::Ok();
 }

@@ -69,7 +69,7 @@ class FastMatrixPencilEstimator : public Estimator {
       Complex* transformed = nullptr) const = 0;
   // The instruction set the batch kernel runs with: "avx512", "avx2" or
   // "generic" (chosen at construction; TOF_FAST_MP_ISA=generic|avx2|avx512
-  // requests one).
+  // caps it).
   virtual std::string_view kernel_isa() const = 0;
   virtual FastMatrixPencilStats stats() const = 0;
 };

@@ -43,9 +43,10 @@ Status PolishBatch(const FrequencyPlan& plan,
                    std::span<PixelPaths> inout);
 
 // The instruction set PolishBatch's kernel runs with now: "avx512", "avx2"
-// or "generic". AVX-512 where the CPU has it, else generic; the environment
-// variable TOF_FAST_MP_ISA=generic|avx2|avx512 (shared with the fast matrix
-// pencil) requests one, read at every call.
+// or "generic": the widest the CPU runs (AVX-512, else AVX2 + FMA, else
+// generic), capped by the environment variable
+// TOF_FAST_MP_ISA=generic|avx2|avx512 (shared with the fast matrix pencil),
+// read at every call.
 std::string_view PolishBatchKernelIsa();
 
 }  // namespace tof
