@@ -12,7 +12,8 @@ enum class KernelIsa { kGeneric, kAvx2, kAvx512 };
 // The environment variable TOF_FAST_MP_ISA=generic|avx2|avx512 caps it (for
 // measurements and tests): a request the CPU cannot run gives the widest
 // narrower variant it can, so a request is honoured exactly when
-// KernelIsaName() of the result equals it. Read at every call.
+// KernelIsaName() of the result equals it; any other value gives generic.
+// Read at every call.
 KernelIsa SelectKernelIsa();
 
 // "generic", "avx2" or "avx512".

@@ -11,6 +11,7 @@ tof_add_test(core_fast_matrix_pencil_test SOURCES fast_matrix_pencil_test.cc LIB
 tof_add_test(core_fast_pipeline_test SOURCES fast_pipeline_test.cc LIBS tof_core)
 tof_add_test(core_fast_polish_test SOURCES fast_polish_test.cc LIBS tof_core)
 tof_add_test(core_fast_mp_atan2_test SOURCES fast_mp_atan2_test.cc LIBS tof_core)
+tof_add_test(core_kernel_isa_test SOURCES kernel_isa_test.cc LIBS tof_core)
 # Compiled like the kernel variants (core/CMakeLists.txt).
 set_source_files_properties(fast_mp_atan2_test.cc PROPERTIES COMPILE_OPTIONS
   "-fno-math-errno;-ffp-contract=fast;-Wno-psabi")
