@@ -7,7 +7,10 @@
 # (utime + stime from /proc/PID/stat over the run / frames answered) and the
 # load generator's own (its cpu_ms_per_frame: getrusage user + system over
 # the run / frames answered). The load generator shares the machine's cores
-# with the server.
+# with the server. The header names the fast-kernel variant the server runs
+# and, when the build directory has the benchmarks, a speed probe taken
+# before and after the cases (this VM's speed drifts by tens of percent):
+# one polished 128 x 128 frame on one thread in tof-bench-pipeline.
 #
 # Usage: scripts/loadtest.sh [case...]
 #   case = SIZE:STREAMS:REFINE:SAMPLES, e.g. 1024:1:sc,polish:uint16
@@ -99,9 +102,25 @@ server_cpu_s() {
     "/proc/$server_pid/stat"
 }
 
+# The machine's speed now, as one number: ms per polished 128 x 128 frame
+# on one thread (best of 3 repetitions), or "-" without the benchmarks.
+speed_probe() {
+  local bench="$BUILD_DIR/bench/tof-bench-pipeline"
+  if [[ ! -x "$bench" ]]; then
+    echo "-"
+    return
+  fi
+  "$bench" --benchmark_filter='BM_PipelineScene/S:128/threads:0/estimate:1/polish:1/' \
+    --benchmark_min_time=0.3 --benchmark_repetitions=3 2>/dev/null |
+    awk '$1 ~ /real_time$/ && $3 == "ms" { if (best == "" || $2 < best) best = $2 }
+         END { print (best == "" ? "-" : best " ms") }'
+}
+probe_before=$(speed_probe)
+kernels=$(sed -n 's/.*fast kernels: \([a-z0-9]*\) variant.*/\1/p' "$work/server.log")
+
 echo "# $(git describe --always --dirty 2>/dev/null || echo unknown)," \
   "$(date -u +%Y-%m-%dT%H:%M:%SZ), $(nproc) cores, ${SECONDS_PER_CASE} s per case," \
-  "three-bounce scene, P <= 3 (count per pixel)${TOF_LOADGEN_FLAGS:+, tof-loadgen $TOF_LOADGEN_FLAGS}${TOF_SERVER_FLAGS:+, tof-server $TOF_SERVER_FLAGS}"
+  "three-bounce scene, P <= 3 (count per pixel), ${kernels:-?} kernels${TOF_LOADGEN_FLAGS:+, tof-loadgen $TOF_LOADGEN_FLAGS}${TOF_SERVER_FLAGS:+, tof-server $TOF_SERVER_FLAGS}"
 echo "| frame | streams | refine | samples | frames/s | p50 / p95 / p99 ms | lost | server CPU / frame | loadgen CPU / frame |"
 echo "|---|---|---|---|---|---|---|---|---|"
 read -r -a loadgen_flags <<<"${TOF_LOADGEN_FLAGS:-}"
@@ -143,3 +162,5 @@ for c in "${cases[@]}"; do
         value["loadgen.frames_lost"], per, value["loadgen.cpu_ms_per_frame"]
     }' "$work/loadgen.out"
 done
+echo "# speed probe (one polished 128 x 128 frame, one thread):" \
+  "$probe_before before the cases, $(speed_probe) after"
