@@ -176,24 +176,47 @@ constexpr double StartEntry(int row, int column) {
   return static_cast<double>(h) / 2147483648.0 - 1.0;
 }
 
-// Modified Gram-Schmidt of the P columns y into x; flags lanes whose
-// columns are (numerically) dependent.
+// sum_i a_i b_i as three interleaved partial sums: Gram-Schmidt's dot
+// products are a serial chain (each column waits for the previous one's
+// norm), so their latency, not their flops, sets its speed.
+TOF_FMP_INLINE Vec Dot(int n, const Vec* a, const Vec* b) {
+  Vec s0 = Splat(0.0);
+  Vec s1 = Splat(0.0);
+  Vec s2 = Splat(0.0);
+  int i = 0;
+  for (; i + 3 <= n; i += 3) {
+    s0 += a[i] * b[i];
+    s1 += a[i + 1] * b[i + 1];
+    s2 += a[i + 2] * b[i + 2];
+  }
+  for (; i < n; ++i) s0 += a[i] * b[i];
+  return (s0 + s1) + s2;
+}
+
+// Modified Gram-Schmidt of the P columns y into x (y is overwritten with
+// the orthogonal, unnormalised columns q_k); flags lanes whose columns are
+// (numerically) dependent. The projections use the unnormalised q_j,
+// r = (q_j . y_k) / (q_j . q_j), so the chain from one column to the next
+// holds a dot product and a division but no square root; the columns are
+// normalised at the end, independently of each other.
 template <int P>
 TOF_FMP_INLINE void Orthonormalize(int n,
                                    Vec (&y)[kMaxP][kMaxN],
                                    Vec rank_floor2,
                                    Vec (&x)[kMaxP][kMaxN],
                                    Mask* degenerate) {
+  Vec norm2[kMaxP];
   for (int k = 0; k < P; ++k) {
     for (int j = 0; j < k; ++j) {
-      Vec r = Splat(0.0);
-      for (int i = 0; i < n; ++i) r += x[j][i] * y[k][i];
-      for (int i = 0; i < n; ++i) y[k][i] -= r * x[j][i];
+      const Vec r = Dot(n, y[j], y[k]) / norm2[j];
+      for (int i = 0; i < n; ++i) y[k][i] -= r * y[j][i];
     }
-    Vec norm2 = Splat(0.0);
-    for (int i = 0; i < n; ++i) norm2 += y[k][i] * y[k][i];
-    *degenerate |= ~(norm2 > rank_floor2);
-    const Vec inv = Splat(1.0) / Sqrt(Max(norm2, Splat(1e-300)));
+    norm2[k] = Dot(n, y[k], y[k]);
+    *degenerate |= ~(norm2[k] > rank_floor2);
+    norm2[k] = Max(norm2[k], Splat(1e-300));
+  }
+  for (int k = 0; k < P; ++k) {
+    const Vec inv = Splat(1.0) / Sqrt(norm2[k]);
     for (int i = 0; i < n; ++i) x[k][i] = y[k][i] * inv;
   }
 }
