@@ -103,7 +103,8 @@ struct alignas(64) FastMpBatch {
   // S_11, ..): written by calls that count paths (P > 1) when
   // L + 1 <= kFastMpMaxKeptGramColumns, read with shape.reuse_gram.
   double gram[kFastMpMaxKeptGramEntries][kFastMpLanes];
-  // Diagnostics: subspace iterations the batch ran.
+  // Diagnostics: subspace iterations the batch ran (its slowest slice of
+  // vector-width lanes).
   int subspace_iterations;
 };
 
