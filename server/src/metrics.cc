@@ -6,7 +6,7 @@
 
 namespace tof::server {
 
-Metrics::Metrics(const std::string& version)
+Metrics::Metrics(const std::string& version, const std::string& kernels)
     : registry_(std::make_shared<prometheus::Registry>()) {
   using prometheus::BuildCounter;
   using prometheus::BuildGauge;
@@ -62,7 +62,7 @@ Metrics::Metrics(const std::string& version)
       .Name("tof_build_info")
       .Help("Build information; the value is always 1")
       .Register(r)
-      .Add({{"version", version}})
+      .Add({{"version", version}, {"kernels", kernels}})
       .Set(1);
   rpc_errors_ = &BuildCounter()
                      .Name("tof_rpc_errors_total")

@@ -61,7 +61,8 @@ Status TofServer::Start(const ServerOptions& options,
   TOF_RETURN_IF_ERROR(ValidateServerOptions(options));
   std::unique_ptr<TofServer> s(new TofServer());
   s->options_ = options;
-  s->metrics_ = std::make_unique<Metrics>(ServerVersion());
+  s->metrics_ = std::make_unique<Metrics>(
+      ServerVersion(), std::string(PolishBatchKernelIsa()));
   if (!options.metrics_listen.empty()) {
     TOF_RETURN_IF_ERROR(s->metrics_->StartExposer(options.metrics_listen));
   }

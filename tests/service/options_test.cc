@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "service/server_fixture.h"
+#include "tof/fast_polish.h"
 #include "tof/server/logging.h"
 #include "tof/server/options.h"
 
@@ -214,7 +215,7 @@ TEST(Metrics, EndpointServesEveryFamily) {
   EXPECT_FALSE(stub->ReconstructFrame(&context, request, &r).ok());
 
   const std::string text = HttpGetMetrics(server->metrics_port());
-  for (const char* expected : {
+  for (const std::string& expected : std::vector<std::string>{
            "tof_frames_total{status=\"ok\"} 3",
            "tof_frames_total{status=\"error\"} 0",
            "tof_macropixels_total{status=\"ok\"} 12",
@@ -226,7 +227,8 @@ TEST(Metrics, EndpointServesEveryFamily) {
            "tof_active_streams 0",
            "tof_frames_in_flight 0",
            "tof_calibrations 0",
-           "tof_build_info{version=\"",
+           "tof_build_info{kernels=\"" + std::string(PolishBatchKernelIsa()) +
+               "\",version=\"",
            "tof_rpc_errors_total{code=\"INVALID_ARGUMENT\",method=\"ReconstructFrame\"} 1",
        }) {
     EXPECT_NE(text.find(expected), std::string::npos)

@@ -9,7 +9,8 @@
 //   tof_active_streams                                        gauge
 //   tof_frames_in_flight                                      gauge
 //   tof_calibrations (stored calibration versions)            gauge
-//   tof_build_info{version="..."} = 1                         gauge
+//   tof_build_info{kernels="avx512"|"avx2"|"generic", version="..."} = 1
+//                                                             gauge
 //   tof_rpc_errors_total{method, code}                        counter
 // Histogram buckets: 1-2-5 steps from 10 us to 10 s.
 
@@ -30,7 +31,9 @@ namespace tof::server {
 
 class Metrics final {
  public:
-  explicit Metrics(const std::string& version);
+  // `kernels`: the fast-kernel variant the process runs
+  // (PolishBatchKernelIsa()), so a fleet's CPU mix shows on dashboards.
+  Metrics(const std::string& version, const std::string& kernels);
   ~Metrics();
   Metrics(const Metrics&) = delete;
   Metrics& operator=(const Metrics&) = delete;
