@@ -175,6 +175,19 @@ constexpr double StartEntry(int row, int column) {
   h ^= h >> 13;
   return static_cast<double>(h) / 2147483648.0 - 1.0;
 }
+// The start basis tabulated at compile time (the hash cost about a dozen
+// instructions per entry when a loop evaluated it at run time).
+struct StartBasis {
+  double entry[kMaxP][kMaxN];
+};
+constexpr StartBasis MakeStartBasis() {
+  StartBasis b{};
+  for (int k = 0; k < kMaxP; ++k) {
+    for (int i = 0; i < kMaxN; ++i) b.entry[k][i] = StartEntry(i, k);
+  }
+  return b;
+}
+constexpr StartBasis kStartBasis = MakeStartBasis();
 
 // sum_i a_i b_i as three interleaved partial sums: Gram-Schmidt's dot
 // products are a serial chain (each column waits for the previous one's
@@ -437,7 +450,7 @@ void Solve(const FastMpShape& shape, int lane0, FastMpBatch* batch) {
     for (int i = 0; i < n; ++i) {
       x[k][i] = shape.resume || shape.reuse_gram
                     ? Load(batch->basis[k][i] + lane0)
-                    : Splat(StartEntry(i, k));
+                    : Splat(kStartBasis.entry[k][i]);
     }
   }
   const int max_iterations = shape.resume ? kFastMpMaxResumeIterations
