@@ -10,7 +10,8 @@
 # with the server. The header names the fast-kernel variant the server runs
 # and, when the build directory has the benchmarks, a speed probe taken
 # before and after the cases (this VM's speed drifts by tens of percent):
-# one polished 128 x 128 frame on one thread in tof-bench-pipeline.
+# one polished 128 x 128 frame on one thread in tof-bench-pipeline, with
+# the same kernel variant as the server (both follow TOF_FAST_MP_ISA).
 #
 # Usage: scripts/loadtest.sh [case...]
 #   case = SIZE:STREAMS:REFINE:SAMPLES, e.g. 1024:1:sc,polish:uint16
