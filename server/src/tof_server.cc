@@ -61,8 +61,10 @@ Status TofServer::Start(const ServerOptions& options,
   TOF_RETURN_IF_ERROR(ValidateServerOptions(options));
   std::unique_ptr<TofServer> s(new TofServer());
   s->options_ = options;
-  s->metrics_ = std::make_unique<Metrics>(
-      ServerVersion(), std::string(PolishBatchKernelIsa()));
+  // Both batch kernels (matrix pencil, polishing) use the same dispatcher;
+  // it is asked once, for the metrics and the start-up log.
+  const std::string kernels(PolishBatchKernelIsa());
+  s->metrics_ = std::make_unique<Metrics>(ServerVersion(), kernels);
   if (!options.metrics_listen.empty()) {
     TOF_RETURN_IF_ERROR(s->metrics_->StartExposer(options.metrics_listen));
   }
@@ -129,10 +131,9 @@ Status TofServer::Start(const ServerOptions& options,
       !options.token.empty()                  ? "need the bearer token"
       : options.allow_unauthenticated_writes ? "are open (unauthenticated)"
                                               : "are disabled (no token)");
-  // Both batch kernels (matrix pencil, polishing) use the same dispatcher.
   spdlog::info("fast kernels: {} variant (the widest this CPU runs of "
                "generic, avx2, avx512; TOF_FAST_MP_ISA caps it)",
-               PolishBatchKernelIsa());
+               kernels);
   *out = std::move(s);
   return Status::Ok();
 }
