@@ -4,6 +4,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <string>
 
 #include <spdlog/spdlog.h>
 
@@ -17,6 +18,30 @@ void UpdatePeak(std::atomic<std::int64_t>* peak, std::int64_t value) {
   std::int64_t old = peak->load();
   while (value > old && !peak->compare_exchange_weak(old, value)) {
   }
+}
+
+// Both methods are registered raw (their messages as bytes) and parse here:
+// with typed methods gRPC ends a stream whose message does not parse as if
+// the client had closed it (status OK, the rest of its frames dropped
+// unanswered) and a unary call with UNIMPLEMENTED and no message.
+// Returns the error to report, or an empty string once *message holds it.
+std::string Parse(grpc::ByteBuffer* bytes, const char* what,
+                  google::protobuf::Message* message) {
+  const std::size_t size = bytes->Length();
+  if (grpc::SerializationTraits<google::protobuf::Message>::Deserialize(
+          bytes, message)
+          .ok()) {
+    return "";
+  }
+  message->Clear();
+  return std::string("request: ") + std::to_string(size) +
+         " bytes that do not parse as a tof.v1." + what;
+}
+
+grpc::Status Serialize(const v1::DepthResult& result, grpc::ByteBuffer* bytes) {
+  bool own_buffer = false;
+  return grpc::SerializationTraits<v1::DepthResult>::Serialize(result, bytes,
+                                                               &own_buffer);
 }
 
 }  // namespace
@@ -36,7 +61,7 @@ void UpdatePeak(std::atomic<std::int64_t>* peak, std::int64_t value) {
 // Lifetime: refs_ counts frames and configs being processed and running
 // pumps; the object deletes itself once gRPC called OnDone and refs_ is 0.
 class ReconstructStream final
-    : public grpc::ServerBidiReactor<v1::ReconstructRequest, v1::DepthResult> {
+    : public grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer> {
  public:
   ReconstructStream(ReconstructionService* service,
                     grpc::CallbackServerContext* context)
@@ -53,10 +78,20 @@ class ReconstructStream final
       read_in_flight_ = false;
       if (!ok) {
         reads_done_ = true;  // half-close by the client, or cancellation
-      } else if (!configured_) {
-        HandleConfigLocked();
+        if (context_->IsCancelled()) {
+          EndLocked(grpc::Status(grpc::StatusCode::CANCELLED,
+                                 "cancelled by the client or its deadline"));
+        }
       } else {
-        here = HandleFrameLocked();
+        std::string error = Parse(&read_bytes_, "ReconstructRequest", &reading_);
+        if (!configured_ && !error.empty()) {
+          EndLocked(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                                 error + " (the stream's first request)"));
+        } else if (!configured_) {
+          HandleConfigLocked();
+        } else {
+          here = HandleFrameLocked(std::move(error));
+        }
       }
     }
     // The next read starts first, so the stream's next frame can arrive
@@ -71,6 +106,7 @@ class ReconstructStream final
       std::lock_guard<std::mutex> lock(mu_);
       write_in_flight_ = false;
       writing_.Clear();
+      write_bytes_.Clear();
       if (!ok) {
         broken_ = true;
         EndLocked(grpc::Status(grpc::StatusCode::CANCELLED,
@@ -167,13 +203,15 @@ class ReconstructStream final
     std::shared_ptr<v1::RawFrame> frame;
     std::shared_ptr<const Session> session;
     Clock::time_point received;
-    bool empty_request;  // neither config nor frame
+    std::string request_error;  // why the request is not a frame, or empty
     bool split;          // over the pool (large frames) or in one piece
   };
 
-  // Accepts the frame just read. Returns it when it is to be reconstructed
-  // on the calling (gRPC) thread; otherwise it has gone to the pool.
-  std::optional<FrameTask> HandleFrameLocked() {
+  // Accepts the frame just read (or, with `request_error`, a request that did
+  // not parse: it gets an error result in its place in the stream). Returns
+  // it when it is to be reconstructed on the calling (gRPC) thread;
+  // otherwise it has gone to the pool.
+  std::optional<FrameTask> HandleFrameLocked(std::string request_error) {
     if (reading_.has_config()) {
       EndLocked(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
                              "config: sent again after the first request; a "
@@ -190,8 +228,11 @@ class ReconstructStream final
     // Moving the frame out is cheap (the sample bytes are not copied).
     task.frame = std::make_shared<v1::RawFrame>();
     if (reading_.has_frame()) task.frame->Swap(reading_.mutable_frame());
-    task.empty_request =
-        reading_.kind_case() == v1::ReconstructRequest::KIND_NOT_SET;
+    task.request_error = std::move(request_error);
+    if (task.request_error.empty() &&
+        reading_.kind_case() == v1::ReconstructRequest::KIND_NOT_SET) {
+      task.request_error = "request: carries neither config nor frame";
+    }
     reading_.Clear();
     task.received = Clock::now();
     task.session = session_;
@@ -212,9 +253,9 @@ class ReconstructStream final
   void RunFrame(FrameTask task) {
     v1::DepthResult result;
     if (!cancelled_.load()) {
-      if (task.empty_request) {
+      if (!task.request_error.empty()) {
         result.set_status_code(static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
-        result.set_error_message("request: carries neither config nor frame");
+        result.set_error_message(task.request_error);
         service_->metrics_->frames_error().Increment();
       } else {
         ProcessFrame(*task.session, *task.frame,
@@ -289,8 +330,20 @@ class ReconstructStream final
       repump_ = false;
       Actions a = DecideLocked();
       lock.unlock();
-      if (a.write) StartWrite(a.write);
-      if (a.read) StartRead(&reading_);
+      if (a.write) {
+        const grpc::Status serialized = Serialize(*a.write, &write_bytes_);
+        if (serialized.ok()) {
+          StartWrite(&write_bytes_);
+        } else {
+          lock.lock();
+          write_in_flight_ = false;
+          EndLocked(grpc::Status(grpc::StatusCode::INTERNAL,
+                                 "result: " + serialized.error_message()));
+          repump_ = true;
+          lock.unlock();
+        }
+      }
+      if (a.read) StartRead(&read_bytes_);
       if (a.finish) {
         if (!a.finish->ok()) {
           service_->metrics_->CountRpcError(
@@ -316,8 +369,10 @@ class ReconstructStream final
   std::atomic<bool> cancelled_{false};
 
   std::mutex mu_;
-  v1::ReconstructRequest reading_;  // target of the one read in flight
-  v1::DepthResult writing_;         // source of the one write in flight
+  grpc::ByteBuffer read_bytes_;     // target of the one read in flight
+  v1::ReconstructRequest reading_;  // read_bytes_, parsed
+  v1::DepthResult writing_;         // the result of the one write in flight
+  grpc::ByteBuffer write_bytes_;    // writing_, serialised
   std::shared_ptr<const Session> session_;
   std::map<std::uint64_t, v1::DepthResult> ready_;  // done, not yet written
   std::uint64_t next_seq_ = 0;    // frames accepted
@@ -348,34 +403,52 @@ ReconstructionService::ReconstructionService(const CalibrationStore* store,
       limits_(limits),
       inline_max_subpixels_(inline_max_subpixels) {}
 
-grpc::ServerBidiReactor<v1::ReconstructRequest, v1::DepthResult>*
+grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>*
 ReconstructionService::Reconstruct(grpc::CallbackServerContext* context) {
   return new ReconstructStream(this, context);
 }
 
 grpc::ServerUnaryReactor* ReconstructionService::ReconstructFrame(
     grpc::CallbackServerContext* context,
-    const v1::ReconstructFrameRequest* request,
-    v1::DepthResult* response) {
+    const grpc::ByteBuffer* request_bytes,
+    grpc::ByteBuffer* response_bytes) {
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
   const Clock::time_point received = Clock::now();
-  // Everything, including building the pipeline, runs on the pool.
-  pool_->Submit([this, request, response, reactor, received, context] {
+  // Everything, including parsing and building the pipeline, runs on the
+  // pool.
+  pool_->Submit([this, request_bytes, response_bytes, reactor, received,
+                 context] {
+    const auto fail = [&](grpc::Status status) {
+      metrics_->CountRpcError(kUnaryMethod, GrpcCodeName(status.error_code()));
+      reactor->Finish(status);
+    };
     if (context->IsCancelled()) {
-      metrics_->CountRpcError(kUnaryMethod, "CANCELLED");
-      reactor->Finish(grpc::Status(grpc::StatusCode::CANCELLED, "cancelled"));
+      fail(grpc::Status(grpc::StatusCode::CANCELLED, "cancelled"));
+      return;
+    }
+    grpc::ByteBuffer bytes(*request_bytes);  // shares the slices
+    v1::ReconstructFrameRequest request;
+    const std::string error = Parse(&bytes, "ReconstructFrameRequest", &request);
+    if (!error.empty()) {
+      fail(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, error));
       return;
     }
     Session session;
     grpc::Status opened =
-        OpenSession(request->config(), *store_, limits_, &session);
+        OpenSession(request.config(), *store_, limits_, &session);
     if (!opened.ok()) {
-      metrics_->CountRpcError(kUnaryMethod, GrpcCodeName(opened.error_code()));
-      reactor->Finish(opened);
+      fail(opened);
       return;
     }
-    ProcessFrame(session, request->frame(), pool_, metrics_, received,
-                 Clock::now(), response);
+    v1::DepthResult response;
+    ProcessFrame(session, request.frame(), pool_, metrics_, received,
+                 Clock::now(), &response);
+    const grpc::Status serialized = Serialize(response, response_bytes);
+    if (!serialized.ok()) {
+      fail(grpc::Status(grpc::StatusCode::INTERNAL,
+                        "result: " + serialized.error_message()));
+      return;
+    }
     reactor->Finish(grpc::Status::OK);
   });
   return reactor;

@@ -1,5 +1,6 @@
 // In-process tests of tof-server's Reconstruction service: ordering,
-// per-frame errors, configuration errors, message size limits,
+// per-frame errors, requests that do not parse, configuration errors,
+// message size limits,
 // cancellation, deadlines, backpressure, the unary RPC (also with polishing
 // settings), health checking, reflection and graceful shutdown.
 
@@ -9,6 +10,9 @@
 #include <set>
 #include <thread>
 
+#include <future>
+
+#include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
@@ -227,6 +231,108 @@ grpc::Status RunStreamExpectingNoResult(v1::Reconstruction::Stub* stub,
   while (stream->Read(&result)) {
   }
   return stream->Finish();
+}
+
+// Bytes as one gRPC message.
+grpc::ByteBuffer MessageBytes(const std::string& bytes) {
+  grpc::Slice slice(bytes);
+  return grpc::ByteBuffer(&slice, 1);
+}
+grpc::ByteBuffer MessageBytes(const google::protobuf::Message& message) {
+  return MessageBytes(message.SerializeAsString());
+}
+
+// A truncated tag: no protobuf message parses from it.
+const std::string kNotAMessage = "\xff\xff\xff\xff";
+
+// A Reconstruct stream written as raw messages (so a request that does not
+// parse can be sent); returns the results it received and its status.
+grpc::Status RawStream(grpc::Channel* channel,
+                       const std::vector<grpc::ByteBuffer>& requests,
+                       std::vector<v1::DepthResult>* results) {
+  grpc::GenericStub stub(channel->shared_from_this());
+  grpc::CompletionQueue cq;
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(20));
+  const auto wait = [&cq] {
+    void* tag = nullptr;
+    bool ok = false;
+    EXPECT_TRUE(cq.Next(&tag, &ok));
+    return ok;
+  };
+  std::unique_ptr<grpc::GenericClientAsyncReaderWriter> call =
+      stub.PrepareCall(&context, "/tof.v1.Reconstruction/Reconstruct", &cq);
+  call->StartCall(nullptr);
+  EXPECT_TRUE(wait());
+  for (const grpc::ByteBuffer& request : requests) {
+    call->Write(request, nullptr);
+    if (!wait()) break;  // the server ended the stream
+  }
+  call->WritesDone(nullptr);
+  wait();
+  for (;;) {
+    grpc::ByteBuffer bytes;
+    call->Read(&bytes, nullptr);
+    if (!wait()) break;
+    v1::DepthResult result;
+    EXPECT_TRUE(grpc::SerializationTraits<v1::DepthResult>::Deserialize(&bytes, &result).ok());
+    results->push_back(std::move(result));
+  }
+  grpc::Status status;
+  call->Finish(&status, nullptr);
+  EXPECT_TRUE(wait());
+  cq.Shutdown();
+  return status;
+}
+
+TEST_F(ServerTest, ARequestThatDoesNotParseGetsItsOwnErrorAndTheStreamGoesOn) {
+  std::vector<v1::DepthResult> results;
+  const grpc::Status status = RawStream(
+      channel_.get(),
+      {MessageBytes(ConfigRequest(MakeConfig(kRows, kCols))),
+       MessageBytes(FrameRequest(MakeFrame(0, kRows, kCols))),
+       MessageBytes(kNotAMessage),
+       MessageBytes(FrameRequest(MakeFrame(2, kRows, kCols)))},
+      &results);
+  EXPECT_TRUE(status.ok()) << status.error_message();
+  ASSERT_EQ(results.size(), 3u);
+  ExpectTwoPathResult(results[0], 0);
+  EXPECT_EQ(results[1].status_code(),
+            static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
+  EXPECT_EQ(results[1].error_message(),
+            "request: 4 bytes that do not parse as a tof.v1.ReconstructRequest");
+  ExpectTwoPathResult(results[2], 2);
+  EXPECT_EQ(server_->metrics().frames_error().Value(), 1);
+  EXPECT_EQ(server_->metrics().frames_ok().Value(), 2);
+}
+
+TEST_F(ServerTest, AFirstRequestThatDoesNotParseEndsTheStream) {
+  std::vector<v1::DepthResult> results;
+  const grpc::Status status =
+      RawStream(channel_.get(),
+                {MessageBytes(kNotAMessage),
+                 MessageBytes(FrameRequest(MakeFrame(1, kRows, kCols)))},
+                &results);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(status.error_message(),
+            "request: 4 bytes that do not parse as a tof.v1.ReconstructRequest "
+            "(the stream's first request)");
+  EXPECT_TRUE(results.empty());
+}
+
+TEST_F(ServerTest, AUnaryRequestThatDoesNotParseGetsInvalidArgument) {
+  grpc::GenericStub stub(channel_);
+  grpc::ClientContext context;
+  const grpc::ByteBuffer request = MessageBytes(kNotAMessage);
+  grpc::ByteBuffer response;
+  std::promise<grpc::Status> done;
+  stub.UnaryCall(&context, "/tof.v1.Reconstruction/ReconstructFrame",
+                 grpc::StubOptions(), &request, &response,
+                 [&done](grpc::Status s) { done.set_value(std::move(s)); });
+  const grpc::Status status = done.get_future().get();
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(status.error_message(),
+            "request: 4 bytes that do not parse as a tof.v1.ReconstructFrameRequest");
 }
 
 TEST_F(ServerTest, ProtocolErrorsEndTheStream) {

@@ -42,8 +42,12 @@ struct ReconstructionStats {
   std::atomic<std::int64_t> frames_inline{0};
 };
 
+// Both methods are registered raw (see reconstruction_service.cc): a request
+// that does not parse gets INVALID_ARGUMENT, in its place in a stream.
 class ReconstructionService final
-    : public v1::Reconstruction::CallbackService {
+    : public v1::Reconstruction::WithRawCallbackMethod_Reconstruct<
+          v1::Reconstruction::WithRawCallbackMethod_ReconstructFrame<
+              v1::Reconstruction::Service>> {
  public:
   // All pointers must outlive every RPC (and every pool task) of the service.
   // inline_max_subpixels: see above; 0 sends every frame to the pool.
@@ -53,13 +57,14 @@ class ReconstructionService final
                         SessionLimits limits,
                         std::size_t inline_max_subpixels);
 
-  grpc::ServerBidiReactor<v1::ReconstructRequest, v1::DepthResult>*
-  Reconstruct(grpc::CallbackServerContext* context) override;
+  grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* Reconstruct(
+      grpc::CallbackServerContext* context) override;
 
+  // request_bytes: a ReconstructFrameRequest; *response_bytes: a DepthResult.
   grpc::ServerUnaryReactor* ReconstructFrame(
       grpc::CallbackServerContext* context,
-      const v1::ReconstructFrameRequest* request,
-      v1::DepthResult* response) override;
+      const grpc::ByteBuffer* request_bytes,
+      grpc::ByteBuffer* response_bytes) override;
 
   const ReconstructionStats& stats() const { return stats_; }
 
