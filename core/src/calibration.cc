@@ -17,11 +17,13 @@ Status ValidateCalibration(const CalibrationData& calibration) {
     if (!s.ok()) return InvalidArgument(where + "irf_gains: " + s.message());
   }
   if (calibration.compensation.size() > 0) {
-    Status s = ValidateCompensation(calibration.compensation, n);
+    Status s = ValidateCompensation(calibration.compensation, n,
+                                    /*invertible=*/true);
     if (!s.ok()) return InvalidArgument(where + "compensation: " + s.message());
   }
   if (calibration.pdf_compensation.size() > 0) {
-    Status s = ValidateCompensation(calibration.pdf_compensation, n);
+    Status s = ValidateCompensation(calibration.pdf_compensation, n,
+                                    /*invertible=*/false);
     if (!s.ok()) {
       return InvalidArgument(where + "pdf_compensation: " + s.message());
     }

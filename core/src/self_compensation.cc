@@ -1,14 +1,24 @@
 #include "tof/self_compensation.h"
 
 #include <cmath>
+#include <cstdio>
 #include <numeric>
 #include <string>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
 
 namespace tof {
 namespace {
+
+// Three significant digits, e.g. 1e+300 or 4.2e-09 (std::to_string prints
+// 301 digits or 0.000000).
+std::string Short(double v) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.3g", v);
+  return text;
+}
 
 Status CheckSweep(const FrequencyPlan& plan,
                   const PhasorMatrix& measured,
@@ -57,7 +67,7 @@ StatusOr<PhasorMatrix> WeightedCompensation(const FrequencyPlan& plan,
   if (!(hi > 0) || lo / hi < kMinReciprocalCondition) {
     return InvalidArgument(
         "self-compensation: Phi_l W Phi_l^* is singular (reciprocal condition " +
-        std::to_string(hi > 0 ? lo / hi : 0.0) +
+        Short(hi > 0 ? lo / hi : 0.0) +
         "); the sweep does not excite every frequency independently");
   }
   // C gram = Phi_I W Phi_l^*  <=>  gram C^* = Phi_l W Phi_I^* (gram Hermitian).
@@ -88,6 +98,22 @@ StatusOr<PhasorMatrix> BuildSelfCompensation(
     const PhasorMatrix& measured,
     const std::vector<double>& delays_s) {
   TOF_RETURN_IF_ERROR(CheckSweep(plan, measured, delays_s));
+  // The delays must excite every frequency independently too (e.g. not all
+  // equal): C maps onto the span of Phi_I, so a rank-deficient Phi_I gives a
+  // compensation that sends every pixel to the same depths. (Not for eq. 21,
+  // whose weights restrict Phi_I to the PDF's support on purpose.)
+  const PhasorMatrix ideal = IdealSensingMatrix(plan, delays_s);
+  Eigen::SelfAdjointEigenSolver<PhasorMatrix> ideal_eig(ideal * ideal.adjoint(),
+                                                        Eigen::EigenvaluesOnly);
+  const double hi = ideal_eig.eigenvalues().maxCoeff();
+  const double lo = ideal_eig.eigenvalues().minCoeff();
+  if (!(hi > 0) || lo / hi < kMinReciprocalCondition) {
+    return InvalidArgument(
+        "self-compensation: Phi_I Phi_I^* is singular (reciprocal condition " +
+        Short(hi > 0 ? lo / hi : 0.0) +
+        "); the sweep's delays do not excite every frequency independently "
+        "(too few distinct delays over the period)");
+  }
   return WeightedCompensation(plan, measured, delays_s,
                               Eigen::VectorXd::Ones(measured.cols()));
 }
@@ -128,7 +154,9 @@ StatusOr<PhasorMatrix> BuildPdfSelfCompensation(
   return WeightedCompensation(plan, measured, delays_s, weights);
 }
 
-Status ValidateCompensation(const PhasorMatrix& c, int frequency_count) {
+Status ValidateCompensation(const PhasorMatrix& c,
+                            int frequency_count,
+                            bool invertible) {
   if (c.rows() != frequency_count || c.cols() != frequency_count) {
     return InvalidArgument("compensation matrix is " + std::to_string(c.rows()) +
                            "x" + std::to_string(c.cols()) + ", expected " +
@@ -138,11 +166,30 @@ Status ValidateCompensation(const PhasorMatrix& c, int frequency_count) {
   if (!c.allFinite()) {
     return InvalidArgument("compensation matrix holds NaN or Inf");
   }
+  const Eigen::VectorXd singular =
+      Eigen::JacobiSVD<PhasorMatrix>(c).singularValues();
+  const double hi = singular.maxCoeff();
+  const double lo = singular.minCoeff();
+  if (!(hi > 0)) return InvalidArgument("compensation matrix is zero");
+  if (hi > kMaxCompensationGain) {
+    return InvalidArgument("compensation matrix has a gain (singular value) of " +
+                           Short(hi) + ", above the " +
+                           Short(kMaxCompensationGain) +
+                           " that keeps amplitudes representable");
+  }
+  if (invertible && lo / hi < kMinCompensationReciprocalCondition) {
+    return InvalidArgument(
+        "compensation matrix is singular or nearly so (smallest / largest "
+        "singular value " +
+        Short(lo / hi) + ", at least " +
+        Short(kMinCompensationReciprocalCondition) + " needed)");
+  }
   return Status::Ok();
 }
 
 Status ApplyCompensation(const PhasorMatrix& c, PhasorCube* cube) {
-  TOF_RETURN_IF_ERROR(ValidateCompensation(c, cube->frequency_count()));
+  TOF_RETURN_IF_ERROR(
+      ValidateCompensation(c, cube->frequency_count(), /*invertible=*/false));
   cube->data = c * cube->data;
   return Status::Ok();
 }

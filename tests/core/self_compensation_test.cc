@@ -136,6 +136,14 @@ TEST(SelfCompensation, RejectsBadSweeps) {
   auto singular = BuildSelfCompensation(plan, rank_one, same);
   ASSERT_FALSE(singular.ok());
   EXPECT_NE(singular.status().message().find("singular"), std::string::npos);
+  // A full-rank measured sweep with every delay the same: Phi_I has rank 1,
+  // and C would send every pixel to one depth.
+  auto same_delays = BuildSelfCompensation(plan, sweep.measured, same);
+  ASSERT_FALSE(same_delays.ok());
+  EXPECT_NE(same_delays.status().message().find(
+                "the sweep's delays do not excite every frequency"),
+            std::string::npos)
+      << same_delays.status().message();
   // A PDF whose support is one delay is singular too.
   std::vector<double> spike(201, 0.0);
   spike[10] = 1.0;
@@ -145,6 +153,33 @@ TEST(SelfCompensation, RejectsBadSweeps) {
   EXPECT_FALSE(BuildSelfCompensation(plan, sweep.measured, sweep.delays_s).ok());
   PhasorCube cube{1, 1, PhasorMatrix::Ones(16, 1)};
   EXPECT_FALSE(ApplyCompensation(PhasorMatrix::Identity(8, 8), &cube).ok());
+}
+
+TEST(SelfCompensation, ValidateRejectsUnusableMatrices) {
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  const Sweep sweep = SimulatedSweep(plan, 201);
+  StatusOr<PhasorMatrix> built =
+      BuildSelfCompensation(plan, sweep.measured, sweep.delays_s);
+  ASSERT_TRUE(built.ok()) << built.status().ToString();
+  EXPECT_TRUE(ValidateCompensation(*built, 16, /*invertible=*/true).ok());
+
+  const PhasorMatrix zero = PhasorMatrix::Zero(16, 16);
+  Status s = ValidateCompensation(zero, 16, /*invertible=*/false);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.message(), "compensation matrix is zero");
+  const PhasorMatrix huge = 1e300 * PhasorMatrix::Identity(16, 16);
+  s = ValidateCompensation(huge, 16, /*invertible=*/false);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.message(),
+            "compensation matrix has a gain (singular value) of 1e+300, above "
+            "the 1e+12 that keeps amplitudes representable");
+  // Rank 1: unusable as eq. 19's C, allowed where the PDF restricts it.
+  PhasorMatrix rank_one = PhasorMatrix::Zero(16, 16);
+  rank_one.col(0).setOnes();
+  s = ValidateCompensation(rank_one, 16, /*invertible=*/true);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("singular"), std::string::npos) << s.message();
+  EXPECT_TRUE(ValidateCompensation(rank_one, 16, /*invertible=*/false).ok());
 }
 
 TEST(IrfCalibration, MeasuredGainsUndoTheResponse) {

@@ -144,6 +144,24 @@ TEST_F(CalibrationServiceTest, InvalidCalibrationsAreRejectedNamingTheField) {
   EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_NE(s.error_message().find("calibration.irf_gains"), std::string::npos)
       << s.error_message();
+  // Compensation matrices that would give every pixel NaN, 0 or Inf.
+  const struct {
+    PhasorMatrix matrix;
+    const char* message;
+  } unusable[] = {
+      {PhasorMatrix::Zero(16, 16), "compensation matrix is zero"},
+      {1e300 * PhasorMatrix::Identity(16, 16), "compensation matrix has a gain"},
+      {PhasorMatrix::Ones(16, 16), "compensation matrix is singular"},
+  };
+  for (const auto& u : unusable) {
+    c = IrfCalibration("ok", GainA);
+    wire::PackPhasorMatrix(u.matrix, c.mutable_compensation());
+    s = Put(c, &out);
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << u.message;
+    EXPECT_NE(s.error_message().find(std::string("compensation: ") + u.message),
+              std::string::npos)
+        << s.error_message();
+  }
   grpc::ClientContext context;
   v1::GetCalibrationRequest get;
   get.set_id("a/b");
@@ -270,6 +288,12 @@ TEST_F(CalibrationServiceTest, BuildFromSweepComputesAndStoresTheCompensation) {
                                  r->mutable_delays_s());
        },
        "delays_s: 15 sweep delays"},
+      {[eta](auto* r) {
+         (void)wire::PackFloat64(std::vector<double>(eta, 0.0),
+                                 {static_cast<std::uint64_t>(eta)},
+                                 r->mutable_delays_s());
+       },
+       "measured: eq. 19: self-compensation: Phi_I Phi_I^* is singular"},
   };
   for (const auto& c : cases) {
     v1::BuildFromSweepRequest bad = request;

@@ -48,8 +48,23 @@ StatusOr<PhasorMatrix> BuildPdfSelfCompensation(
     const std::vector<double>& delays_s,
     const std::vector<double>& pdf);
 
-// Checks C: square, N x N, finite.
-Status ValidateCompensation(const PhasorMatrix& c, int frequency_count);
+// A compensation matrix's bounds (ValidateCompensation): its largest gain
+// (singular value; coefficient units out per unit in) at most
+// kMaxCompensationGain, so amplitudes stay representable; for eq. 19's C
+// (invertible) also its smallest over largest singular value at least
+// kMinCompensationReciprocalCondition. BuildSelfCompensation's matrices
+// meet that: its sweep checks bound the squared condition of Phi_l and
+// Phi_I by kMinReciprocalCondition.
+inline constexpr double kMinCompensationReciprocalCondition = 1e-8;
+inline constexpr double kMaxCompensationGain = 1e12;
+
+// Checks C: N x N, finite, not zero, within the gain bound and, with
+// `invertible` (plain SC, eq. 19: a singular C maps different scenes onto
+// the same coefficients), within the condition bound. Eq. 21's C projects
+// onto the depth PDF's support and may be rank-deficient by design.
+Status ValidateCompensation(const PhasorMatrix& c,
+                            int frequency_count,
+                            bool invertible);
 
 // cube.data <- C * cube.data (one matrix product for the whole frame).
 Status ApplyCompensation(const PhasorMatrix& c, PhasorCube* cube);
