@@ -66,7 +66,23 @@ inline const BadStreamConfig kBadStreamConfigs[] = {
      [](v1::StreamConfig* c) {
        c->mutable_frequency_plan()->set_base_frequency_hz(-4e6);
      },
-     "config.frequency_plan.base_frequency_hz: -4000000 is not a positive"},
+     "config.frequency_plan.base_frequency_hz: -4000000 Hz is not in [1000, 10000000000] Hz"},
+    {"base_frequency_tiny",
+     [](v1::StreamConfig* c) {
+       c->mutable_frequency_plan()->set_base_frequency_hz(1e-300);
+     },
+     "config.frequency_plan.base_frequency_hz: 1e-300 Hz is not in [1000, 10000000000] Hz"},
+    {"base_frequency_huge",
+     [](v1::StreamConfig* c) {
+       c->mutable_frequency_plan()->set_base_frequency_hz(1e300);
+     },
+     "config.frequency_plan.base_frequency_hz: 1e+300 Hz is not in [1000, 10000000000] Hz"},
+    {"min_separation_default_beyond_the_range_for_idft",
+     [](v1::StreamConfig* c) {
+       c->set_method(v1::METHOD_IDFT);
+       c->mutable_frequency_plan()->set_base_frequency_hz(2e8);
+     },
+     "config.min_separation_m: the default 1 m (0 set) is not in [0, 0.749"},
     {"base_frequency_nan",
      [](v1::StreamConfig* c) {
        c->mutable_frequency_plan()->set_base_frequency_hz(std::nan(""));

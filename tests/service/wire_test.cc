@@ -182,6 +182,20 @@ TEST(StreamConfig, MinimalConfigGetsTheDocumentedDefaults) {
   EXPECT_FALSE(s->needs_calibration());
 }
 
+// The IDFT's default peak separation (1 m) does not bind the other methods,
+// whose plans may have a shorter unambiguous range (0.75 m at 200 MHz).
+TEST(StreamConfig, HighBaseFrequencyIsAcceptedWhereTheIdftSeparationDoesNotApply) {
+  for (v1::Method method : {v1::METHOD_MATRIX_PENCIL, v1::METHOD_BASELINE}) {
+    v1::StreamConfig config = ValidConfig();
+    config.set_method(method);
+    config.set_max_paths(1);
+    config.mutable_frequency_plan()->set_base_frequency_hz(2e8);
+    StatusOr<StreamSettings> s = StreamSettingsFromProto(config);
+    ASSERT_TRUE(s.ok()) << s.status().ToString();
+    EXPECT_NEAR(s->pipeline.plan.unambiguous_range_m(), 0.7495, 1e-3);
+  }
+}
+
 TEST(StreamConfig, RoundTripThroughProtoPreservesEverything) {
   StreamSettings s;
   s.pipeline.plan = *FrequencyPlan::FirstHarmonics(8, 5e6);

@@ -24,9 +24,9 @@ std::string Join(std::string_view a, std::string_view b) {
 }
 
 std::string Num(double v) {
-  // Small magnitudes in exponent form ("1e-07"), which fixed notation would
-  // round to 0.
-  if (v != 0.0 && std::fabs(v) < 1e-3) {
+  // Small and large magnitudes in exponent form ("1e-07", "1e+300"), which
+  // fixed notation would round to 0 or spell out in hundreds of digits.
+  if (v != 0.0 && (std::fabs(v) < 1e-3 || std::fabs(v) >= 1e15)) {
     char buffer[32];
     std::snprintf(buffer, sizeof buffer, "%g", v);
     return buffer;
@@ -173,9 +173,11 @@ StatusOr<FrequencyPlan> FrequencyPlanFromProto(const v1::FrequencyPlan& plan,
                                                std::string_view field) {
   double f0 = plan.base_frequency_hz();
   if (f0 == 0.0) f0 = kDefaultBaseFrequencyHz;
-  if (!std::isfinite(f0) || f0 <= 0.0) {
+  if (!std::isfinite(f0) || f0 < kMinBaseFrequencyHz || f0 > kMaxBaseFrequencyHz) {
     return Field(Join(field, "base_frequency_hz"),
-                 Num(plan.base_frequency_hz()) + " is not a positive finite frequency");
+                 Num(plan.base_frequency_hz()) + " Hz is not in [" +
+                     Num(kMinBaseFrequencyHz) + ", " + Num(kMaxBaseFrequencyHz) +
+                     "] Hz");
   }
   if (plan.harmonics_size() > kMaxHarmonicCount) {
     return Field(Join(field, "harmonics"),
@@ -332,14 +334,20 @@ StatusOr<StreamSettings> StreamSettingsFromProto(const v1::StreamConfig& config,
   }
   p.idft.lambda = lambda;
 
+  // The IDFT's peak separation: a set value is checked for every method; the
+  // default only where the IDFT uses it (at a high base frequency the
+  // unambiguous range can be below the default 1 m).
   const double range = p.plan.unambiguous_range_m();
-  const double separation = config.min_separation_m() == 0.0
-                                ? kDefaultMinSeparationM
-                                : config.min_separation_m();
-  if (!std::isfinite(separation) || separation < 0.0 || separation >= range) {
+  const bool separation_default = config.min_separation_m() == 0.0;
+  const double separation = separation_default ? kDefaultMinSeparationM
+                                               : config.min_separation_m();
+  if ((!separation_default || p.method == Method::kIdft) &&
+      (!std::isfinite(separation) || separation < 0.0 || separation >= range)) {
     return Field(Join(field, "min_separation_m"),
-                 Num(config.min_separation_m()) + " is not in [0, " + Num(range) +
-                     ") m");
+                 (separation_default ? "the default " + Num(separation) + " m (0 set)"
+                                     : Num(separation)) +
+                     " is not in [0, " + Num(range) +
+                     ") m, the plan's unambiguous range");
   }
   p.idft.min_separation_m = separation;
 

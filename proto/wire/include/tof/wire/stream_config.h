@@ -48,6 +48,12 @@ inline constexpr double kMaxIdftLambda = 10000.0;
 inline constexpr int kMaxCadzowIterations = 1000;
 inline constexpr double kDefaultIdftLambda = 1000.0;
 inline constexpr double kDefaultMinSeparationM = 1.0;
+// A base modulation frequency outside this range is refused: below 1 kHz the
+// unambiguous range (c / 2 f0) exceeds 150 km and depths lose float32
+// resolution; above 10 GHz it is under 1.5 cm. (iToF sensors modulate at
+// 1-500 MHz; the sensor here at 4 MHz.)
+inline constexpr double kMinBaseFrequencyHz = 1e3;
+inline constexpr double kMaxBaseFrequencyHz = 1e10;
 inline constexpr int kDefaultCadzowIterations = 15;
 // Polishing: iterations per descent, and restart rounds (each round costs
 // about one more descent per path).
