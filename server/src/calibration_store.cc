@@ -51,6 +51,13 @@ grpc::Status FsyncDirectory(const std::string& path) {
   return FsyncPath(path, O_RDONLY | O_DIRECTORY);
 }
 
+// The file in an id's directory that keeps its highest version ever (Delete).
+constexpr char kLastVersionFile[] = "last_version";
+
+std::string VersionFileName(std::uint32_t version) {
+  return "v" + std::to_string(version) + ".pb";
+}
+
 // "v12.pb" -> 12; 0 when the name has another form.
 std::uint32_t ParseVersionFileName(const std::string& name) {
   if (name.size() < 5 || name.front() != 'v' ||
@@ -140,6 +147,17 @@ void CalibrationStore::Load() {
         ++report_.removed_temp_files;
         continue;
       }
+      if (name == kLastVersionFile) {
+        std::ifstream in(path);
+        std::uint64_t last = 0;
+        if (!(in >> last) || last == 0 || last > UINT32_MAX) {
+          problem("skipping " + path + ": not a version number");
+        } else {
+          last_version_[id] =
+              std::max(last_version_[id], static_cast<std::uint32_t>(last));
+        }
+        continue;
+      }
       const std::uint32_t version = ParseVersionFileName(name);
       if (version == 0 || !file.is_regular_file()) {
         problem("skipping " + path + ": not a v<version>.pb file");
@@ -187,11 +205,11 @@ void CalibrationStore::Load() {
 
 std::string CalibrationStore::PathFor(const std::string& id,
                                       std::uint32_t version) const {
-  return dir_ + "/" + id + "/v" + std::to_string(version) + ".pb";
+  return dir_ + "/" + id + "/" + VersionFileName(version);
 }
 
 grpc::Status CalibrationStore::WriteDurably(const std::string& id,
-                                            std::uint32_t version,
+                                            const std::string& file_name,
                                             const std::string& bytes) {
   const std::string id_dir = dir_ + "/" + id;
   if (::mkdir(id_dir.c_str(), 0755) == 0) {
@@ -200,9 +218,9 @@ grpc::Status CalibrationStore::WriteDurably(const std::string& id,
   } else if (errno != EEXIST) {
     return grpc::Status(grpc::StatusCode::INTERNAL, ErrnoText("mkdir", id_dir));
   }
-  const std::string final_path = PathFor(id, version);
-  const std::string temp_path = id_dir + "/.v" + std::to_string(version) +
-                                ".pb" + std::string(kTempMarker) + "-" +
+  const std::string final_path = id_dir + "/" + file_name;
+  const std::string temp_path = id_dir + "/." + file_name +
+                                std::string(kTempMarker) + "-" +
                                 std::to_string(::getpid()) + "-" +
                                 std::to_string(++temp_counter_);
   const int fd =
@@ -258,7 +276,8 @@ grpc::Status CalibrationStore::Put(v1::Calibration calibration, Entry* out) {
     return grpc::Status(grpc::StatusCode::INTERNAL,
                         "calibration: serialization failed");
   }
-  grpc::Status written = WriteDurably(calibration.id(), version, bytes);
+  grpc::Status written =
+      WriteDurably(calibration.id(), VersionFileName(version), bytes);
   if (!written.ok()) {
     spdlog::error("calibration store: write of {} v{} failed: {}",
                   calibration.id(), version, written.error_message());
@@ -342,6 +361,16 @@ grpc::Status CalibrationStore::Delete(const std::string& id,
                      : "calibration \"" + id + "\" has no version " +
                            std::to_string(version));
   }
+  // The id's highest version goes to disk before any file is removed, so no
+  // crash or restart can hand a deleted number out again.
+  std::uint32_t last = 0;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    last = last_version_[id];
+  }
+  grpc::Status recorded =
+      WriteDurably(id, kLastVersionFile, std::to_string(last) + "\n");
+  if (!recorded.ok()) return recorded;
   std::uint32_t count = 0;
   grpc::Status result = grpc::Status::OK;
   for (std::uint32_t v : victims) {
@@ -358,11 +387,7 @@ grpc::Status CalibrationStore::Delete(const std::string& id,
   grpc::Status synced = FsyncDirectory(id_dir);
   {
     std::lock_guard<std::mutex> lock(mu_);
-    if (entries_[id].empty()) {
-      entries_.erase(id);
-      // Only succeeds when the directory holds nothing else.
-      if (::rmdir(id_dir.c_str()) == 0) (void)FsyncDirectory(dir_);
-    }
+    if (entries_[id].empty()) entries_.erase(id);  // the directory keeps last_version
   }
   if (deleted) *deleted = count;
   if (!result.ok()) return result;

@@ -118,12 +118,40 @@ TEST(CalibrationStore, ListAndDelete) {
             grpc::StatusCode::NOT_FOUND);
   ASSERT_TRUE(store->Delete("a", 0, &deleted).ok());
   EXPECT_EQ(deleted, 1u);
-  EXPECT_FALSE(fs::exists(dir.Sub("a")));
+  EXPECT_FALSE(fs::exists(dir.Sub("a/v1.pb")));
+  EXPECT_TRUE(fs::exists(dir.Sub("a/last_version")));
   // A new version never reuses a deleted number within the process.
   CalibrationStore::Entry e;
   ASSERT_TRUE(store->Put(MakeCalibration("b", 0), &e).ok());
   EXPECT_EQ(e.proto->version(), 3u);
   EXPECT_EQ(store->version_count(), 2u);
+}
+
+// A client pinned to (id, version) must never get other data under it.
+TEST(CalibrationStore, DeletedVersionNumbersAreNotReusedAfterARestart) {
+  TempDir dir;
+  {
+    auto store = OpenStore(dir.path());
+    ASSERT_TRUE(store->Put(MakeCalibration("live", 0.1), nullptr).ok());
+    ASSERT_TRUE(store->Put(MakeCalibration("live", 0.2), nullptr).ok());
+    ASSERT_TRUE(store->Put(MakeCalibration("kept", 0.3), nullptr).ok());
+    ASSERT_TRUE(store->Put(MakeCalibration("kept", 0.4), nullptr).ok());
+    std::uint32_t deleted = 0;
+    ASSERT_TRUE(store->Delete("live", 0, &deleted).ok());
+    EXPECT_EQ(deleted, 2u);
+    ASSERT_TRUE(store->Delete("kept", 2, &deleted).ok());
+  }
+  auto store = OpenStore(dir.path());
+  EXPECT_EQ(store->load_report().loaded, 1);
+  EXPECT_TRUE(store->load_report().problems.empty());
+  std::vector<v1::CalibrationSummary> list;
+  ASSERT_TRUE(store->List("", &list).ok());
+  ASSERT_EQ(list.size(), 1u);  // kept v1; "live" has no version left
+  CalibrationStore::Entry e;
+  ASSERT_TRUE(store->Put(MakeCalibration("live", 0.5), &e).ok());
+  EXPECT_EQ(e.proto->version(), 3u);
+  ASSERT_TRUE(store->Put(MakeCalibration("kept", 0.6), &e).ok());
+  EXPECT_EQ(e.proto->version(), 3u);
 }
 
 TEST(CalibrationStore, ReloadsEverythingAfterRestart) {

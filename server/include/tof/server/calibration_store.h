@@ -13,8 +13,11 @@
 // validation, id/version not matching its path) is reported in
 // load_report().problems and skipped - never fatal.
 //
-// Versions are assigned by Put: one more than the highest version of the id
-// seen by this process (including deleted ones), starting at 1. Readers get
+// Versions are assigned by Put: one more than the highest version the id ever
+// had, starting at 1. Delete records that number in <dir>/<id>/last_version
+// (a decimal number; the id's directory stays for it), so a deleted
+// version's number is not handed out again after a restart either, and a
+// client pinned to a version never silently gets other data. Readers get
 // immutable snapshots (shared_ptr<const ...>), so a stream keeps the
 // calibration it started with while new versions are written.
 //
@@ -85,8 +88,9 @@ class CalibrationStore final {
  private:
   explicit CalibrationStore(std::string dir) : dir_(std::move(dir)) {}
   void Load();
+  // Writes <dir>/<id>/<file_name> atomically and durably (see above).
   grpc::Status WriteDurably(const std::string& id,
-                            std::uint32_t version,
+                            const std::string& file_name,
                             const std::string& bytes);
 
   const std::string dir_;
