@@ -65,6 +65,10 @@ grpc::Status CalibrationFromSweep(const v1::BuildFromSweepRequest& r,
     data.compensation = std::move(c).value();
   }
   std::vector<double> pdf;
+  if (pdf_sc && wire::IsAbsent(r.depth_pdf())) {
+    return Invalid("depth_pdf: absent; kinds COMPENSATION_KIND_PDF_SC and "
+                   "COMPENSATION_KIND_BOTH weight the sweep by it (eq. 21)");
+  }
   if (pdf_sc || !wire::IsAbsent(r.depth_pdf())) {
     StatusOr<std::vector<double>> p =
         wire::UnpackFloat64Vector(r.depth_pdf(), "depth_pdf", eta);

@@ -433,6 +433,12 @@ grpc::ServerUnaryReactor* ReconstructionService::ReconstructFrame(
       fail(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, error));
       return;
     }
+    if (!request.has_config()) {
+      fail(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                        "config: absent; a ReconstructFrame request carries "
+                        "its configuration and one frame"));
+      return;
+    }
     Session session;
     grpc::Status opened =
         OpenSession(request.config(), *store_, limits_, &session);

@@ -60,7 +60,9 @@ grpc::Status OpenSession(const v1::StreamConfig& config,
     }
   }
 
-  if (!s.settings.calibration_id.empty()) {
+  // Only a refinement that needs one uses (and results name) a calibration;
+  // an id set without one is not looked up.
+  if (!s.settings.calibration_id.empty() && s.settings.needs_calibration()) {
     CalibrationStore::Entry entry;
     grpc::Status found = store.Get(s.settings.calibration_id,
                                    s.settings.calibration_version, &entry);

@@ -281,7 +281,7 @@ TEST_F(CalibrationServiceTest, BuildFromSweepComputesAndStoresTheCompensation) {
       {[](auto* r) { r->set_kind(v1::COMPENSATION_KIND_UNSPECIFIED); }, "kind: "},
       {[](auto* r) { r->mutable_measured()->mutable_data()->resize(10); },
        "measured: "},
-      {[](auto* r) { r->clear_depth_pdf(); }, "depth_pdf: "},
+      {[](auto* r) { r->clear_depth_pdf(); }, "depth_pdf: absent; kinds"},
       {[n](auto* r) {
          (void)wire::PackFloat64(std::vector<double>(n - 1, 0.0),
                                  {static_cast<std::uint64_t>(n - 1)},

@@ -548,6 +548,25 @@ TEST_F(ServerTest, UnaryReconstructFrame) {
   EXPECT_NE(r.error_message().find("frame.samples: expected dtype FLOAT32 (or UINT16 / INT16 ADC codes), got FLOAT64"),
             std::string::npos);
   EXPECT_EQ(r.frame_id(), 42u);
+
+  // A calibration id without a refinement that uses one is not looked up,
+  // and the result names no calibration (none was applied).
+  request = v1::ReconstructFrameRequest();
+  *request.mutable_config() = MakeConfig(kRows, kCols);
+  request.mutable_config()->set_calibration_id("absent");
+  *request.mutable_frame() = MakeFrame(43, kRows, kCols);
+  grpc::ClientContext context3;
+  ASSERT_TRUE(stub_->ReconstructFrame(&context3, request, &r).ok());
+  ExpectTwoPathResult(r, 43);
+  EXPECT_EQ(r.calibration_id(), "");
+
+  request.clear_config();
+  grpc::ClientContext context4;
+  const grpc::Status no_config = stub_->ReconstructFrame(&context4, request, &r);
+  EXPECT_EQ(no_config.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(no_config.error_message(),
+            "config: absent; a ReconstructFrame request carries its "
+            "configuration and one frame");
 }
 
 TEST_F(ServerTest, PolishSettingsReachTheStream) {
