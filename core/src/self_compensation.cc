@@ -52,6 +52,23 @@ Status CheckSweep(const FrequencyPlan& plan,
   return Status::Ok();
 }
 
+// InvalidArgument naming `name` and what its singularity means, unless the
+// Gram matrix (Hermitian, positive semi-definite) has a reciprocal condition
+// number of at least kMinReciprocalCondition.
+Status CheckNotSingular(const PhasorMatrix& gram,
+                        const char* name,
+                        const char* meaning) {
+  Eigen::SelfAdjointEigenSolver<PhasorMatrix> eig(gram, Eigen::EigenvaluesOnly);
+  const double hi = eig.eigenvalues().maxCoeff();
+  const double lo = eig.eigenvalues().minCoeff();
+  if (!(hi > 0) || lo / hi < kMinReciprocalCondition) {
+    return InvalidArgument(std::string("self-compensation: ") + name +
+                           " is singular (reciprocal condition " +
+                           Short(hi > 0 ? lo / hi : 0.0) + "); " + meaning);
+  }
+  return Status::Ok();
+}
+
 // C = Phi_I W Phi_l^* (Phi_l W Phi_l^*)^-1 with diagonal weights w (all ones
 // for eq. 19, where it equals Phi_I pinv(Phi_l) for a full-row-rank Phi_l).
 StatusOr<PhasorMatrix> WeightedCompensation(const FrequencyPlan& plan,
@@ -61,15 +78,9 @@ StatusOr<PhasorMatrix> WeightedCompensation(const FrequencyPlan& plan,
   const PhasorMatrix ideal = IdealSensingMatrix(plan, delays_s);
   const PhasorMatrix weighted = measured * w.asDiagonal();   // Phi_l W
   const PhasorMatrix gram = weighted * measured.adjoint();   // Phi_l W Phi_l^*
-  Eigen::SelfAdjointEigenSolver<PhasorMatrix> eig(gram, Eigen::EigenvaluesOnly);
-  const double hi = eig.eigenvalues().maxCoeff();
-  const double lo = eig.eigenvalues().minCoeff();
-  if (!(hi > 0) || lo / hi < kMinReciprocalCondition) {
-    return InvalidArgument(
-        "self-compensation: Phi_l W Phi_l^* is singular (reciprocal condition " +
-        Short(hi > 0 ? lo / hi : 0.0) +
-        "); the sweep does not excite every frequency independently");
-  }
+  TOF_RETURN_IF_ERROR(
+      CheckNotSingular(gram, "Phi_l W Phi_l^*",
+                       "the sweep does not excite every frequency independently"));
   // C gram = Phi_I W Phi_l^*  <=>  gram C^* = Phi_l W Phi_I^* (gram Hermitian).
   const PhasorMatrix rhs = weighted * ideal.adjoint();
   const PhasorMatrix c_adjoint = gram.ldlt().solve(rhs);
@@ -103,17 +114,10 @@ StatusOr<PhasorMatrix> BuildSelfCompensation(
   // compensation that sends every pixel to the same depths. (Not for eq. 21,
   // whose weights restrict Phi_I to the PDF's support on purpose.)
   const PhasorMatrix ideal = IdealSensingMatrix(plan, delays_s);
-  Eigen::SelfAdjointEigenSolver<PhasorMatrix> ideal_eig(ideal * ideal.adjoint(),
-                                                        Eigen::EigenvaluesOnly);
-  const double hi = ideal_eig.eigenvalues().maxCoeff();
-  const double lo = ideal_eig.eigenvalues().minCoeff();
-  if (!(hi > 0) || lo / hi < kMinReciprocalCondition) {
-    return InvalidArgument(
-        "self-compensation: Phi_I Phi_I^* is singular (reciprocal condition " +
-        Short(hi > 0 ? lo / hi : 0.0) +
-        "); the sweep's delays do not excite every frequency independently "
-        "(too few distinct delays over the period)");
-  }
+  TOF_RETURN_IF_ERROR(CheckNotSingular(
+      ideal * ideal.adjoint(), "Phi_I Phi_I^*",
+      "the sweep's delays do not excite every frequency independently (too "
+      "few distinct delays over the period)"));
   return WeightedCompensation(plan, measured, delays_s,
                               Eigen::VectorXd::Ones(measured.cols()));
 }
