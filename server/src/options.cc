@@ -160,6 +160,12 @@ ParsedOptions ParseServerOptions(int argc,
                  "requests get RESOURCE_EXHAUSTED (a 1024x1024 four-tap "
                  "float32 frame is 16 MiB)")
       ->check(CLI::Range(std::size_t{4096}, std::size_t{2047} * kMebibyte));
+  app.add_option("--max-cadzow-pixel-iterations", o.max_cadzow_pixel_iterations,
+                 "largest Cadzow denoising work per frame a stream may ask "
+                 "for, macro-pixels x cadzow_iterations (one SVD each); "
+                 "larger requests are refused at configuration time; 0 = "
+                 "unlimited")
+      ->check(CLI::Range(std::uint64_t{0}, std::uint64_t{1} << 50));
   app.add_option("--grace-period-s", o.grace_period_s,
                  "on SIGTERM/SIGINT: seconds in-flight RPCs get to finish "
                  "before they are cancelled")

@@ -60,6 +60,27 @@ grpc::Status OpenSession(const v1::StreamConfig& config,
     }
   }
 
+  const auto& refinements = s.settings.pipeline.refinements;
+  if (limits.max_cadzow_pixel_iterations > 0 &&
+      std::find(refinements.begin(), refinements.end(), Refinement::kCadzow) !=
+          refinements.end()) {
+    const std::uint64_t work =
+        static_cast<std::uint64_t>(s.settings.macro_rows()) *
+        static_cast<std::uint64_t>(s.settings.macro_cols()) *
+        static_cast<std::uint64_t>(s.settings.pipeline.cadzow_iterations);
+    if (work > limits.max_cadzow_pixel_iterations) {
+      return grpc::Status(
+          grpc::StatusCode::INVALID_ARGUMENT,
+          "config.cadzow_iterations: " +
+              std::to_string(s.settings.pipeline.cadzow_iterations) +
+              " iterations on " +
+              std::to_string(s.settings.macro_rows() * s.settings.macro_cols()) +
+              " macro-pixels are " + std::to_string(work) +
+              " pixel-iterations per frame, more than this server's limit of " +
+              std::to_string(limits.max_cadzow_pixel_iterations) +
+              " (--max-cadzow-pixel-iterations)");
+    }
+  }
   // Only a refinement that needs one uses (and results name) a calibration;
   // an id set without one is not looked up.
   if (!s.settings.calibration_id.empty() && s.settings.needs_calibration()) {

@@ -80,6 +80,7 @@ Status TofServer::Start(const ServerOptions& options,
   SessionLimits limits;
   limits.max_in_flight = options.max_in_flight;
   limits.max_message_bytes = options.max_message_bytes;
+  limits.max_cadzow_pixel_iterations = options.max_cadzow_pixel_iterations;
   s->reconstruction_ = std::make_unique<ReconstructionService>(
       s->store_.get(), s->pool_.get(), s->metrics_.get(), limits, inline_max);
   s->calibration_ = std::make_unique<CalibrationServiceImpl>(

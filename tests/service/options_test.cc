@@ -38,6 +38,7 @@ TEST(ServerOptions, DefaultsAreTheDocumentedOnes) {
   EXPECT_EQ(o.max_in_flight, 8u);
   EXPECT_EQ(o.inline_frame_subpixels, kInlineFrameSubpixelsAuto);
   EXPECT_EQ(o.max_message_bytes, 64u * kMebibyte);
+  EXPECT_EQ(o.max_cadzow_pixel_iterations, 65536u * 15u);
   EXPECT_EQ(o.grace_period_s, 10.0);
   EXPECT_EQ(o.log_level, "info");
   EXPECT_EQ(o.log_format, "text");

@@ -366,6 +366,36 @@ TEST_F(ServerTest, ProtocolErrorsEndTheStream) {
   EXPECT_GE(server_->metrics().registry()->Collect().size(), 9u);
 }
 
+// Reconstruction needs no token: the server bounds what one frame may cost.
+TEST_F(ServerTest, CadzowWorkAboveTheServersLimitIsRefusedAtConfiguration) {
+  server::ServerOptions o = TestOptions(dir_);
+  o.max_cadzow_pixel_iterations = 24 * 15;  // 24 macro-pixels x 15 iterations
+  Restart(o);
+  v1::StreamConfig config = MakeConfig(kRows, kCols);
+  config.add_refinements(v1::REFINEMENT_CADZOW);
+  config.set_cadzow_iterations(15);
+  std::vector<v1::DepthResult> results;
+  // At the limit: served.
+  grpc::ClientContext context;
+  std::unique_ptr<Stream> stream = stub_->Reconstruct(&context);
+  ASSERT_TRUE(stream->Write(ConfigRequest(config)));
+  ASSERT_TRUE(stream->Write(FrameRequest(MakeFrame(0, kRows, kCols))));
+  stream->WritesDone();
+  v1::DepthResult r;
+  ASSERT_TRUE(stream->Read(&r));
+  EXPECT_EQ(r.status_code(), 0) << r.error_message();
+  EXPECT_TRUE(stream->Finish().ok());
+  // One iteration more: refused, naming the field, the work and the flag.
+  config.set_cadzow_iterations(16);
+  const grpc::Status s =
+      RunStreamExpectingNoResult(stub_.get(), {ConfigRequest(config)});
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(s.error_message(),
+            "config.cadzow_iterations: 16 iterations on 24 macro-pixels are "
+            "384 pixel-iterations per frame, more than this server's limit of "
+            "360 (--max-cadzow-pixel-iterations)");
+}
+
 TEST_F(ServerTest, OversizeMessagesGetResourceExhausted) {
   server::ServerOptions small = TestOptions(dir_);
   small.max_message_bytes = 1 * server::kMebibyte;

@@ -25,6 +25,8 @@ using Clock = std::chrono::steady_clock;
 struct SessionLimits {
   unsigned max_in_flight = 8;         // cap (and default) per stream
   std::size_t max_message_bytes = 0;  // 0 = unchecked
+  // Cadzow work per frame, macro-pixels x iterations (ServerOptions).
+  std::uint64_t max_cadzow_pixel_iterations = 0;  // 0 = unchecked
 };
 
 struct Session {
