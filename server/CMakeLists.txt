@@ -8,6 +8,7 @@ add_library(tof_server STATIC
   src/logging.cc
   src/metrics.cc
   src/options.cc
+  src/raw_messages.cc
   src/reconstruction_service.cc
   src/session.cc
   src/tof_server.cc

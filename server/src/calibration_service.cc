@@ -4,6 +4,7 @@
 
 #include "tof/self_compensation.h"
 #include "tof/server/grpc_status.h"
+#include "tof/server/raw_messages.h"
 #include "tof/units.h"
 #include "tof/wire/array_codec.h"
 #include "tof/wire/calibration_codec.h"
@@ -116,107 +117,110 @@ void CalibrationServiceImpl::UpdateGauge() {
   metrics_->calibrations().Set(static_cast<double>(store_->version_count()));
 }
 
-grpc::ServerUnaryReactor* CalibrationServiceImpl::Done(
-    grpc::CallbackServerContext* context,
-    std::string_view method,
-    grpc::Status status) {
-  if (!status.ok()) {
-    metrics_->CountRpcError(method, GrpcCodeName(status.error_code()));
-  }
-  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  reactor->Finish(std::move(status));
-  return reactor;
-}
-
 grpc::ServerUnaryReactor* CalibrationServiceImpl::PutCalibration(
     grpc::CallbackServerContext* context,
-    const v1::PutCalibrationRequest* request,
-    v1::Calibration* response) {
+    const grpc::ByteBuffer* request,
+    grpc::ByteBuffer* response) {
+  grpc::ServerUnaryReactor* reactor = nullptr;
+  auto* call = RawUnaryCall<v1::PutCalibrationRequest, v1::Calibration>::Start(
+      context, request, response, "PutCalibration", metrics_, &reactor);
+  if (call == nullptr) return reactor;
   grpc::Status auth = authorizer_->Check(*context);
-  if (!auth.ok()) return Done(context, "PutCalibration", auth);
-  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  io_->Submit([this, request, response, reactor, peer = context->peer()] {
+  if (!auth.ok()) return call->Finish(auth);
+  io_->Submit([this, call, peer = context->peer()] {
     CalibrationStore::Entry entry;
-    grpc::Status s = store_->Put(request->calibration(), &entry);
+    grpc::Status s = store_->Put(call->request().calibration(), &entry);
     if (s.ok()) {
-      *response = *entry.proto;
+      *call->response() = *entry.proto;
       UpdateGauge();
       spdlog::info("calibration \"{}\" v{} stored (put by {})",
                    entry.proto->id(), entry.proto->version(), peer);
-    } else {
-      metrics_->CountRpcError("PutCalibration", GrpcCodeName(s.error_code()));
     }
-    reactor->Finish(s);
+    call->Finish(s);
   });
   return reactor;
 }
 
 grpc::ServerUnaryReactor* CalibrationServiceImpl::GetCalibration(
     grpc::CallbackServerContext* context,
-    const v1::GetCalibrationRequest* request,
-    v1::Calibration* response) {
+    const grpc::ByteBuffer* request,
+    grpc::ByteBuffer* response) {
+  grpc::ServerUnaryReactor* reactor = nullptr;
+  auto* call = RawUnaryCall<v1::GetCalibrationRequest, v1::Calibration>::Start(
+      context, request, response, "GetCalibration", metrics_, &reactor);
+  if (call == nullptr) return reactor;
   CalibrationStore::Entry entry;
-  grpc::Status s = store_->Get(request->id(), request->version(), &entry);
-  if (s.ok()) *response = *entry.proto;
-  return Done(context, "GetCalibration", s);
+  grpc::Status s =
+      store_->Get(call->request().id(), call->request().version(), &entry);
+  if (s.ok()) *call->response() = *entry.proto;
+  return call->Finish(s);
 }
 
 grpc::ServerUnaryReactor* CalibrationServiceImpl::ListCalibrations(
     grpc::CallbackServerContext* context,
-    const v1::ListCalibrationsRequest* request,
-    v1::ListCalibrationsResponse* response) {
+    const grpc::ByteBuffer* request,
+    grpc::ByteBuffer* response) {
+  grpc::ServerUnaryReactor* reactor = nullptr;
+  auto* call =
+      RawUnaryCall<v1::ListCalibrationsRequest, v1::ListCalibrationsResponse>::Start(
+          context, request, response, "ListCalibrations", metrics_, &reactor);
+  if (call == nullptr) return reactor;
   std::vector<v1::CalibrationSummary> summaries;
-  grpc::Status s = store_->List(request->id(), &summaries);
+  grpc::Status s = store_->List(call->request().id(), &summaries);
   for (auto& summary : summaries) {
-    *response->add_calibrations() = std::move(summary);
+    *call->response()->add_calibrations() = std::move(summary);
   }
-  return Done(context, "ListCalibrations", s);
+  return call->Finish(s);
 }
 
 grpc::ServerUnaryReactor* CalibrationServiceImpl::DeleteCalibration(
     grpc::CallbackServerContext* context,
-    const v1::DeleteCalibrationRequest* request,
-    v1::DeleteCalibrationResponse* response) {
+    const grpc::ByteBuffer* request,
+    grpc::ByteBuffer* response) {
+  grpc::ServerUnaryReactor* reactor = nullptr;
+  auto* call =
+      RawUnaryCall<v1::DeleteCalibrationRequest, v1::DeleteCalibrationResponse>::Start(
+          context, request, response, "DeleteCalibration", metrics_, &reactor);
+  if (call == nullptr) return reactor;
   grpc::Status auth = authorizer_->Check(*context);
-  if (!auth.ok()) return Done(context, "DeleteCalibration", auth);
-  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  io_->Submit([this, request, response, reactor, peer = context->peer()] {
+  if (!auth.ok()) return call->Finish(auth);
+  io_->Submit([this, call, peer = context->peer()] {
+    const v1::DeleteCalibrationRequest& r = call->request();
     std::uint32_t deleted = 0;
-    grpc::Status s = store_->Delete(request->id(), request->version(), &deleted);
-    response->set_deleted(deleted);
+    grpc::Status s = store_->Delete(r.id(), r.version(), &deleted);
+    call->response()->set_deleted(deleted);
     UpdateGauge();
     if (s.ok()) {
-      spdlog::info("calibration \"{}\": {} version(s) deleted by {}",
-                   request->id(), deleted, peer);
-    } else {
-      metrics_->CountRpcError("DeleteCalibration", GrpcCodeName(s.error_code()));
+      spdlog::info("calibration \"{}\": {} version(s) deleted by {}", r.id(),
+                   deleted, peer);
     }
-    reactor->Finish(s);
+    call->Finish(s);
   });
   return reactor;
 }
 
 grpc::ServerUnaryReactor* CalibrationServiceImpl::BuildFromSweep(
     grpc::CallbackServerContext* context,
-    const v1::BuildFromSweepRequest* request,
-    v1::Calibration* response) {
+    const grpc::ByteBuffer* request,
+    grpc::ByteBuffer* response) {
+  grpc::ServerUnaryReactor* reactor = nullptr;
+  auto* call = RawUnaryCall<v1::BuildFromSweepRequest, v1::Calibration>::Start(
+      context, request, response, "BuildFromSweep", metrics_, &reactor);
+  if (call == nullptr) return reactor;
   grpc::Status auth = authorizer_->Check(*context);
-  if (!auth.ok()) return Done(context, "BuildFromSweep", auth);
-  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  io_->Submit([this, request, response, reactor, peer = context->peer()] {
+  if (!auth.ok()) return call->Finish(auth);
+  io_->Submit([this, call, peer = context->peer()] {
     v1::Calibration built;
-    grpc::Status s = CalibrationFromSweep(*request, &built);
+    grpc::Status s = CalibrationFromSweep(call->request(), &built);
     CalibrationStore::Entry entry;
     if (s.ok()) s = store_->Put(std::move(built), &entry);
     if (s.ok()) {
-      *response = *entry.proto;
+      *call->response() = *entry.proto;
       UpdateGauge();
       spdlog::info("calibration \"{}\" v{} built from a sweep (by {})",
                    entry.proto->id(), entry.proto->version(), peer);
-    } else {
-      metrics_->CountRpcError("BuildFromSweep", GrpcCodeName(s.error_code()));
     }
-    reactor->Finish(s);
+    call->Finish(s);
   });
   return reactor;
 }

@@ -8,6 +8,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include "tof/server/raw_messages.h"
+
 namespace tof::server {
 namespace {
 
@@ -18,30 +20,6 @@ void UpdatePeak(std::atomic<std::int64_t>* peak, std::int64_t value) {
   std::int64_t old = peak->load();
   while (value > old && !peak->compare_exchange_weak(old, value)) {
   }
-}
-
-// Both methods are registered raw (their messages as bytes) and parse here:
-// with typed methods gRPC ends a stream whose message does not parse as if
-// the client had closed it (status OK, the rest of its frames dropped
-// unanswered) and a unary call with UNIMPLEMENTED and no message.
-// Returns the error to report, or an empty string once *message holds it.
-std::string Parse(grpc::ByteBuffer* bytes, const char* what,
-                  google::protobuf::Message* message) {
-  const std::size_t size = bytes->Length();
-  if (grpc::SerializationTraits<google::protobuf::Message>::Deserialize(
-          bytes, message)
-          .ok()) {
-    return "";
-  }
-  message->Clear();
-  return std::string("request: ") + std::to_string(size) +
-         " bytes that do not parse as a tof.v1." + what;
-}
-
-grpc::Status Serialize(const v1::DepthResult& result, grpc::ByteBuffer* bytes) {
-  bool own_buffer = false;
-  return grpc::SerializationTraits<v1::DepthResult>::Serialize(result, bytes,
-                                                               &own_buffer);
 }
 
 }  // namespace
@@ -83,7 +61,8 @@ class ReconstructStream final
                                  "cancelled by the client or its deadline"));
         }
       } else {
-        std::string error = Parse(&read_bytes_, "ReconstructRequest", &reading_);
+        std::string error =
+            ParseRequest(&read_bytes_, "ReconstructRequest", &reading_);
         if (!configured_ && !error.empty()) {
           EndLocked(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
                                  error + " (the stream's first request)"));
@@ -331,7 +310,7 @@ class ReconstructStream final
       Actions a = DecideLocked();
       lock.unlock();
       if (a.write) {
-        const grpc::Status serialized = Serialize(*a.write, &write_bytes_);
+        const grpc::Status serialized = SerializeResponse(*a.write, &write_bytes_);
         if (serialized.ok()) {
           StartWrite(&write_bytes_);
         } else {
@@ -412,50 +391,34 @@ grpc::ServerUnaryReactor* ReconstructionService::ReconstructFrame(
     grpc::CallbackServerContext* context,
     const grpc::ByteBuffer* request_bytes,
     grpc::ByteBuffer* response_bytes) {
-  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
   const Clock::time_point received = Clock::now();
-  // Everything, including parsing and building the pipeline, runs on the
-  // pool.
-  pool_->Submit([this, request_bytes, response_bytes, reactor, received,
-                 context] {
-    const auto fail = [&](grpc::Status status) {
-      metrics_->CountRpcError(kUnaryMethod, GrpcCodeName(status.error_code()));
-      reactor->Finish(status);
-    };
+  grpc::ServerUnaryReactor* reactor = nullptr;
+  auto* call = RawUnaryCall<v1::ReconstructFrameRequest, v1::DepthResult>::Start(
+      context, request_bytes, response_bytes, kUnaryMethod, metrics_, &reactor);
+  if (call == nullptr) return reactor;
+  // Everything, including building the pipeline, runs on the pool.
+  pool_->Submit([this, call, received, context] {
     if (context->IsCancelled()) {
-      fail(grpc::Status(grpc::StatusCode::CANCELLED, "cancelled"));
+      call->Finish(grpc::Status(grpc::StatusCode::CANCELLED, "cancelled"));
       return;
     }
-    grpc::ByteBuffer bytes(*request_bytes);  // shares the slices
-    v1::ReconstructFrameRequest request;
-    const std::string error = Parse(&bytes, "ReconstructFrameRequest", &request);
-    if (!error.empty()) {
-      fail(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, error));
-      return;
-    }
+    const v1::ReconstructFrameRequest& request = call->request();
     if (!request.has_config()) {
-      fail(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
-                        "config: absent; a ReconstructFrame request carries "
-                        "its configuration and one frame"));
+      call->Finish(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                                "config: absent; a ReconstructFrame request "
+                                "carries its configuration and one frame"));
       return;
     }
     Session session;
     grpc::Status opened =
         OpenSession(request.config(), *store_, limits_, &session);
     if (!opened.ok()) {
-      fail(opened);
+      call->Finish(opened);
       return;
     }
-    v1::DepthResult response;
     ProcessFrame(session, request.frame(), pool_, metrics_, received,
-                 Clock::now(), &response);
-    const grpc::Status serialized = Serialize(response, response_bytes);
-    if (!serialized.ok()) {
-      fail(grpc::Status(grpc::StatusCode::INTERNAL,
-                        "result: " + serialized.error_message()));
-      return;
-    }
-    reactor->Finish(grpc::Status::OK);
+                 Clock::now(), call->response());
+    call->Finish(grpc::Status::OK);
   });
   return reactor;
 }

@@ -169,6 +169,28 @@ TEST_F(CalibrationServiceTest, InvalidCalibrationsAreRejectedNamingTheField) {
             grpc::StatusCode::INVALID_ARGUMENT);
 }
 
+TEST_F(CalibrationServiceTest, RequestsThatDoNotParseGetInvalidArgument) {
+  const struct {
+    const char* method;
+    const char* type;
+  } methods[] = {
+      {"PutCalibration", "PutCalibrationRequest"},
+      {"GetCalibration", "GetCalibrationRequest"},
+      {"ListCalibrations", "ListCalibrationsRequest"},
+      {"DeleteCalibration", "DeleteCalibrationRequest"},
+      {"BuildFromSweep", "BuildFromSweepRequest"},
+  };
+  for (const auto& m : methods) {
+    const grpc::Status s =
+        RawUnaryRpc(channel_, std::string("/tof.v1.CalibrationService/") + m.method,
+                    kUnparseableMessage);
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << m.method;
+    EXPECT_EQ(s.error_message(),
+              std::string("request: 4 bytes that do not parse as a tof.v1.") + m.type);
+  }
+  EXPECT_EQ(server_->store().version_count(), 0u);
+}
+
 TEST_F(CalibrationServiceTest, WritesNeedTheBearerToken) {
   v1::Calibration out;
   const v1::Calibration c = IrfCalibration("cam", GainA);

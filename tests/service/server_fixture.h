@@ -7,6 +7,9 @@
 #include <string>
 #include <thread>
 
+#include <future>
+
+#include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
@@ -123,6 +126,35 @@ inline bool WaitFor(const std::function<bool()>& condition,
 inline void AddToken(grpc::ClientContext* context,
                      const std::string& token = kTestToken) {
   context->AddMetadata("authorization", "Bearer " + token);
+}
+
+// A truncated tag: no protobuf message parses from it.
+inline const std::string kUnparseableMessage = "\xff\xff\xff\xff";
+
+// Bytes as one gRPC message.
+inline grpc::ByteBuffer MessageBytes(const std::string& bytes) {
+  grpc::Slice slice(bytes);
+  return grpc::ByteBuffer(&slice, 1);
+}
+
+inline grpc::ByteBuffer MessageBytes(const google::protobuf::Message& message) {
+  return MessageBytes(message.SerializeAsString());
+}
+
+// A unary call of `method` ("/tof.v1.Service/Method") with raw request
+// bytes, with the test token; returns its status.
+inline grpc::Status RawUnaryRpc(const std::shared_ptr<grpc::Channel>& channel,
+                                const std::string& method,
+                                const std::string& request_bytes) {
+  grpc::GenericStub stub(channel);
+  grpc::ClientContext context;
+  AddToken(&context);
+  const grpc::ByteBuffer request = MessageBytes(request_bytes);
+  grpc::ByteBuffer response;
+  std::promise<grpc::Status> done;
+  stub.UnaryCall(&context, method, grpc::StubOptions(), &request, &response,
+                 [&done](grpc::Status s) { done.set_value(std::move(s)); });
+  return done.get_future().get();
 }
 
 }  // namespace tof::testing

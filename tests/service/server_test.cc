@@ -10,8 +10,6 @@
 #include <set>
 #include <thread>
 
-#include <future>
-
 #include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
@@ -233,18 +231,6 @@ grpc::Status RunStreamExpectingNoResult(v1::Reconstruction::Stub* stub,
   return stream->Finish();
 }
 
-// Bytes as one gRPC message.
-grpc::ByteBuffer MessageBytes(const std::string& bytes) {
-  grpc::Slice slice(bytes);
-  return grpc::ByteBuffer(&slice, 1);
-}
-grpc::ByteBuffer MessageBytes(const google::protobuf::Message& message) {
-  return MessageBytes(message.SerializeAsString());
-}
-
-// A truncated tag: no protobuf message parses from it.
-const std::string kNotAMessage = "\xff\xff\xff\xff";
-
 // A Reconstruct stream written as raw messages (so a request that does not
 // parse can be sent); returns the results it received and its status.
 grpc::Status RawStream(grpc::Channel* channel,
@@ -291,7 +277,7 @@ TEST_F(ServerTest, ARequestThatDoesNotParseGetsItsOwnErrorAndTheStreamGoesOn) {
       channel_.get(),
       {MessageBytes(ConfigRequest(MakeConfig(kRows, kCols))),
        MessageBytes(FrameRequest(MakeFrame(0, kRows, kCols))),
-       MessageBytes(kNotAMessage),
+       MessageBytes(kUnparseableMessage),
        MessageBytes(FrameRequest(MakeFrame(2, kRows, kCols)))},
       &results);
   EXPECT_TRUE(status.ok()) << status.error_message();
@@ -310,7 +296,7 @@ TEST_F(ServerTest, AFirstRequestThatDoesNotParseEndsTheStream) {
   std::vector<v1::DepthResult> results;
   const grpc::Status status =
       RawStream(channel_.get(),
-                {MessageBytes(kNotAMessage),
+                {MessageBytes(kUnparseableMessage),
                  MessageBytes(FrameRequest(MakeFrame(1, kRows, kCols)))},
                 &results);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
@@ -321,15 +307,8 @@ TEST_F(ServerTest, AFirstRequestThatDoesNotParseEndsTheStream) {
 }
 
 TEST_F(ServerTest, AUnaryRequestThatDoesNotParseGetsInvalidArgument) {
-  grpc::GenericStub stub(channel_);
-  grpc::ClientContext context;
-  const grpc::ByteBuffer request = MessageBytes(kNotAMessage);
-  grpc::ByteBuffer response;
-  std::promise<grpc::Status> done;
-  stub.UnaryCall(&context, "/tof.v1.Reconstruction/ReconstructFrame",
-                 grpc::StubOptions(), &request, &response,
-                 [&done](grpc::Status s) { done.set_value(std::move(s)); });
-  const grpc::Status status = done.get_future().get();
+  const grpc::Status status = RawUnaryRpc(
+      channel_, "/tof.v1.Reconstruction/ReconstructFrame", kUnparseableMessage);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_EQ(status.error_message(),
             "request: 4 bytes that do not parse as a tof.v1.ReconstructFrameRequest");

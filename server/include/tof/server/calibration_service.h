@@ -16,8 +16,16 @@
 
 namespace tof::server {
 
+// Every method is registered raw (see raw_messages.h): a request that does
+// not parse gets INVALID_ARGUMENT. Each takes the request and gives the
+// response of the method's name in tof.v1.CalibrationService.
 class CalibrationServiceImpl final
-    : public v1::CalibrationService::CallbackService {
+    : public v1::CalibrationService::WithRawCallbackMethod_PutCalibration<
+          v1::CalibrationService::WithRawCallbackMethod_GetCalibration<
+              v1::CalibrationService::WithRawCallbackMethod_ListCalibrations<
+                  v1::CalibrationService::WithRawCallbackMethod_DeleteCalibration<
+                      v1::CalibrationService::WithRawCallbackMethod_BuildFromSweep<
+                          v1::CalibrationService::Service>>>>> {
  public:
   // All pointers must outlive every RPC; `io` runs the writes.
   CalibrationServiceImpl(CalibrationStore* store,
@@ -25,31 +33,23 @@ class CalibrationServiceImpl final
                          Metrics* metrics,
                          WorkerPool* io);
 
-  grpc::ServerUnaryReactor* PutCalibration(
-      grpc::CallbackServerContext* context,
-      const v1::PutCalibrationRequest* request,
-      v1::Calibration* response) override;
-  grpc::ServerUnaryReactor* GetCalibration(
-      grpc::CallbackServerContext* context,
-      const v1::GetCalibrationRequest* request,
-      v1::Calibration* response) override;
-  grpc::ServerUnaryReactor* ListCalibrations(
-      grpc::CallbackServerContext* context,
-      const v1::ListCalibrationsRequest* request,
-      v1::ListCalibrationsResponse* response) override;
-  grpc::ServerUnaryReactor* DeleteCalibration(
-      grpc::CallbackServerContext* context,
-      const v1::DeleteCalibrationRequest* request,
-      v1::DeleteCalibrationResponse* response) override;
-  grpc::ServerUnaryReactor* BuildFromSweep(
-      grpc::CallbackServerContext* context,
-      const v1::BuildFromSweepRequest* request,
-      v1::Calibration* response) override;
+  grpc::ServerUnaryReactor* PutCalibration(grpc::CallbackServerContext* context,
+                                           const grpc::ByteBuffer* request,
+                                           grpc::ByteBuffer* response) override;
+  grpc::ServerUnaryReactor* GetCalibration(grpc::CallbackServerContext* context,
+                                           const grpc::ByteBuffer* request,
+                                           grpc::ByteBuffer* response) override;
+  grpc::ServerUnaryReactor* ListCalibrations(grpc::CallbackServerContext* context,
+                                             const grpc::ByteBuffer* request,
+                                             grpc::ByteBuffer* response) override;
+  grpc::ServerUnaryReactor* DeleteCalibration(grpc::CallbackServerContext* context,
+                                              const grpc::ByteBuffer* request,
+                                              grpc::ByteBuffer* response) override;
+  grpc::ServerUnaryReactor* BuildFromSweep(grpc::CallbackServerContext* context,
+                                           const grpc::ByteBuffer* request,
+                                           grpc::ByteBuffer* response) override;
 
  private:
-  grpc::ServerUnaryReactor* Done(grpc::CallbackServerContext* context,
-                                 std::string_view method,
-                                 grpc::Status status);
   void UpdateGauge();
 
   CalibrationStore* store_;
