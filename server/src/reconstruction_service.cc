@@ -30,8 +30,10 @@ void UpdatePeak(std::atomic<std::int64_t>* peak, std::int64_t value) {
 // concurrently with each other and with threads finishing frames (pool
 // threads, or an OnReadDone that runs a small frame after releasing mu_:
 // gRPC calls OnDone only once every reaction has returned). All state lives
-// under mu_. Every gRPC operation (StartRead, StartWrite,
-// Finish) is issued by Pump(), which one thread at a time runs: it decides
+// under mu_, except the read's buffer and its parsed request, which only the
+// one read in flight and its OnReadDone touch. Every gRPC operation
+// (StartRead, StartWrite, Finish) is issued by Pump(), which one thread at a
+// time runs: it decides
 // under the lock and acts outside it, and loops while others changed the
 // state meanwhile. So no operation is ever started after Finish, and the
 // lock is never held across a call into gRPC.
@@ -51,6 +53,10 @@ class ReconstructStream final
 
   void OnReadDone(bool ok) override {
     std::optional<FrameTask> here;  // a frame to reconstruct on this thread
+    // Outside the lock: no read is in flight, so nothing else touches
+    // read_bytes_ or reading_ until this reaction starts the next one.
+    const std::string error =
+        ok ? ParseRequest(&read_bytes_, "ReconstructRequest", &reading_) : "";
     {
       std::lock_guard<std::mutex> lock(mu_);
       read_in_flight_ = false;
@@ -61,15 +67,13 @@ class ReconstructStream final
                                  "cancelled by the client or its deadline"));
         }
       } else {
-        std::string error =
-            ParseRequest(&read_bytes_, "ReconstructRequest", &reading_);
         if (!configured_ && !error.empty()) {
           EndLocked(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
                                  error + " (the stream's first request)"));
         } else if (!configured_) {
           HandleConfigLocked();
         } else {
-          here = HandleFrameLocked(std::move(error));
+          here = HandleFrameLocked(error);
         }
       }
     }
