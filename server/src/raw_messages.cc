@@ -6,8 +6,8 @@ std::string ParseRequest(grpc::ByteBuffer* bytes,
                          std::string_view type_name,
                          google::protobuf::Message* message) {
   const std::size_t size = bytes->Length();
-  if (grpc::SerializationTraits<google::protobuf::Message>::Deserialize(
-          bytes, message)
+  if (grpc::SerializationTraits<google::protobuf::Message>::Deserialize(bytes,
+                                                                        message)
           .ok()) {
     return "";
   }

@@ -49,8 +49,8 @@ class RawUnaryCall final {
     const std::string error =
         ParseRequest(&bytes, Request::descriptor()->name(), &call->request_);
     if (!error.empty()) {
-      *reactor = call->Finish(
-          grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, error));
+      *reactor =
+          call->Finish(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, error));
       return nullptr;
     }
     *reactor = call->reactor_;
@@ -69,7 +69,9 @@ class RawUnaryCall final {
                               "response: " + serialized.error_message());
       }
     }
-    if (!status.ok()) metrics_->CountRpcError(method_, GrpcCodeName(status.error_code()));
+    if (!status.ok()) {
+      metrics_->CountRpcError(method_, GrpcCodeName(status.error_code()));
+    }
     delete this;
     reactor->Finish(std::move(status));
     return reactor;
