@@ -1,6 +1,8 @@
 #include "tof/decode.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -76,6 +78,29 @@ Status FrameDecoder::CheckFrame(const RawFrameView& frame) const {
   return Status::Ok();
 }
 
+namespace {
+
+// Why the phasor component (re, im) of the subpixel at (row, col) was
+// refused; out of the decode loop, which only compares.
+[[gnu::cold]] [[gnu::noinline]] Status SampleError(double re,
+                                                   double im,
+                                                   int row,
+                                                   int col) {
+  const std::string where = " at subpixel row " + std::to_string(row) +
+                            ", column " + std::to_string(col);
+  if (!std::isfinite(re) || !std::isfinite(im)) {
+    return InvalidArgument("frame: non-finite sample (NaN or Inf)" + where);
+  }
+  char detail[96];
+  std::snprintf(detail, sizeof detail,
+                ": a tap difference of %.3g, beyond the %.3g the outputs can "
+                "represent",
+                std::max(std::fabs(re), std::fabs(im)), kMaxPhasorComponent);
+  return InvalidArgument("frame: sample out of range" + where + detail);
+}
+
+}  // namespace
+
 template <typename Sample, bool kFourTap>
 Status FrameDecoder::DecodeSamples(const RawFrameView& frame,
                                    const Sample* samples,
@@ -109,14 +134,12 @@ Status FrameDecoder::DecodeSamples(const RawFrameView& frame,
           re = v[0];
           im = -static_cast<double>(v[1]);
         }
-        // Integer ADC codes are finite by construction.
+        // Integer ADC codes are finite and in range by construction. One
+        // compare (a NaN or Inf component fails it too).
         if (std::is_floating_point_v<Sample> &&
-            (!std::isfinite(re) || !std::isfinite(im))) {
-          return InvalidArgument("frame: non-finite sample (NaN or Inf) at "
-                                 "subpixel row " +
-                                 std::to_string(mr * tile_height_ + tr) +
-                                 ", column " +
-                                 std::to_string(mc * tile_width_ + tc));
+            !(std::fabs(re) + std::fabs(im) <= kMaxPhasorComponent)) {
+          return SampleError(re, im, mr * tile_height_ + tr,
+                             mc * tile_width_ + tc);
         }
         const int entry = tr * tile_width_ + tc;
         const int k = index[entry];

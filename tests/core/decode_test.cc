@@ -114,6 +114,15 @@ TEST(Decode, RejectsBadFrames) {
       << nan.status().message();
   samples[(5 * 8 + 2) * 4 + 1] = std::numeric_limits<float>::infinity();
   EXPECT_FALSE(Decode({8, 8, SampleLayout::kFourTap, samples}, tile, plan).ok());
+  // Finite but beyond what the outputs can represent (amplitude +Inf).
+  samples[(5 * 8 + 2) * 4 + 1] = 3e38f;
+  auto huge = Decode({8, 8, SampleLayout::kFourTap, samples}, tile, plan);
+  ASSERT_FALSE(huge.ok());
+  EXPECT_EQ(huge.status().message(),
+            "frame: sample out of range at subpixel row 5, column 2: a tap "
+            "difference of 3e+38, beyond the 1e+24 the outputs can represent");
+  samples[(5 * 8 + 2) * 4 + 1] = 1e20f;  // large, but representable
+  EXPECT_TRUE(Decode({8, 8, SampleLayout::kFourTap, samples}, tile, plan).ok());
   // A tile that does not cover the plan.
   const MosaicTile small = *MosaicTile::Create(2, 2, {1, 2, 3, 4});
   std::vector<float> ok_samples(8 * 8 * 4, 1.0f);

@@ -11,6 +11,13 @@
 
 namespace tof {
 
+// The largest |re| + |im| a subpixel's decoded float32 phasor (tap
+// differences, in the samples' units) may have. Beyond it the pipeline's
+// outputs could overflow float32: with a compensation gain of up to 1e12
+// (kMaxCompensationGain) and 16 coefficients summed, 1e24 stays below
+// FLT_MAX (3.4e38). ADC codes are at most 65535.
+inline constexpr double kMaxPhasorComponent = 1e24;
+
 // Decoding prepared once for a tile and plan. It decodes any range of
 // macro-pixels, so a frame can be decoded block by block on a worker pool,
 // straight into the estimator's input, without a whole-frame cube.
@@ -30,7 +37,8 @@ class FrameDecoder final {
   // Decodes macro-pixels first, first + 1, ..., first + out.cols() - 1
   // (row-major macro-pixel order) of a frame that passed CheckFrame into the
   // columns of `out` (plan.size() rows). Error (INVALID_ARGUMENT): a sample
-  // is NaN/Inf (the message gives its subpixel row and column).
+  // is NaN/Inf, or a subpixel's phasor beyond kMaxPhasorComponent (the
+  // message gives its subpixel row and column).
   Status DecodeRange(const RawFrameView& frame,
                      int first,
                      Eigen::Ref<PhasorMatrix> out) const;
