@@ -62,19 +62,14 @@ class ReconstructStream final
       read_in_flight_ = false;
       if (!ok) {
         reads_done_ = true;  // half-close by the client, or cancellation
-        if (context_->IsCancelled()) {
-          EndLocked(grpc::Status(grpc::StatusCode::CANCELLED,
-                                 "cancelled by the client or its deadline"));
-        }
+        if (context_->IsCancelled()) EndCancelledLocked();
+      } else if (!configured_ && !error.empty()) {
+        EndLocked(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                               error + " (the stream's first request)"));
+      } else if (!configured_) {
+        HandleConfigLocked();
       } else {
-        if (!configured_ && !error.empty()) {
-          EndLocked(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
-                                 error + " (the stream's first request)"));
-        } else if (!configured_) {
-          HandleConfigLocked();
-        } else {
-          here = HandleFrameLocked(error);
-        }
+        here = HandleFrameLocked(error);
       }
     }
     // The next read starts first, so the stream's next frame can arrive
@@ -106,8 +101,7 @@ class ReconstructStream final
     {
       std::lock_guard<std::mutex> lock(mu_);
       cancelled_.store(true);
-      EndLocked(grpc::Status(grpc::StatusCode::CANCELLED,
-                             "cancelled by the client or its deadline"));
+      EndCancelledLocked();
     }
     Pump();
   }
@@ -132,6 +126,10 @@ class ReconstructStream final
   // The stream ends with `status` once no operation is pending.
   void EndLocked(grpc::Status status) {
     if (!end_status_) end_status_ = std::move(status);
+  }
+  void EndCancelledLocked() {
+    EndLocked(grpc::Status(grpc::StatusCode::CANCELLED,
+                           "cancelled by the client or its deadline"));
   }
 
   // Validating the config and building the pipeline (an IDFT grid can take
