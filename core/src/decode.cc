@@ -2,10 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <string>
 #include <type_traits>
 #include <utility>
+
+#include "short_number.h"
 
 namespace tof {
 
@@ -91,12 +92,11 @@ namespace {
   if (!std::isfinite(re) || !std::isfinite(im)) {
     return InvalidArgument("frame: non-finite sample (NaN or Inf)" + where);
   }
-  char detail[96];
-  std::snprintf(detail, sizeof detail,
-                ": a tap difference of %.3g, beyond the %.3g the outputs can "
-                "represent",
-                std::max(std::fabs(re), std::fabs(im)), kMaxPhasorComponent);
-  return InvalidArgument("frame: sample out of range" + where + detail);
+  return InvalidArgument(
+      "frame: sample out of range" + where + ": a tap difference of " +
+      internal::ShortNumber(std::max(std::fabs(re), std::fabs(im))) +
+      ", beyond the " + internal::ShortNumber(kMaxPhasorComponent) +
+      " the outputs can represent");
 }
 
 }  // namespace

@@ -1,7 +1,6 @@
 #include "tof/self_compensation.h"
 
 #include <cmath>
-#include <cstdio>
 #include <numeric>
 #include <string>
 
@@ -9,16 +8,12 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 
+#include "short_number.h"
+
 namespace tof {
 namespace {
 
-// Three significant digits, e.g. 1e+300 or 4.2e-09 (std::to_string prints
-// 301 digits or 0.000000).
-std::string Short(double v) {
-  char text[32];
-  std::snprintf(text, sizeof(text), "%.3g", v);
-  return text;
-}
+using internal::ShortNumber;
 
 Status CheckSweep(const FrequencyPlan& plan,
                   const PhasorMatrix& measured,
@@ -64,7 +59,7 @@ Status CheckNotSingular(const PhasorMatrix& gram,
   if (!(hi > 0) || lo / hi < kMinReciprocalCondition) {
     return InvalidArgument(std::string("self-compensation: ") + name +
                            " is singular (reciprocal condition " +
-                           Short(hi > 0 ? lo / hi : 0.0) + "); " + meaning);
+                           ShortNumber(hi > 0 ? lo / hi : 0.0) + "); " + meaning);
   }
   return Status::Ok();
 }
@@ -177,16 +172,16 @@ Status ValidateCompensation(const PhasorMatrix& c,
   if (!(hi > 0)) return InvalidArgument("compensation matrix is zero");
   if (hi > kMaxCompensationGain) {
     return InvalidArgument("compensation matrix has a gain (singular value) of " +
-                           Short(hi) + ", above the " +
-                           Short(kMaxCompensationGain) +
+                           ShortNumber(hi) + ", above the " +
+                           ShortNumber(kMaxCompensationGain) +
                            " that keeps amplitudes representable");
   }
   if (invertible && lo / hi < kMinCompensationReciprocalCondition) {
     return InvalidArgument(
         "compensation matrix is singular or nearly so (smallest / largest "
         "singular value " +
-        Short(lo / hi) + ", at least " +
-        Short(kMinCompensationReciprocalCondition) + " needed)");
+        ShortNumber(lo / hi) + ", at least " +
+        ShortNumber(kMinCompensationReciprocalCondition) + " needed)");
   }
   return Status::Ok();
 }
