@@ -69,7 +69,8 @@ Definitions used throughout:
   (20 000 e- per subframe for a = 1); its calibration (IRF gains, SC and PDF-SC
   matrices) is measured with a 201-step sweep, as in sec. IV-A.
 - **polish**: tof::PolishPaths (core/include/tof/path_polish.h), variable
-  projection / Levenberg-Marquardt on the depths with real amplitudes,
+  projection / damped Newton (Levenberg-Marquardt with the residual's
+  curvature) on the depths with real amplitudes,
   started from the matrix pencil, plus one round of residual restarts when
   the residual's periodogram peak holds more than half the residual's
   energy (PolishOptions::restart_coherence, default 0.5: peak power >

@@ -126,8 +126,8 @@ StatusOr<ExperimentResult> RunEfficiency(const EfficiencyOptions& options) {
       std::to_string(options.trials) +
       " trials per case, seed " + std::to_string(options.seed) +
       ". CRLB = sqrt(mean over trials of the bound's variance) for real "
-      "amplitudes; 'x CRLB' = RMSE / CRLB. 'polish' is Gauss-Newton / "
-      "variable projection with real amplitudes started from the pencil "
+      "amplitudes; 'x CRLB' = RMSE / CRLB. 'polish' is variable "
+      "projection / damped Newton with real amplitudes started from the pencil "
       "(tof::PolishPaths); 'polish (complex a)' frees a phase per path.";
   Table table;
   table.name = "efficiency";

@@ -20,8 +20,11 @@
 //      J^T J = D^T D - M^T G^-1 M,   J^T r = C^T A^T r - D^T r,
 //      (D^T r)_q = -a_q sum_i k_i Im(conj z_iq r_i),
 //    all from the same per-frequency products as G (P x P, no 2N x P
-//    matrices). Every fit computes them, so an accepted trial is ready for
-//    the next LM iteration.
+//    matrices), and Newton's curvature term (VarProKernel::Curvature)
+//      T_q = a_q sum_i k_i^2 Re(conj z_iq r_i)
+//          = a_q (sum_i k_i^2 Re(conj z_iq X_i) - sum_s a_s S2_qs).
+//    Every fit computes them, so an accepted trial is ready for the next
+//    LM iteration.
 //  - z_iq by the power recurrence z_{i+1,q} = z_iq w_q^h from
 //    w_q = exp(-j k_1 d_q): one vector sincos per path per fit.
 //  - Levenberg-Marquardt as the reference (same damping schedule, same
@@ -199,6 +202,7 @@ struct Fit {
   Vec a[P];
   Vec jtj[P][P];
   Vec jtr[P];
+  Vec curvature[P];  // T_q (VarProKernel::Curvature in path_polish.cc)
 };
 
 template <int P>
@@ -207,6 +211,7 @@ TOF_FPK_INLINE void Select(Mask m, const Fit<P>& from, Fit<P>* to) {
     to->d[q] = m ? from.d[q] : to->d[q];
     to->a[q] = m ? from.a[q] : to->a[q];
     to->jtr[q] = m ? from.jtr[q] : to->jtr[q];
+    to->curvature[q] = m ? from.curvature[q] : to->curvature[q];
     for (int s = 0; s < P; ++s) {
       to->jtj[q][s] = m ? from.jtj[q][s] : to->jtj[q][s];
     }
@@ -281,16 +286,18 @@ __attribute__((noinline)) void Evaluate(const Context<kN>& ctx,
                   : Power(w, ctx.harmonic_step);
   }
   // Upper triangles (q < r) of G, S1 = sum k Im(conj z_q z_r) and
-  // S2 = sum k^2 Re(conj z_q z_r); A^T b = Re sum conj(z_q) X and
-  // t_q = sum k Im(conj z_q X).
+  // S2 = sum k^2 Re(conj z_q z_r); A^T b = Re sum conj(z_q) X,
+  // t_q = sum k Im(conj z_q X) and u_q = sum k^2 Re(conj z_q X).
   Vec gram[P][P];
   Vec s1[P][P];
   Vec s2[P][P];
   Vec atb[P];
   Vec t[P];
+  Vec u[P];
   for (int q = 0; q < P; ++q) {
     atb[q] = Splat(0.0);
     t[q] = Splat(0.0);
+    u[q] = Splat(0.0);
     for (int r = q + 1; r < P; ++r) {
       gram[q][r] = Splat(0.0);
       s1[q][r] = Splat(0.0);
@@ -320,7 +327,9 @@ __attribute__((noinline)) void Evaluate(const Context<kN>& ctx,
     Vec* atb_i = i % 2 == 0 ? atb : atb_odd;
     Vec* t_i = i % 2 == 0 ? t : t_odd;
     for (int q = 0; q < P; ++q) {
-      atb_i[q] += z[i][q].re * ctx.x_re[i] + z[i][q].im * ctx.x_im[i];
+      const Vec re_zx = z[i][q].re * ctx.x_re[i] + z[i][q].im * ctx.x_im[i];
+      atb_i[q] += re_zx;
+      u[q] += k2 * re_zx;
       t_i[q] += k * (z[i][q].re * ctx.x_im[i] - z[i][q].im * ctx.x_re[i]);
       for (int r = q + 1; r < P; ++r) {
         const CVec p = ConjMul(z[i][q], z[i][r]);
@@ -339,6 +348,7 @@ __attribute__((noinline)) void Evaluate(const Context<kN>& ctx,
     for (int r = q + 1; r < P; ++r) {
       gram[r][q] = gram[q][r];
       s1[r][q] = -s1[q][r];
+      s2[r][q] = s2[q][r];
     }
   }
   Vec l[P][P];
@@ -363,7 +373,8 @@ __attribute__((noinline)) void Evaluate(const Context<kN>& ctx,
   // Without a second pass over the frequencies (r = X - sum_s a_s z_s):
   //   ||r||^2 = ||X||^2 - a^T A^T b            (a solves G a = A^T b),
   //   A^T r = A^T b - G a,
-  //   sum_i k_i Im(conj z_iq r_i) = t_q - sum_s a_s S1_qs.
+  //   sum_i k_i Im(conj z_iq r_i) = t_q - sum_s a_s S1_qs,
+  //   sum_i k_i^2 Re(conj z_iq r_i) = u_q - sum_s a_s S2_qs.
   // The first is exact up to rounding of order eps ||X||^2, far below the
   // noise; the explicit residual is computed where it is an output.
   Vec cost = ctx.norm2;
@@ -373,10 +384,14 @@ __attribute__((noinline)) void Evaluate(const Context<kN>& ctx,
     cost -= a[q] * atb[q];
     atr[q] = atb[q];
     dtr[q] = t[q];
+    Vec d2tr = u[q];
     for (int s = 0; s < P; ++s) {
       atr[q] -= gram[q][s] * a[s];
       dtr[q] -= s1[q][s] * a[s];
+      d2tr -= s2[q][s] * a[s];
     }
+    // T_q = sum_i k_i^2 Re(conj(a_q z_iq) r_i) (path_polish.cc).
+    f->curvature[q] = a[q] * d2tr;
   }
   cost = Max(cost, Splat(0.0));
   if (r_re != nullptr) {
@@ -448,15 +463,25 @@ __attribute__((noinline)) void Descend(const Context<kN>& ctx,
                   : damping;
     // The damping loop's bound: a lane past it had no accepted step.
     active &= damping <= Splat(kMaxDamping) * (Splat(1.0) + trace);
+    // Newton's system J^T J + diag(T) where it is positive definite at
+    // this damping, else Gauss-Newton's J^T J (as the reference).
     Vec lhs[P][P];
     for (int q = 0; q < P; ++q) {
       for (int r = 0; r < P; ++r) lhs[q][r] = best->jtj[q][r];
-      lhs[q][q] += damping;
+      lhs[q][q] += best->curvature[q] + damping;
     }
     Vec l[P][P];
     Vec inv[P];
     Vec pivot[P];
     Cholesky<P>(lhs, l, inv, pivot);
+    Mask indefinite = None();
+    for (int q = 0; q < P; ++q) indefinite |= ~(pivot[q] > Splat(0.0));
+    if (Any(indefinite & active)) {
+      for (int q = 0; q < P; ++q) {
+        lhs[q][q] = indefinite ? best->jtj[q][q] + damping : lhs[q][q];
+      }
+      Cholesky<P>(lhs, l, inv, pivot);
+    }
     Vec step[P];
     for (int q = 0; q < P; ++q) step[q] = -best->jtr[q];
     CholeskySolve<P>(l, inv, step);

@@ -106,6 +106,33 @@ class VarProKernel {
     *jac = A_ * coeff - *jac;
   }
 
+  // The part of the projected cost's Hessian that Gauss-Newton (J^T J)
+  // leaves out, along each path's own depth, at the last Fit: with m_q the
+  // path's share of the model (A's columns of path q times their
+  // amplitudes, stacked [Re; Im]) and d^2 m_q / dd_q^2 = -k^2 m_q,
+  //   T_q = -r^T d^2 m_q / dd_q^2 = sum_l k_l^2 (r_l m_q,l + r_N+l m_q,N+l),
+  // half the residual's curvature along d_q. The exact Hessian (half) of the
+  // cost with the amplitudes projected out is J^T J + diag(T) plus terms in
+  // r^T dm_q/dd_q, which vanish where the gradient does (they are the
+  // gradient over a_q); with diag(T) the descent converges quadratically
+  // where the residual is large, where J^T J alone converges linearly.
+  void Curvature(VecP* curvature) const {
+    curvature->resize(p_);
+    for (int q = 0; q < p_; ++q) {
+      double sum = 0.0;
+      for (int l = 0; l < n_; ++l) {
+        double m_re = A_(l, q) * a_(q);
+        double m_im = A_(n_ + l, q) * a_(q);
+        if (complex_) {
+          m_re += A_(l, p_ + q) * a_(p_ + q);
+          m_im += A_(n_ + l, p_ + q) * a_(p_ + q);
+        }
+        sum += k_[l] * k_[l] * (r_(l) * m_re + r_(n_ + l) * m_im);
+      }
+      (*curvature)(q) = sum;
+    }
+  }
+
   const VecM& amplitudes() const { return a_; }
   // Reflectivities are non-negative: with real amplitudes, a_k < 0 is the
   // same path shifted by half a period (exp(-j w (t + T/2)) = -exp(-j w t)
@@ -191,12 +218,22 @@ double LevenbergMarquardt(const PolishOptions& options,
     kernel->Jacobian(best, &jac);
     const typename Kernel::MatP jtj = jac.transpose() * jac;
     const typename Kernel::VecP jtr = jac.transpose() * kernel->residual();
+    typename Kernel::VecP curvature;
+    kernel->Curvature(&curvature);
     if (damping < 0.0) damping = options.initial_damping * jtj.trace() / p;
     bool accepted = false;
     while (!accepted && damping <= kMaxDamping * (1.0 + jtj.trace())) {
+      // Newton's system (J^T J + diag(T), see Kernel::Curvature) where it
+      // is positive definite at this damping, else Gauss-Newton's.
       typename Kernel::MatP lhs = jtj;
+      lhs.diagonal() += curvature;
       lhs.diagonal().array() += damping;
-      const Eigen::LLT<typename Kernel::MatP> llt(lhs);
+      Eigen::LLT<typename Kernel::MatP> llt(lhs);
+      if (llt.info() != Eigen::Success) {
+        lhs = jtj;
+        lhs.diagonal().array() += damping;
+        llt.compute(lhs);
+      }
       if (llt.info() != Eigen::Success) break;
       const typename Kernel::VecP step = -llt.solve(jtr);
       if (!step.allFinite()) break;

@@ -387,6 +387,39 @@ TEST(PathPolishTest, StatisticalToleranceStopsWithinAShareOfTheStandardError) {
       << "the statistical rule never ended the descent before 1e-7 m did";
 }
 
+// With an unmodelled third path the residual is large, where Gauss-Newton
+// (J^T J alone) converges only linearly; with the residual's curvature
+// (VarProKernel::Curvature) the descent is Newton's and converges
+// quadratically. From 15 cm and 20 cm off, the larger of the two depths'
+// distances to the converged answer after 1..4 steps: Newton 4.7e-2,
+// 8.8e-4, 7.0e-7, 2.0e-12 m; Gauss-Newton 1.6e-2, 1.7e-3, 1.9e-4, 2.0e-5 m.
+TEST(PathPolishTest, ConvergesQuadraticallyWhereTheResidualIsLarge) {
+  const FrequencyPlan plan = FrequencyPlan::Default();
+  std::mt19937_64 rng(20261218);
+  const PhasorVector x = WithNoise(
+      rng, 1e-3, Model(plan, {3.0, 5.5, 8.2}, {1.0, 0.5, 0.15}));
+  PolishOptions converged;
+  converged.max_iterations = 200;
+  converged.residual_restarts = 0;
+  converged.depth_tolerance_sigma = 0.0;
+  converged.depth_tolerance_m = 0.0;
+  PolishOptions four_steps = converged;
+  four_steps.max_iterations = 4;
+
+  PixelPaths full = Start({3.15, 5.3});
+  PixelPaths early = full;
+  ASSERT_TRUE(PolishPaths(plan, x, converged, &full).ok());
+  ASSERT_TRUE(PolishPaths(plan, x, four_steps, &early).ok());
+  ASSERT_EQ(early.count, 2);
+  ASSERT_GT(full.residual, 0.05) << "the residual must be large for the test";
+  for (int q = 0; q < 2; ++q) {
+    std::printf("path %d: %.3g m from the converged depth after 4 steps\n", q,
+                std::abs(early.depth_m[q] - full.depth_m[q]));
+    EXPECT_LT(std::abs(early.depth_m[q] - full.depth_m[q]), 1e-9)
+        << "path " << q;
+  }
+}
+
 TEST(PathPolishTest, RejectsMalformedInput) {
   const FrequencyPlan plan = FrequencyPlan::Default();
   const PhasorVector x = Model(plan, {4.0}, {1.0});

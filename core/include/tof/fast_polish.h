@@ -4,9 +4,10 @@
 // structure-of-arrays kernel (8 pixels per vector batch, compiled for generic
 // x86-64, AVX2 and AVX-512; AVX-512 is used at run time where the CPU has
 // it). The kernel runs the reference algorithm step for step (variable
-// projection, Levenberg-Marquardt with Kaufman's Jacobian, the same damping
-// schedule and stopping rules, residual restarts on the same periodogram
-// grid) with real amplitudes on uniform plans, N <= 32, P = 1..3:
+// projection, Levenberg-Marquardt with Kaufman's Jacobian and Newton's
+// Hessian, the same damping schedule and stopping rules, residual restarts
+// on the same periodogram grid) with real amplitudes on uniform plans,
+// N <= 32, P = 1..3:
 //  - the P x P normal equations from per-frequency products (no 2N x P
 //    matrices), one vector sincos per path per fit and power recurrences
 //    over the frequencies;

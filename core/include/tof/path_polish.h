@@ -12,8 +12,12 @@
 // amplitudes solve a linear least-squares problem on the stacked real system
 // [Re V; Im V] a = [Re X; Im X] (real a_k) or its complex counterpart; the
 // projected residual is minimised over the delays alone by Levenberg-Marquardt
-// with Kaufman's Jacobian, followed by residual restarts (see
-// PolishOptions). Fixed-size Eigen kernels for P <= 3.
+// with Kaufman's Jacobian J and Newton's Hessian: J^T J plus the residual's
+// curvature along each path's own depth, so that the descent converges
+// quadratically even where the residual is large (an unmodelled weak path,
+// what SC leaves of the distortion), where J^T J alone converges only
+// linearly; J^T J where that sum is not positive definite. Followed by
+// residual restarts (see PolishOptions). Fixed-size Eigen kernels for P <= 3.
 //
 // With real amplitudes the answer must have a_k >= 0 (reflectivities): a
 // descent or restart ending with a negative amplitude is not accepted.
@@ -54,7 +58,8 @@ struct PolishOptions {
   // Real amplitudes once the IRF is calibrated (the physical model); use
   // kComplex on uncalibrated data, where each path keeps a free phase.
   AmplitudeModel amplitude_model = AmplitudeModel::kReal;
-  // Levenberg-Marquardt iterations (each solves a P x P system).
+  // Levenberg-Marquardt iterations (accepted steps; each solves a P x P
+  // system).
   int max_iterations = 6;
   // Stop when a proposed step moves every depth by less than this, metres
   // (the step is taken if it lowers the cost; rejected, it means the
