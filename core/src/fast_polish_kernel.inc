@@ -623,14 +623,36 @@ TOF_FPK_INLINE Vec PeakDepth(const Context<kN>& ctx,
   Vec y_re[4 * kMaxN];
   Vec y_im[4 * kMaxN];
   ResidualSpectrum(ctx, shape, r_re, r_im, y_re, y_im);
-  Vec best_power = Splat(-1.0);
-  Vec best_g = Splat(0.0);
-  for (int g = 0; g < grid; ++g) {
-    const int v = (shape.grid_stride * g) % grid;
-    const Vec power = y_re[v] * y_re[v] + y_im[v] * y_im[v];
-    const Mask better = power > best_power;
-    best_power = better ? power : best_power;
-    best_g = better ? Splat(static_cast<double>(g)) : best_g;
+  // Four running maxima, over g = 4 j + c, so that their compare-and-select
+  // chains overlap; merged so that the first maximum in grid order wins, as
+  // with one. v = m g mod G steps without a division.
+  constexpr int kChains = 4;
+  Vec chain_power[kChains];
+  Vec chain_g[kChains];
+  for (int c = 0; c < kChains; ++c) {
+    chain_power[c] = Splat(-1.0);
+    chain_g[c] = Splat(0.0);
+  }
+  const int stride = shape.grid_stride % grid;
+  int v = 0;
+  for (int g0 = 0; g0 < grid; g0 += kChains) {
+    for (int c = 0; c < kChains && g0 + c < grid; ++c) {
+      const Vec power = y_re[v] * y_re[v] + y_im[v] * y_im[v];
+      const Mask better = power > chain_power[c];
+      chain_power[c] = better ? power : chain_power[c];
+      chain_g[c] = better ? Splat(static_cast<double>(g0 + c)) : chain_g[c];
+      v += stride;
+      if (v >= grid) v -= grid;
+    }
+  }
+  Vec best_power = chain_power[0];
+  Vec best_g = chain_g[0];
+  for (int c = 1; c < kChains; ++c) {
+    const Mask better =
+        (chain_power[c] > best_power) |
+        ((chain_power[c] == best_power) & (chain_g[c] < best_g));
+    best_power = better ? chain_power[c] : best_power;
+    best_g = better ? chain_g[c] : best_g;
   }
   *peak_power = best_power;
   return Splat(shape.range_m) * best_g / Splat(static_cast<double>(grid));
