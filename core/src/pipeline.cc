@@ -92,6 +92,12 @@ std::int64_t NanosecondsBetween(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(b - a).count();
 }
 
+// CANCELLED once `c` is cancelled, else OK.
+Status CheckCancelled(const Cancellation* c) {
+  return IsCancelled(c) ? Cancelled("frame: cancelled while it ran")
+                        : Status::Ok();
+}
+
 }  // namespace
 
 std::string_view RefinementName(Refinement r) {
@@ -224,7 +230,8 @@ StatusOr<std::unique_ptr<Pipeline>> Pipeline::Create(
 Status Pipeline::Run(const RawFrameView& frame,
                      WorkerPool* pool,
                      DepthMaps* out,
-                     StageTimings* timings) const {
+                     StageTimings* timings,
+                     const Cancellation* cancellation) const {
   if (dynamic_cast<const FastMatrixPencilEstimator*>(estimator_.get()) !=
       nullptr) {
     // Decoded block by block, on every core, into the estimator's input.
@@ -234,19 +241,20 @@ Status Pipeline::Run(const RawFrameView& frame,
         [&](int first, Eigen::Ref<PhasorMatrix> block) {
           return decoder_.DecodeRange(frame, first, block);
         },
-        pool, out, timings);
+        pool, out, timings, cancellation);
   }
   const auto start = Clock::now();
   StatusOr<PhasorCube> cube = Decode(frame, config_.tile, config_.plan);
   if (!cube.ok()) return cube.status();
   if (timings != nullptr) timings->decode_s = SecondsSince(start);
-  return RunOnCube(std::move(*cube), pool, out, timings);
+  return RunOnCube(std::move(*cube), pool, out, timings, cancellation);
 }
 
 Status Pipeline::RunOnCube(PhasorCube cube,
                            WorkerPool* pool,
                            DepthMaps* out,
-                           StageTimings* timings) const {
+                           StageTimings* timings,
+                           const Cancellation* cancellation) const {
   if (cube.frequency_count() != config_.plan.size()) {
     return InvalidArgument("phasor cube has " +
                            std::to_string(cube.frequency_count()) +
@@ -261,7 +269,7 @@ Status Pipeline::RunOnCube(PhasorCube cube,
           block = cube.data.middleCols(first, block.cols());
           return Status::Ok();
         },
-        pool, out, timings);
+        pool, out, timings, cancellation);
   }
   const bool polish = !config_.refinements.empty() &&
                       config_.refinements.back() == Refinement::kPolish;
@@ -281,6 +289,7 @@ Status Pipeline::RunOnCube(PhasorCube cube,
       case Refinement::kCadzow: {
         const CadzowOptions options{config_.cadzow_iterations, config_.max_paths};
         TOF_RETURN_IF_ERROR(ForEachPixel(cube.pixel_count(), pool, [&](int i) {
+          TOF_RETURN_IF_ERROR(CheckCancelled(cancellation));
           CadzowDenoise(options, cube.data.col(i));
           return Status::Ok();
         }));
@@ -296,6 +305,7 @@ Status Pipeline::RunOnCube(PhasorCube cube,
   DepthMaps maps;
   maps.Resize(cube.rows, cube.cols, config_.max_paths);
   TOF_RETURN_IF_ERROR(ForEachPixel(cube.pixel_count(), pool, [&](int i) {
+    TOF_RETURN_IF_ERROR(CheckCancelled(cancellation));
     PixelPaths paths;
     TOF_RETURN_IF_ERROR(
         estimator_->Estimate(cube.data.col(i), config_.max_paths, &paths));
@@ -316,7 +326,8 @@ Status Pipeline::RunFused(int rows,
                           const BlockSource& source,
                           WorkerPool* pool,
                           DepthMaps* out,
-                          StageTimings* timings) const {
+                          StageTimings* timings,
+                          const Cancellation* cancellation) const {
   const auto* batch_estimator =
       static_cast<const FastMatrixPencilEstimator*>(estimator_.get());
   const bool polish = !config_.refinements.empty() &&
@@ -368,6 +379,7 @@ Status Pipeline::RunFused(int rows,
         PhasorMatrix work(n, block_size);
         PhasorMatrix product(n, block_size);
         for (int b = begin; b < end; b += block_size) {
+          TOF_RETURN_IF_ERROR(CheckCancelled(cancellation));
           const int count = std::min(block_size, end - b);
           const auto t0 = Clock::now();
           auto block = work.leftCols(count);
@@ -413,6 +425,7 @@ Status Pipeline::RunFused(int rows,
                 break;
               case Refinement::kCadzow:
                 for (int i = 0; i < count; ++i) {
+                  TOF_RETURN_IF_ERROR(CheckCancelled(cancellation));
                   CadzowDenoise(cadzow, block.col(i));
                 }
                 break;

@@ -123,7 +123,7 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::PutCalibration(
     grpc::ByteBuffer* response) {
   grpc::ServerUnaryReactor* reactor = nullptr;
   auto* call = RawUnaryCall<v1::PutCalibrationRequest, v1::Calibration>::Start(
-      context, request, response, "PutCalibration", metrics_, &reactor);
+      request, response, "PutCalibration", metrics_, &reactor);
   if (call == nullptr) return reactor;
   grpc::Status auth = authorizer_->Check(*context);
   if (!auth.ok()) return call->Finish(auth);
@@ -142,12 +142,12 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::PutCalibration(
 }
 
 grpc::ServerUnaryReactor* CalibrationServiceImpl::GetCalibration(
-    grpc::CallbackServerContext* context,
+    grpc::CallbackServerContext* /*context*/,  // reads need no token
     const grpc::ByteBuffer* request,
     grpc::ByteBuffer* response) {
   grpc::ServerUnaryReactor* reactor = nullptr;
   auto* call = RawUnaryCall<v1::GetCalibrationRequest, v1::Calibration>::Start(
-      context, request, response, "GetCalibration", metrics_, &reactor);
+      request, response, "GetCalibration", metrics_, &reactor);
   if (call == nullptr) return reactor;
   CalibrationStore::Entry entry;
   grpc::Status s =
@@ -157,13 +157,13 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::GetCalibration(
 }
 
 grpc::ServerUnaryReactor* CalibrationServiceImpl::ListCalibrations(
-    grpc::CallbackServerContext* context,
+    grpc::CallbackServerContext* /*context*/,  // reads need no token
     const grpc::ByteBuffer* request,
     grpc::ByteBuffer* response) {
   grpc::ServerUnaryReactor* reactor = nullptr;
   auto* call =
       RawUnaryCall<v1::ListCalibrationsRequest, v1::ListCalibrationsResponse>::Start(
-          context, request, response, "ListCalibrations", metrics_, &reactor);
+          request, response, "ListCalibrations", metrics_, &reactor);
   if (call == nullptr) return reactor;
   std::vector<v1::CalibrationSummary> summaries;
   grpc::Status s = store_->List(call->request().id(), &summaries);
@@ -180,7 +180,7 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::DeleteCalibration(
   grpc::ServerUnaryReactor* reactor = nullptr;
   auto* call =
       RawUnaryCall<v1::DeleteCalibrationRequest, v1::DeleteCalibrationResponse>::Start(
-          context, request, response, "DeleteCalibration", metrics_, &reactor);
+          request, response, "DeleteCalibration", metrics_, &reactor);
   if (call == nullptr) return reactor;
   grpc::Status auth = authorizer_->Check(*context);
   if (!auth.ok()) return call->Finish(auth);
@@ -205,7 +205,7 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::BuildFromSweep(
     grpc::ByteBuffer* response) {
   grpc::ServerUnaryReactor* reactor = nullptr;
   auto* call = RawUnaryCall<v1::BuildFromSweepRequest, v1::Calibration>::Start(
-      context, request, response, "BuildFromSweep", metrics_, &reactor);
+      request, response, "BuildFromSweep", metrics_, &reactor);
   if (call == nullptr) return reactor;
   grpc::Status auth = authorizer_->Check(*context);
   if (!auth.ok()) return call->Finish(auth);

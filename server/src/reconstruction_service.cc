@@ -100,7 +100,7 @@ class ReconstructStream final
   void OnCancel() override {
     {
       std::lock_guard<std::mutex> lock(mu_);
-      cancelled_.store(true);
+      cancellation_.Cancel();
       EndCancelledLocked();
     }
     Pump();
@@ -233,7 +233,7 @@ class ReconstructStream final
   // On a pool thread, or on the gRPC thread that read the frame.
   void RunFrame(FrameTask task) {
     v1::DepthResult result;
-    if (!cancelled_.load()) {
+    if (!cancellation_.cancelled()) {
       if (!task.request_error.empty()) {
         result.set_status_code(static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
         result.set_error_message(task.request_error);
@@ -241,7 +241,7 @@ class ReconstructStream final
       } else {
         ProcessFrame(*task.session, *task.frame,
                      task.split ? service_->pool_ : nullptr, service_->metrics_,
-                     task.received, Clock::now(), &result);
+                     task.received, Clock::now(), &cancellation_, &result);
       }
     }
     {
@@ -347,7 +347,8 @@ class ReconstructStream final
 
   ReconstructionService* const service_;
   grpc::CallbackServerContext* const context_;
-  std::atomic<bool> cancelled_{false};
+  // Set by OnCancel; the frames running poll it (Pipeline::Run).
+  Cancellation cancellation_;
 
   std::mutex mu_;
   grpc::ByteBuffer read_bytes_;     // target of the one read in flight
@@ -396,7 +397,7 @@ grpc::ServerUnaryReactor* ReconstructionService::ReconstructFrame(
   const Clock::time_point received = Clock::now();
   grpc::ServerUnaryReactor* reactor = nullptr;
   auto* call = RawUnaryCall<v1::ReconstructFrameRequest, v1::DepthResult>::Start(
-      context, request_bytes, response_bytes, kUnaryMethod, metrics_, &reactor);
+      request_bytes, response_bytes, kUnaryMethod, metrics_, &reactor);
   if (call == nullptr) return reactor;
   // Everything, including building the pipeline, runs on the pool.
   pool_->Submit([this, call, received, context] {
@@ -419,7 +420,13 @@ grpc::ServerUnaryReactor* ReconstructionService::ReconstructFrame(
       return;
     }
     ProcessFrame(session, request.frame(), pool_, metrics_, received,
-                 Clock::now(), call->response());
+                 Clock::now(), call->cancellation(), call->response());
+    if (call->response()->status_code() ==
+        static_cast<int>(grpc::StatusCode::CANCELLED)) {
+      call->Finish(grpc::Status(grpc::StatusCode::CANCELLED,
+                                "cancelled by the client or its deadline"));
+      return;
+    }
     call->Finish(grpc::Status::OK);
   });
   return reactor;

@@ -114,6 +114,7 @@ void ProcessFrame(const Session& session,
                   Metrics* metrics,
                   Clock::time_point received,
                   Clock::time_point started,
+                  const Cancellation* cancellation,
                   v1::DepthResult* out) {
   out->set_frame_id(frame.frame_id());
   out->set_capture_time_ns(frame.capture_time_ns());
@@ -136,7 +137,8 @@ void ProcessFrame(const Session& session,
     status = decoded.status();
   } else {
     DepthMaps maps;
-    status = session.pipeline->Run(decoded->view(), pool, &maps, &stages);
+    status = session.pipeline->Run(decoded->view(), pool, &maps, &stages,
+                                   cancellation);
     if (status.ok()) status = wire::DepthMapsToProto(maps, out);
   }
   const Clock::time_point finished = Clock::now();
@@ -147,7 +149,7 @@ void ProcessFrame(const Session& session,
     out->set_status_code(static_cast<int>(ToGrpcCode(status.code())));
     out->set_error_message(status.message());
   }
-  if (metrics == nullptr) return;
+  if (metrics == nullptr || status.code() == StatusCode::kCancelled) return;
   const double macropixels =
       static_cast<double>(session.settings.macro_rows()) *
       session.settings.macro_cols();

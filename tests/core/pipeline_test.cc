@@ -1,6 +1,9 @@
 #include <atomic>
 #include <cmath>
+#include <chrono>
+#include <cstdio>
 #include <memory>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -161,6 +164,76 @@ TEST(Pipeline, MalformedFrameIsAnErrorAndLeavesTheOutputAlone) {
   const Status s = pipeline->Run({4, 4, SampleLayout::kFourTap, samples}, nullptr, &maps);
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(maps.rows, 42);
+}
+
+// Every path through Run (the fused batch kernel, its per-block Cadzow, the
+// per-pixel path of the other methods) checks the cancellation first.
+TEST(Pipeline, CancelledFrameReturnsCancelledAndLeavesTheOutputAlone) {
+  Cancellation cancelled;
+  cancelled.Cancel();
+  WorkerPool two(2);
+  for (const Method method :
+       {Method::kMatrixPencil, Method::kIdft, Method::kBaseline}) {
+    for (const bool cadzow : {false, true}) {
+      PipelineConfig config;
+      config.method = method;
+      if (cadzow) config.refinements = {Refinement::kCadzow};
+      auto pipeline = Pipeline::Create(config, nullptr);
+      ASSERT_TRUE(pipeline.ok()) << pipeline.status().ToString();
+      std::vector<float> samples = Frame(config, 2, 3, [](int) {
+        return std::vector<testing::Path>{{4.0, 1.0}};
+      });
+      for (WorkerPool* pool : {static_cast<WorkerPool*>(nullptr), &two}) {
+        DepthMaps maps;
+        maps.rows = 42;
+        const Status s = (*pipeline)->Run(
+            {8, 12, SampleLayout::kFourTap, samples}, pool, &maps, nullptr,
+            &cancelled);
+        EXPECT_EQ(s.code(), StatusCode::kCancelled)
+            << MethodName(method) << (cadzow ? " + cadzow" : "");
+        EXPECT_EQ(maps.rows, 42);
+      }
+      DepthMaps maps;
+      const Cancellation untouched;
+      EXPECT_TRUE((*pipeline)
+                      ->Run({8, 12, SampleLayout::kFourTap, samples}, nullptr,
+                            &maps, nullptr, &untouched)
+                      .ok());
+      EXPECT_EQ(maps.rows, 2);
+    }
+  }
+}
+
+// A frame that would take 0.67 s on two threads (Cadzow at 300 iterations
+// on 4,096 macro-pixels) stops once another thread cancels it.
+TEST(Pipeline, CancelStopsAFrameThatIsRunning) {
+  PipelineConfig config;
+  config.refinements = {Refinement::kCadzow};
+  config.cadzow_iterations = 300;
+  auto pipeline = Pipeline::Create(config, nullptr);
+  ASSERT_TRUE(pipeline.ok()) << pipeline.status().ToString();
+  const int mrows = 64, mcols = 64;
+  std::vector<float> samples = Frame(config, mrows, mcols, [](int p) {
+    return std::vector<testing::Path>{{1.0 + 0.001 * p, 1.0}};
+  });
+  Cancellation cancellation;
+  WorkerPool pool(2);
+  std::thread canceller([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    cancellation.Cancel();
+  });
+  DepthMaps maps;
+  const auto start = std::chrono::steady_clock::now();
+  const Status s = (*pipeline)->Run(
+      {mrows * 4, mcols * 4, SampleLayout::kFourTap, samples}, &pool, &maps,
+      nullptr, &cancellation);
+  const double seconds = std::chrono::duration<double>(
+                             std::chrono::steady_clock::now() - start)
+                             .count();
+  canceller.join();
+  EXPECT_EQ(s.code(), StatusCode::kCancelled) << s.ToString();
+  EXPECT_EQ(maps.rows, 0);
+  std::printf("cancelled after %.3f s (cancel at 0.050 s)\n", seconds);
 }
 
 TEST(Pipeline, PolishingLowersTheNoisyDepthError) {

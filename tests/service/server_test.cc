@@ -11,6 +11,7 @@
 #include <thread>
 
 #include <grpcpp/generic/generic_stub.h>
+#include <prometheus/metric_family.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
@@ -444,6 +445,88 @@ TEST_F(ServerTest, CancelMidStreamFreesTheSession) {
   EXPECT_TRUE(WaitFor([&] { return server_->stats().live_streams == 0; }));
   EXPECT_EQ(server_->metrics().active_streams().Value(), 0);
   EXPECT_EQ(server_->metrics().frames_in_flight().Value(), 0);
+}
+
+// tof_rpc_errors_total{method, code} as the server's registry holds it.
+double RpcErrors(server::Metrics& metrics, const std::string& method,
+                 const std::string& code) {
+  for (const prometheus::MetricFamily& family :
+       metrics.registry()->Collect()) {
+    if (family.name != "tof_rpc_errors_total") continue;
+    for (const prometheus::ClientMetric& metric : family.metric) {
+      int matched = 0;
+      for (const prometheus::ClientMetric::Label& label : metric.label) {
+        matched += (label.name == "method" && label.value == method) ||
+                   (label.name == "code" && label.value == code);
+      }
+      if (matched == 2) return metric.counter.value;
+    }
+  }
+  return 0;
+}
+
+// A frame of Cadzow at 1,000 iterations (the most a config may ask for) on
+// 16,384 macro-pixels for the cancellation tests: without the cancellation
+// checks it ran to its end in about 19 s here.
+constexpr int kSlowRows = 512;
+constexpr int kSlowCols = 512;
+v1::StreamConfig SlowCadzowConfig() {
+  v1::StreamConfig config = MakeConfig(kSlowRows, kSlowCols);
+  config.add_refinements(v1::REFINEMENT_CADZOW);
+  config.set_cadzow_iterations(1000);
+  return config;
+}
+server::ServerOptions SlowCadzowOptions(const TempDir& dir) {
+  server::ServerOptions o = TestOptions(dir);
+  o.max_cadzow_pixel_iterations = 16384 * 1000;
+  return o;
+}
+
+// Cancelling stops the frame that is running, not only the frames after
+// it: the stream's session is gone within 3 s, where running the frame to
+// its end takes about 19 s. The cancelled frame is in no frame counter.
+TEST_F(ServerTest, CancelStopsTheFrameThatIsRunning) {
+  Restart(SlowCadzowOptions(dir_));
+  grpc::ClientContext context;
+  std::unique_ptr<Stream> stream = stub_->Reconstruct(&context);
+  ASSERT_TRUE(stream->Write(ConfigRequest(SlowCadzowConfig())));
+  ASSERT_TRUE(stream->Write(FrameRequest(MakeFrame(0, kSlowRows, kSlowCols))));
+  ASSERT_TRUE(WaitFor(
+      [&] { return server_->metrics().frames_in_flight().Value() == 1; }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // running
+  context.TryCancel();
+  v1::DepthResult r;
+  while (stream->Read(&r)) {
+  }
+  EXPECT_EQ(stream->Finish().error_code(), grpc::StatusCode::CANCELLED);
+  EXPECT_TRUE(WaitFor([&] { return server_->stats().live_streams == 0; },
+                      std::chrono::seconds(3)));
+  EXPECT_EQ(server_->metrics().frames_in_flight().Value(), 0);
+  EXPECT_EQ(server_->metrics().frames_ok().Value(), 0);
+  EXPECT_EQ(server_->metrics().frames_error().Value(), 0);
+}
+
+// The same for a unary call whose deadline passes: the call ends CANCELLED
+// on the server (counted) within 3 s of the deadline.
+TEST_F(ServerTest, DeadlineStopsAUnaryFrameThatIsRunning) {
+  Restart(SlowCadzowOptions(dir_));
+  v1::ReconstructFrameRequest request;
+  *request.mutable_config() = SlowCadzowConfig();
+  *request.mutable_frame() = MakeFrame(0, kSlowRows, kSlowCols);
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() +
+                       std::chrono::milliseconds(300));
+  v1::DepthResult r;
+  const grpc::Status status = stub_->ReconstructFrame(&context, request, &r);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        return RpcErrors(server_->metrics(), "ReconstructFrame", "CANCELLED") ==
+               1;
+      },
+      std::chrono::seconds(3)));
+  EXPECT_EQ(server_->metrics().frames_ok().Value(), 0);
+  EXPECT_EQ(server_->metrics().frames_error().Value(), 0);
 }
 
 TEST_F(ServerTest, DeadlineEndsTheStreamAndFreesTheSession) {

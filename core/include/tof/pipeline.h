@@ -9,6 +9,7 @@
 
 #include "tof/calibration.h"
 #include "tof/cadzow.h"
+#include "tof/cancellation.h"
 #include "tof/decode.h"
 #include "tof/depth_maps.h"
 #include "tof/estimator.h"
@@ -73,16 +74,20 @@ class Pipeline final {
 
   // Runs the whole pipeline on one raw frame. `pool` may be null (runs on the
   // calling thread). Errors name what is wrong with the frame; `out` is
-  // untouched on error.
+  // untouched on error. When `cancellation` (may be null) is cancelled
+  // while the frame runs, returns CANCELLED within about one block of
+  // macro-pixels (tof/cancellation.h), `out` untouched.
   Status Run(const RawFrameView& frame,
              WorkerPool* pool,
              DepthMaps* out,
-             StageTimings* timings = nullptr) const;
+             StageTimings* timings = nullptr,
+             const Cancellation* cancellation = nullptr) const;
   // Same from an already decoded cube (refinements + estimation).
   Status RunOnCube(PhasorCube cube,
                    WorkerPool* pool,
                    DepthMaps* out,
-                   StageTimings* timings = nullptr) const;
+                   StageTimings* timings = nullptr,
+                   const Cancellation* cancellation = nullptr) const;
 
  private:
   // Fills `block` (N x block.cols()) with macro-pixels first, first + 1, ...
@@ -100,7 +105,8 @@ class Pipeline final {
                   const BlockSource& source,
                   WorkerPool* pool,
                   DepthMaps* out,
-                  StageTimings* timings) const;
+                  StageTimings* timings,
+                  const Cancellation* cancellation) const;
 
   PipelineConfig config_;
   FrameDecoder decoder_;

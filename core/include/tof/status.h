@@ -16,6 +16,7 @@ enum class StatusCode {
   kFailedPrecondition,  // e.g. a refinement needs a calibration that is absent
   kOutOfRange,          // a value outside what the model allows
   kInternal,            // a numerical failure that should not happen
+  kCancelled,           // stopped on request (tof/cancellation.h)
 };
 
 const char* StatusCodeName(StatusCode code);
@@ -49,6 +50,9 @@ inline Status OutOfRange(std::string message) {
 }
 inline Status Internal(std::string message) {
   return Status(StatusCode::kInternal, std::move(message));
+}
+inline Status Cancelled(std::string message) {
+  return Status(StatusCode::kCancelled, std::move(message));
 }
 
 // Either a value or a non-OK Status. Accessing value() of an error is a

@@ -13,6 +13,7 @@
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/impl/codegen/proto_utils.h>
 
+#include "tof/cancellation.h"
 #include "tof/server/metrics.h"
 
 namespace tof::server {
@@ -32,19 +33,19 @@ grpc::Status SerializeResponse(const google::protobuf::Message& message,
 // and ends the call with Finish, which serialises the response when the
 // status is OK, counts an error in tof_rpc_errors_total{method, code},
 // finishes the reactor and frees the call. Returns the reactor for the
-// method to return.
+// method to return. cancellation() is cancelled when the client cancels the
+// call or its deadline passes, for long work to poll (valid until Finish).
 template <class Request, class Response>
 class RawUnaryCall final {
  public:
   // Finishes the call with INVALID_ARGUMENT when the request does not parse
   // (then *reactor is set and nullptr returned).
-  static RawUnaryCall* Start(grpc::CallbackServerContext* context,
-                             const grpc::ByteBuffer* request_bytes,
+  static RawUnaryCall* Start(const grpc::ByteBuffer* request_bytes,
                              grpc::ByteBuffer* response_bytes,
                              std::string_view method,
                              Metrics* metrics,
                              grpc::ServerUnaryReactor** reactor) {
-    auto* call = new RawUnaryCall(context, response_bytes, method, metrics);
+    auto* call = new RawUnaryCall(response_bytes, method, metrics);
     grpc::ByteBuffer bytes(*request_bytes);  // shares the slices
     const std::string error =
         ParseRequest(&bytes, Request::descriptor()->name(), &call->request_);
@@ -59,9 +60,10 @@ class RawUnaryCall final {
 
   const Request& request() const { return request_; }
   Response* response() { return &response_; }
+  const Cancellation* cancellation() const { return &reactor_->cancellation(); }
 
   grpc::ServerUnaryReactor* Finish(grpc::Status status) {
-    grpc::ServerUnaryReactor* reactor = reactor_;
+    Reactor* reactor = reactor_;
     if (status.ok()) {
       grpc::Status serialized = SerializeResponse(response_, response_bytes_);
       if (!serialized.ok()) {
@@ -78,16 +80,27 @@ class RawUnaryCall final {
   }
 
  private:
-  RawUnaryCall(grpc::CallbackServerContext* context,
-               grpc::ByteBuffer* response_bytes,
+  // Records the call's cancellation; gRPC's last callback deletes it (after
+  // Finish).
+  class Reactor final : public grpc::ServerUnaryReactor {
+   public:
+    const Cancellation& cancellation() const { return cancellation_; }
+    void OnCancel() override { cancellation_.Cancel(); }
+    void OnDone() override { delete this; }
+
+   private:
+    Cancellation cancellation_;
+  };
+
+  RawUnaryCall(grpc::ByteBuffer* response_bytes,
                std::string_view method,
                Metrics* metrics)
-      : reactor_(context->DefaultReactor()),
+      : reactor_(new Reactor),
         response_bytes_(response_bytes),
         method_(method),
         metrics_(metrics) {}
 
-  grpc::ServerUnaryReactor* const reactor_;
+  Reactor* const reactor_;
   grpc::ByteBuffer* const response_bytes_;
   const std::string_view method_;
   Metrics* const metrics_;

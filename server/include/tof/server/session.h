@@ -11,6 +11,7 @@
 #include <grpcpp/support/status.h>
 
 #include "tof/calibration.h"
+#include "tof/cancellation.h"
 #include "tof/pipeline.h"
 #include "tof/server/calibration_store.h"
 #include "tof/server/metrics.h"
@@ -51,12 +52,16 @@ grpc::Status OpenSession(const v1::StreamConfig& config,
 // the depth arrays (status_code 0) or status_code + error_message for a
 // malformed frame. Records the frame in `metrics` (may be null).
 // `received` is when the frame arrived, `started` when a worker took it.
+// Once `cancellation` (may be null) is cancelled the frame stops (status_code
+// CANCELLED, no arrays) and is recorded in no frame metric: its call ends
+// CANCELLED, which tof_rpc_errors_total counts.
 void ProcessFrame(const Session& session,
                   const v1::RawFrame& frame,
                   WorkerPool* pool,
                   Metrics* metrics,
                   Clock::time_point received,
                   Clock::time_point started,
+                  const Cancellation* cancellation,
                   v1::DepthResult* out);
 
 // Bytes of a result for `settings` (the packed arrays), for the size check.
