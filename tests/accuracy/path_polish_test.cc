@@ -342,28 +342,50 @@ TEST(PathPolishTest, ReducesErrorUnderNoiseOnAverage) {
   EXPECT_GT(rmse, 0.7 * bound);
 }
 
+// Three paths with light noise, for a fit of two: the weak third one the
+// model leaves out makes the residual large.
+PhasorVector ThreePathsForATwoPathFit(const FrequencyPlan& plan,
+                                      std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  return WithNoise(rng, 1e-3,
+                   Model(plan, {3.0, 5.5, 8.2}, {1.0, 0.5, 0.15}));
+}
+
+// A descent run to its end: no restarts, no statistical stopping rule.
+PolishOptions DescentToTheEnd() {
+  PolishOptions o;
+  o.max_iterations = 200;
+  o.residual_restarts = 0;
+  o.depth_tolerance_sigma = 0.0;
+  return o;
+}
+
+// The fits of x from {3.15, 5.3} m with `converged` and with `early`.
+struct TwoFits {
+  PixelPaths converged;
+  PixelPaths early;
+};
+TwoFits PolishBoth(const FrequencyPlan& plan, const PhasorVector& x,
+                   const PolishOptions& converged,
+                   const PolishOptions& early) {
+  TwoFits fits{Start({3.15, 5.3}), Start({3.15, 5.3})};
+  EXPECT_TRUE(PolishPaths(plan, x, converged, &fits.converged).ok());
+  EXPECT_TRUE(PolishPaths(plan, x, early, &fits.early).ok());
+  return fits;
+}
+
 // depth_tolerance_sigma ends the descent within a small share of the
-// depth's standard error. A weak path the two-path model leaves out makes
-// the residual large, where Levenberg-Marquardt converges only linearly, so
-// the rule stops it well before depth_tolerance_m would; the answer must
-// still be the fully converged one to within 1 % of its Cramer-Rao bound
-// at the noise level the residual shows.
+// depth's standard error, before depth_tolerance_m would where the
+// residual is large; the answer must still be the fully converged one to
+// within 1 % of its Cramer-Rao bound at the noise level the residual shows.
 TEST(PathPolishTest, StatisticalToleranceStopsWithinAShareOfTheStandardError) {
   const FrequencyPlan plan = FrequencyPlan::Default();
-  std::mt19937_64 rng(20261213);
-  const PhasorVector x = WithNoise(
-      rng, 1e-3, Model(plan, {3.0, 5.5, 8.2}, {1.0, 0.5, 0.15}));
-  PolishOptions converged;
-  converged.max_iterations = 200;
-  converged.residual_restarts = 0;
-  converged.depth_tolerance_sigma = 0.0;
+  const PhasorVector x = ThreePathsForATwoPathFit(plan, 20261213);
+  const PolishOptions converged = DescentToTheEnd();
   PolishOptions statistical = converged;
   statistical.depth_tolerance_sigma = 0.01;
 
-  PixelPaths full = Start({3.15, 5.3});
-  PixelPaths early = full;
-  ASSERT_TRUE(PolishPaths(plan, x, converged, &full).ok());
-  ASSERT_TRUE(PolishPaths(plan, x, statistical, &early).ok());
+  const auto [full, early] = PolishBoth(plan, x, converged, statistical);
   ASSERT_EQ(full.count, 2);
   ASSERT_EQ(early.count, 2);
   ASSERT_LT(std::abs(full.depth_m[0] - 3.0), 0.05);
@@ -395,21 +417,13 @@ TEST(PathPolishTest, StatisticalToleranceStopsWithinAShareOfTheStandardError) {
 // 8.8e-4, 7.0e-7, 2.0e-12 m; Gauss-Newton 1.6e-2, 1.7e-3, 1.9e-4, 2.0e-5 m.
 TEST(PathPolishTest, ConvergesQuadraticallyWhereTheResidualIsLarge) {
   const FrequencyPlan plan = FrequencyPlan::Default();
-  std::mt19937_64 rng(20261218);
-  const PhasorVector x = WithNoise(
-      rng, 1e-3, Model(plan, {3.0, 5.5, 8.2}, {1.0, 0.5, 0.15}));
-  PolishOptions converged;
-  converged.max_iterations = 200;
-  converged.residual_restarts = 0;
-  converged.depth_tolerance_sigma = 0.0;
+  const PhasorVector x = ThreePathsForATwoPathFit(plan, 20261218);
+  PolishOptions converged = DescentToTheEnd();
   converged.depth_tolerance_m = 0.0;
   PolishOptions four_steps = converged;
   four_steps.max_iterations = 4;
 
-  PixelPaths full = Start({3.15, 5.3});
-  PixelPaths early = full;
-  ASSERT_TRUE(PolishPaths(plan, x, converged, &full).ok());
-  ASSERT_TRUE(PolishPaths(plan, x, four_steps, &early).ok());
+  const auto [full, early] = PolishBoth(plan, x, converged, four_steps);
   ASSERT_EQ(early.count, 2);
   ASSERT_GT(full.residual, 0.05) << "the residual must be large for the test";
   for (int q = 0; q < 2; ++q) {
