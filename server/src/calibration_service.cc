@@ -123,10 +123,9 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::PutCalibration(
     grpc::ByteBuffer* response) {
   grpc::ServerUnaryReactor* reactor = nullptr;
   auto* call = RawUnaryCall<v1::PutCalibrationRequest, v1::Calibration>::Start(
-      request, response, "PutCalibration", metrics_, &reactor);
+      request, response, "PutCalibration", metrics_, &reactor,
+      authorizer_->Check(*context));
   if (call == nullptr) return reactor;
-  grpc::Status auth = authorizer_->Check(*context);
-  if (!auth.ok()) return call->Finish(auth);
   io_->Submit([this, call, peer = context->peer()] {
     CalibrationStore::Entry entry;
     grpc::Status s = store_->Put(call->request().calibration(), &entry);
@@ -180,10 +179,9 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::DeleteCalibration(
   grpc::ServerUnaryReactor* reactor = nullptr;
   auto* call =
       RawUnaryCall<v1::DeleteCalibrationRequest, v1::DeleteCalibrationResponse>::Start(
-          request, response, "DeleteCalibration", metrics_, &reactor);
+          request, response, "DeleteCalibration", metrics_, &reactor,
+          authorizer_->Check(*context));
   if (call == nullptr) return reactor;
-  grpc::Status auth = authorizer_->Check(*context);
-  if (!auth.ok()) return call->Finish(auth);
   io_->Submit([this, call, peer = context->peer()] {
     const v1::DeleteCalibrationRequest& r = call->request();
     std::uint32_t deleted = 0;
@@ -205,10 +203,9 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::BuildFromSweep(
     grpc::ByteBuffer* response) {
   grpc::ServerUnaryReactor* reactor = nullptr;
   auto* call = RawUnaryCall<v1::BuildFromSweepRequest, v1::Calibration>::Start(
-      request, response, "BuildFromSweep", metrics_, &reactor);
+      request, response, "BuildFromSweep", metrics_, &reactor,
+      authorizer_->Check(*context));
   if (call == nullptr) return reactor;
-  grpc::Status auth = authorizer_->Check(*context);
-  if (!auth.ok()) return call->Finish(auth);
   io_->Submit([this, call, peer = context->peer()] {
     v1::Calibration built;
     grpc::Status s = CalibrationFromSweep(call->request(), &built);

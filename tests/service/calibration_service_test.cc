@@ -191,6 +191,18 @@ TEST_F(CalibrationServiceTest, RequestsThatDoNotParseGetInvalidArgument) {
   EXPECT_EQ(server_->store().version_count(), 0u);
 }
 
+// Credentials are checked before the request is parsed: a caller without
+// the token learns nothing about what it sent.
+TEST_F(CalibrationServiceTest, UnauthorisedWritesAreRefusedBeforeTheyAreParsed) {
+  for (const char* method :
+       {"PutCalibration", "DeleteCalibration", "BuildFromSweep"}) {
+    const grpc::Status s = RawUnaryRpc(
+        channel_, std::string("/tof.v1.CalibrationService/") + method,
+        kUnparseableMessage, /*with_token=*/false);
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::UNAUTHENTICATED) << method;
+  }
+}
+
 TEST_F(CalibrationServiceTest, WritesNeedTheBearerToken) {
   v1::Calibration out;
   const v1::Calibration c = IrfCalibration("cam", GainA);

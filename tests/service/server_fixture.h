@@ -145,10 +145,11 @@ inline grpc::ByteBuffer MessageBytes(const google::protobuf::Message& message) {
 // bytes, with the test token; returns its status.
 inline grpc::Status RawUnaryRpc(const std::shared_ptr<grpc::Channel>& channel,
                                 const std::string& method,
-                                const std::string& request_bytes) {
+                                const std::string& request_bytes,
+                                bool with_token = true) {
   grpc::GenericStub stub(channel);
   grpc::ClientContext context;
-  AddToken(&context);
+  if (with_token) AddToken(&context);
   const grpc::ByteBuffer request = MessageBytes(request_bytes);
   grpc::ByteBuffer response;
   std::promise<grpc::Status> done;

@@ -38,14 +38,21 @@ grpc::Status SerializeResponse(const google::protobuf::Message& message,
 template <class Request, class Response>
 class RawUnaryCall final {
  public:
-  // Finishes the call with INVALID_ARGUMENT when the request does not parse
-  // (then *reactor is set and nullptr returned).
+  // Finishes the call with `admission` when that is not OK (e.g. the
+  // caller's credentials do not authorise it: then the request is not even
+  // parsed), else with INVALID_ARGUMENT when the request does not parse;
+  // then *reactor is set and nullptr returned.
   static RawUnaryCall* Start(const grpc::ByteBuffer* request_bytes,
                              grpc::ByteBuffer* response_bytes,
                              std::string_view method,
                              Metrics* metrics,
-                             grpc::ServerUnaryReactor** reactor) {
+                             grpc::ServerUnaryReactor** reactor,
+                             const grpc::Status& admission = grpc::Status::OK) {
     auto* call = new RawUnaryCall(response_bytes, method, metrics);
+    if (!admission.ok()) {
+      *reactor = call->Finish(admission);
+      return nullptr;
+    }
     grpc::ByteBuffer bytes(*request_bytes);  // shares the slices
     const std::string error =
         ParseRequest(&bytes, Request::descriptor()->name(), &call->request_);
