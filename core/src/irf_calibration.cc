@@ -3,6 +3,7 @@
 #include <cmath>
 #include <string>
 
+#include "short_number.h"
 #include "tof/units.h"
 
 namespace tof {
@@ -46,8 +47,11 @@ Status ValidateIrfGains(const PhasorVector& gains, int frequency_count) {
       return InvalidArgument("irf: gain " + std::to_string(l) + " is not finite");
     }
     if (std::abs(gains[l]) < kMinIrfGainMagnitude) {
-      return InvalidArgument("irf: gain " + std::to_string(l) +
-                             " is zero (singular calibration)");
+      return InvalidArgument(
+          "irf: gain " + std::to_string(l) + " has magnitude " +
+          internal::ShortNumber(std::abs(gains[l])) + ", below " +
+          internal::ShortNumber(kMinIrfGainMagnitude) +
+          " (singular calibration)");
     }
   }
   return Status::Ok();

@@ -206,7 +206,12 @@ TEST(IrfCalibration, RejectsSingularGains) {
   PhasorCube cube{1, 1, PhasorMatrix::Ones(16, 1)};
   const Status s = ApplyIrfGains(gains, &cube);
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
-  EXPECT_NE(s.message().find("gain 7"), std::string::npos);
+  EXPECT_EQ(s.message(),
+            "irf: gain 7 has magnitude 0, below 1e-12 (singular calibration)");
+  gains[7] = 1e-300;  // not zero, and no more usable
+  EXPECT_EQ(ApplyIrfGains(gains, &cube).message(),
+            "irf: gain 7 has magnitude 1e-300, below 1e-12 (singular "
+            "calibration)");
   EXPECT_FALSE(ApplyIrfGains(PhasorVector::Ones(4), &cube).ok());
   EXPECT_FALSE(MeasureIrfGains(PhasorVector::Ones(16), plan, -1.0, 1.0).ok());
   EXPECT_FALSE(MeasureIrfGains(PhasorVector::Ones(16), plan, 1.0, 0.0).ok());
