@@ -113,9 +113,10 @@ class VarProKernel {
   //   T_q = -r^T d^2 m_q / dd_q^2 = sum_l k_l^2 (r_l m_q,l + r_N+l m_q,N+l),
   // half the residual's curvature along d_q. The exact Hessian (half) of the
   // cost with the amplitudes projected out is J^T J + diag(T) plus terms in
-  // r^T dm_q/dd_q, which vanish where the gradient does (they are the
-  // gradient over a_q); with diag(T) the descent converges quadratically
-  // where the residual is large, where J^T J alone converges linearly.
+  // r^T dA_q/dd_q (A_q: path q's columns), the gradient over d_q divided
+  // by the amplitude, which vanish with the gradient at the minimum; so with
+  // diag(T) alone the descent converges quadratically where the residual is
+  // large, where J^T J alone converges linearly.
   void Curvature(VecP* curvature) const {
     curvature->resize(p_);
     for (int q = 0; q < p_; ++q) {
