@@ -138,7 +138,32 @@ Pipeline::Pipeline(PipelineConfig config,
     : config_(std::move(config)),
       decoder_(std::move(decoder)),
       calibration_(std::move(calibration)),
-      estimator_(std::move(estimator)) {}
+      estimator_(std::move(estimator)) {
+  // A chain of linear refinements (IRF, SC, PDF-SC) is one N x N matrix,
+  // which the batch kernel applies in registers; polishing, which can only
+  // come last, then works on the product the kernel hands back. Built once
+  // here when there is something to fold: a linear refinement besides a
+  // trailing polish.
+  const bool polish = !config_.refinements.empty() &&
+                      config_.refinements.back() == Refinement::kPolish;
+  bool linear = true;
+  for (Refinement r : config_.refinements) {
+    linear = linear && r != Refinement::kCadzow;
+  }
+  if (!linear || config_.refinements.size() <= (polish ? 1u : 0u)) return;
+  const int n = config_.plan.size();
+  folded_linear_chain_ = PhasorMatrix::Identity(n, n);
+  for (Refinement r : config_.refinements) {
+    if (r == Refinement::kIrf) {
+      folded_linear_chain_.array().colwise() /= calibration_->irf_gains.array();
+    } else if (r == Refinement::kSelfCompensation) {
+      folded_linear_chain_ = calibration_->compensation * folded_linear_chain_;
+    } else if (r == Refinement::kPdfSelfCompensation) {
+      folded_linear_chain_ =
+          calibration_->pdf_compensation * folded_linear_chain_;
+    }
+  }
+}
 
 StatusOr<std::unique_ptr<Pipeline>> Pipeline::Create(
     PipelineConfig config,
@@ -342,29 +367,11 @@ Status Pipeline::RunFused(int rows,
   std::atomic<std::int64_t> estimate_ns{0};
   const CadzowOptions cadzow{config_.cadzow_iterations, config_.max_paths};
   const int n = config_.plan.size();
-  // A chain of linear refinements (IRF, SC, PDF-SC) is one N x N matrix,
-  // which the batch kernel applies in registers; polishing, which can only
-  // come last, then works on the product the kernel hands back.
   bool linear = true;
   for (Refinement r : config_.refinements) {
     linear = linear && r != Refinement::kCadzow;
   }
-  // Something to fold: a linear refinement besides a trailing polish.
-  const bool fold_linear_chain =
-      linear && config_.refinements.size() > (polish ? 1u : 0u);
-  PhasorMatrix transform;
-  if (fold_linear_chain) {
-    transform = PhasorMatrix::Identity(n, n);
-    for (Refinement r : config_.refinements) {
-      if (r == Refinement::kIrf) {
-        transform.array().colwise() /= calibration_->irf_gains.array();
-      } else if (r == Refinement::kSelfCompensation) {
-        transform = calibration_->compensation * transform;
-      } else if (r == Refinement::kPdfSelfCompensation) {
-        transform = calibration_->pdf_compensation * transform;
-      }
-    }
-  }
+  const PhasorMatrix& transform = folded_linear_chain_;
   // Blocks of up to kBlock macro-pixels: every block ends with partly
   // filled batches in the estimator's extra passes (pixels with fewer
   // paths, unconverged ones) and in polishing's, so the larger the fewer;

@@ -112,6 +112,9 @@ class Pipeline final {
   FrameDecoder decoder_;
   std::shared_ptr<const CalibrationData> calibration_;
   std::unique_ptr<Estimator> estimator_;
+  // The linear refinements (IRF, SC, PDF-SC) as one N x N matrix, applied
+  // by the batch kernel; empty when there is nothing to fold.
+  PhasorMatrix folded_linear_chain_;
 };
 
 }  // namespace tof
