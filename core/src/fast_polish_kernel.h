@@ -4,9 +4,9 @@
 //
 // One call polishes kFastPolishLanes pixels with the same path count P at
 // once: real amplitudes, variable projection, Levenberg-Marquardt with
-// Kaufman's Jacobian and Newton's Hessian, and residual restarts, every step a vector operation
-// (over slices as wide as the instruction set's registers: 8, 4 or 2
-// lanes) with per-lane masks instead of branches.
+// Kaufman's Jacobian and Newton's Hessian, and residual restarts, every
+// step a vector operation (over slices as wide as the instruction set's
+// registers: 8, 4 or 2 lanes) with per-lane masks instead of branches.
 //
 // A pixel is polished in up to two calls (FastPolishStage): the descent
 // from the start and the restart gate for every pixel, then the restart

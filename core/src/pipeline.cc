@@ -92,6 +92,21 @@ std::int64_t NanosecondsBetween(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(b - a).count();
 }
 
+// Polishing, when configured, is the last refinement (Pipeline::Create).
+bool EndsWithPolish(const std::vector<Refinement>& refinements) {
+  return !refinements.empty() && refinements.back() == Refinement::kPolish;
+}
+
+// True when every refinement that changes the coefficients is linear in
+// them (IRF, SC, PDF-SC: all but Cadzow; a trailing polish refits the
+// estimates and leaves the coefficients alone).
+bool LinearRefinementsOnly(const std::vector<Refinement>& refinements) {
+  for (Refinement r : refinements) {
+    if (r == Refinement::kCadzow) return false;
+  }
+  return true;
+}
+
 // CANCELLED once `c` is cancelled, else OK.
 Status CheckCancelled(const Cancellation* c) {
   return IsCancelled(c) ? Cancelled("frame: cancelled while it ran")
@@ -144,13 +159,11 @@ Pipeline::Pipeline(PipelineConfig config,
   // come last, then works on the product the kernel hands back. Built once
   // here when there is something to fold: a linear refinement besides a
   // trailing polish.
-  const bool polish = !config_.refinements.empty() &&
-                      config_.refinements.back() == Refinement::kPolish;
-  bool linear = true;
-  for (Refinement r : config_.refinements) {
-    linear = linear && r != Refinement::kCadzow;
+  const bool polish = EndsWithPolish(config_.refinements);
+  if (!LinearRefinementsOnly(config_.refinements) ||
+      config_.refinements.size() <= (polish ? 1u : 0u)) {
+    return;
   }
-  if (!linear || config_.refinements.size() <= (polish ? 1u : 0u)) return;
   const int n = config_.plan.size();
   folded_linear_chain_ = PhasorMatrix::Identity(n, n);
   for (Refinement r : config_.refinements) {
@@ -296,8 +309,7 @@ Status Pipeline::RunOnCube(PhasorCube cube,
         },
         pool, out, timings, cancellation);
   }
-  const bool polish = !config_.refinements.empty() &&
-                      config_.refinements.back() == Refinement::kPolish;
+  const bool polish = EndsWithPolish(config_.refinements);
   auto start = Clock::now();
   for (Refinement r : config_.refinements) {
     switch (r) {
@@ -355,8 +367,7 @@ Status Pipeline::RunFused(int rows,
                           const Cancellation* cancellation) const {
   const auto* batch_estimator =
       static_cast<const FastMatrixPencilEstimator*>(estimator_.get());
-  const bool polish = !config_.refinements.empty() &&
-                      config_.refinements.back() == Refinement::kPolish;
+  const bool polish = EndsWithPolish(config_.refinements);
   const auto start = Clock::now();
   DepthMaps maps;
   maps.Resize(rows, cols, config_.max_paths);
@@ -367,10 +378,7 @@ Status Pipeline::RunFused(int rows,
   std::atomic<std::int64_t> estimate_ns{0};
   const CadzowOptions cadzow{config_.cadzow_iterations, config_.max_paths};
   const int n = config_.plan.size();
-  bool linear = true;
-  for (Refinement r : config_.refinements) {
-    linear = linear && r != Refinement::kCadzow;
-  }
+  const bool linear = LinearRefinementsOnly(config_.refinements);
   const PhasorMatrix& transform = folded_linear_chain_;
   // Blocks of up to kBlock macro-pixels: every block ends with partly
   // filled batches in the estimator's extra passes (pixels with fewer

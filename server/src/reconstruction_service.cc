@@ -15,6 +15,9 @@ namespace {
 
 constexpr std::string_view kStreamMethod = "Reconstruct";
 constexpr std::string_view kUnaryMethod = "ReconstructFrame";
+// The status message of a stream or unary call that was cancelled.
+constexpr const char* kCancelledMessage =
+    "cancelled by the client or its deadline";
 
 void UpdatePeak(std::atomic<std::int64_t>* peak, std::int64_t value) {
   std::int64_t old = peak->load();
@@ -129,7 +132,7 @@ class ReconstructStream final
   }
   void EndCancelledLocked() {
     EndLocked(grpc::Status(grpc::StatusCode::CANCELLED,
-                           "cancelled by the client or its deadline"));
+                           kCancelledMessage));
   }
 
   // Validating the config and building the pipeline (an IDFT grid can take
@@ -424,7 +427,7 @@ grpc::ServerUnaryReactor* ReconstructionService::ReconstructFrame(
     if (call->response()->status_code() ==
         static_cast<int>(grpc::StatusCode::CANCELLED)) {
       call->Finish(grpc::Status(grpc::StatusCode::CANCELLED,
-                                "cancelled by the client or its deadline"));
+                                kCancelledMessage));
       return;
     }
     call->Finish(grpc::Status::OK);
