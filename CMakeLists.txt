@@ -39,6 +39,8 @@ if(TOF_BUILD_SERVICE)
   find_package(spdlog REQUIRED)
   find_package(prometheus-cpp REQUIRED)
   find_package(nlohmann_json REQUIRED)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
 endif()
 
 include(cmake/TofTest.cmake)

@@ -60,7 +60,7 @@ umask 022
 
 echo "demo: starting tof-server (calibrations in $work/calibrations)"
 "$SERVER" --listen 127.0.0.1:0 --metrics-listen 127.0.0.1:0 \
-  --calibration-dir "$work/calibrations" --token-file "$work/token" \
+  --calibration-store "dir:$work/calibrations" --token-file "$work/token" \
   --grace-period-s 2 >"$work/server.log" 2>&1 &
 server_pid=$!
 port=""

@@ -76,7 +76,7 @@ head -c 32 /dev/urandom | base64 >"$work/token"
 
 read -r -a server_flags <<<"${TOF_SERVER_FLAGS:-}"
 "$BUILD_DIR/server/tof-server" --listen "$TARGET" --metrics-listen "" \
-  --calibration-dir "$work/calibrations" --token-file "$work/token" \
+  --calibration-store "dir:$work/calibrations" --token-file "$work/token" \
   --max-message-bytes 67108864 "${server_flags[@]}" >"$work/server.log" 2>&1 &
 server_pid=$!
 # Ours must be the server that answers: one already listening on the port

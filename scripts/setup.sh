@@ -16,6 +16,8 @@ PACKAGES=(
   libspdlog-dev                                  # logging
   prometheus-cpp-dev                             # metrics endpoint
   nlohmann-json3-dev                             # JSON config files and reports
+  libpq-dev                                      # PostgreSQL calibration store
+  postgresql                                     # real PostgreSQL 15 for the store tests
   openssl                                        # test certificates (TLS tests)
   prometheus                                     # real Prometheus for the metrics test
   python3-yaml docker-compose                    # deploy/validate.py: manifests, Compose schema

@@ -4,10 +4,14 @@ add_library(tof_server STATIC
   src/auth.cc
   src/calibration_service.cc
   src/calibration_store.cc
+  src/calibration_store_factory.cc
+  src/directory_calibration_store.cc
   src/grpc_status.cc
   src/logging.cc
   src/metrics.cc
   src/options.cc
+  src/postgres_calibration_store.cc
+  src/postgres_connection.cc
   src/raw_messages.cc
   src/reconstruction_service.cc
   src/session.cc
@@ -18,7 +22,7 @@ target_include_directories(tof_server PUBLIC
 target_link_libraries(tof_server
   PUBLIC tof_wire tof_core tof_proto gRPC::grpc++ gRPC::grpc++_reflection
          spdlog::spdlog prometheus-cpp::core prometheus-cpp::pull
-  PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json)
+  PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json PkgConfig::LIBPQ)
 target_compile_definitions(tof_server PRIVATE TOF_VERSION="${PROJECT_VERSION}")
 
 add_executable(tof-server src/main.cc)

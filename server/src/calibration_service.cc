@@ -109,13 +109,7 @@ CalibrationServiceImpl::CalibrationServiceImpl(CalibrationStore* store,
                                                const WriteAuthorizer* authorizer,
                                                Metrics* metrics,
                                                WorkerPool* io)
-    : store_(store), authorizer_(authorizer), metrics_(metrics), io_(io) {
-  UpdateGauge();
-}
-
-void CalibrationServiceImpl::UpdateGauge() {
-  metrics_->calibrations().Set(static_cast<double>(store_->version_count()));
-}
+    : store_(store), authorizer_(authorizer), metrics_(metrics), io_(io) {}
 
 grpc::ServerUnaryReactor* CalibrationServiceImpl::PutCalibration(
     grpc::CallbackServerContext* context,
@@ -131,7 +125,6 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::PutCalibration(
     grpc::Status s = store_->Put(call->request().calibration(), &entry);
     if (s.ok()) {
       *call->response() = *entry.proto;
-      UpdateGauge();
       spdlog::info("calibration \"{}\" v{} stored (put by {})",
                    entry.proto->id(), entry.proto->version(), peer);
     }
@@ -187,7 +180,6 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::DeleteCalibration(
     std::uint32_t deleted = 0;
     grpc::Status s = store_->Delete(r.id(), r.version(), &deleted);
     call->response()->set_deleted(deleted);
-    UpdateGauge();
     if (s.ok()) {
       spdlog::info("calibration \"{}\": {} version(s) deleted by {}", r.id(),
                    deleted, peer);
@@ -213,7 +205,6 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::BuildFromSweep(
     if (s.ok()) s = store_->Put(std::move(built), &entry);
     if (s.ok()) {
       *call->response() = *entry.proto;
-      UpdateGauge();
       spdlog::info("calibration \"{}\" v{} built from a sweep (by {})",
                    entry.proto->id(), entry.proto->version(), peer);
     }

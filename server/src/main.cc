@@ -26,10 +26,12 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "tof-server: %s\n", logging.message().c_str());
     return 2;
   }
-  tof::Status token = tof::server::ResolveToken(&options);
-  if (!token.ok()) {
-    spdlog::critical("{}", token.message());
-    return 2;
+  for (tof::Status resolved : {tof::server::ResolveToken(&options),
+                                tof::server::ResolveCalibrationStore(&options)}) {
+    if (!resolved.ok()) {
+      spdlog::critical("{}", resolved.message());
+      return 2;
+    }
   }
   if (!options.config.empty()) spdlog::info("configuration from {}", options.config);
 

@@ -58,6 +58,23 @@ Metrics::Metrics(const std::string& version, const std::string& kernels)
                        .Help("Calibration versions in the store")
                        .Register(r)
                        .Add({});
+  store_up_ = &BuildGauge()
+                   .Name("tof_calibration_store_up")
+                   .Help("1 while the calibration store can take writes")
+                   .Register(r)
+                   .Add({});
+  store_write_ = &BuildHistogram()
+                      .Name("tof_calibration_store_write_seconds")
+                      .Help("Time of one calibration put or delete in the "
+                            "store, durable")
+                      .Register(r)
+                      .Add({}, LatencyBuckets());
+  store_notify_lag_ = &BuildHistogram()
+                           .Name("tof_calibration_store_notify_lag_seconds")
+                           .Help("From another replica's calibration write to "
+                                 "this replica's snapshot (clocks of both)")
+                           .Register(r)
+                           .Add({}, LatencyBuckets());
   BuildGauge()
       .Name("tof_build_info")
       .Help("Build information; the value is always 1")

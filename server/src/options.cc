@@ -121,9 +121,19 @@ ParsedOptions ParseServerOptions(int argc,
   app.add_option("--metrics-listen", o.metrics_listen,
                  "Prometheus /metrics listen address host:port; empty "
                  "disables the endpoint");
-  app.add_option("--calibration-dir", o.calibration_dir,
-                 "calibration store directory (<dir>/<id>/v<version>.pb); "
-                 "created if missing");
+  CLI::Option* store = app.add_option(
+      "--calibration-store", o.calibration_store,
+      "where calibrations live: dir:PATH (a directory, created if missing; "
+      "processes on one machine may share it) or a PostgreSQL connection "
+      "string, postgresql://user@host:port/dbname?sslmode=verify-full or "
+      "\"host=... dbname=...\" (every replica shares it; the schema is "
+      "created at start-up). Put no password here: libpq reads PGPASSWORD, "
+      "PGPASSFILE or passfile=. Default: environment variable "
+      "TOF_CALIBRATION_STORE, else dir:./calibrations");
+  app.add_option("--calibration-store-file", o.calibration_store_file,
+                 "file holding the --calibration-store value (e.g. a mounted "
+                 "Secret with the DSN)")
+      ->excludes(store);
   app.add_option("--token-file", o.token_file,
                  "file holding the bearer token that calibration writes "
                  "(put, delete, build-from-sweep) must present as "
@@ -206,6 +216,26 @@ Status ResolveToken(ServerOptions* options) {
   return Status::Ok();
 }
 
+Status ResolveCalibrationStore(ServerOptions* options) {
+  if (!options->calibration_store_file.empty()) {
+    StatusOr<std::string> text = ReadTextFile(options->calibration_store_file);
+    if (!text.ok()) {
+      return InvalidArgument("--calibration-store-file: " + text.status().message());
+    }
+    options->calibration_store = Trim(*text);
+    if (options->calibration_store.empty()) {
+      return InvalidArgument("--calibration-store-file: " +
+                             options->calibration_store_file + " is empty");
+    }
+    return Status::Ok();
+  }
+  if (!options->calibration_store.empty()) return Status::Ok();
+  const char* env = std::getenv(kCalibrationStoreEnvironmentVariable);
+  options->calibration_store =
+      env != nullptr && !Trim(env).empty() ? Trim(env) : kDefaultCalibrationStore;
+  return Status::Ok();
+}
+
 std::size_t InlineFrameSubpixels(const ServerOptions& options,
                                  unsigned workers) {
   if (options.inline_frame_subpixels != kInlineFrameSubpixelsAuto) {
@@ -229,9 +259,6 @@ Status ValidateServerOptions(const ServerOptions& o) {
     if (path->empty()) continue;
     StatusOr<std::string> text = ReadTextFile(*path);
     if (!text.ok()) return InvalidArgument(std::string(flag) + ": " + text.status().message());
-  }
-  if (o.calibration_dir.empty()) {
-    return InvalidArgument("--calibration-dir: empty path");
   }
   return Status::Ok();
 }

@@ -10,6 +10,7 @@
 #include <spdlog/spdlog.h>
 
 #include "tof/fast_polish.h"
+#include "tof/server/calibration_store_factory.h"
 
 #ifndef TOF_VERSION
 #define TOF_VERSION "unknown"
@@ -18,15 +19,8 @@
 namespace tof::server {
 namespace {
 
-constexpr const char* kServiceNames[] = {"tof.v1.Reconstruction",
-                                         "tof.v1.CalibrationService"};
-
-void SetServing(grpc::Server* server, bool serving) {
-  grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();
-  if (health == nullptr) return;
-  health->SetServingStatus(serving);
-  for (const char* name : kServiceNames) health->SetServingStatus(name, serving);
-}
+constexpr char kReconstructionService[] = "tof.v1.Reconstruction";
+constexpr char kCalibrationService[] = "tof.v1.CalibrationService";
 
 Status MakeCredentials(const ServerOptions& o,
                        std::shared_ptr<grpc::ServerCredentials>* creds) {
@@ -68,9 +62,16 @@ Status TofServer::Start(const ServerOptions& options,
   if (!options.metrics_listen.empty()) {
     TOF_RETURN_IF_ERROR(s->metrics_->StartExposer(options.metrics_listen));
   }
-  grpc::Status opened = CalibrationStore::Open(options.calibration_dir, &s->store_);
+  TOF_RETURN_IF_ERROR(ResolveCalibrationStore(&s->options_));
+  CalibrationStoreMetrics store_metrics;
+  store_metrics.up = &s->metrics_->calibration_store_up();
+  store_metrics.write_seconds = &s->metrics_->calibration_store_write_seconds();
+  store_metrics.notify_lag_seconds =
+      &s->metrics_->calibration_store_notify_lag_seconds();
+  grpc::Status opened = OpenCalibrationStore(s->options_.calibration_store,
+                                             store_metrics, &s->store_);
   if (!opened.ok()) {
-    return InvalidArgument("--calibration-dir: " + opened.error_message());
+    return InvalidArgument("--calibration-store: " + opened.error_message());
   }
   s->authorizer_ = std::make_unique<WriteAuthorizer>(
       options.token, options.allow_unauthenticated_writes);
@@ -114,7 +115,10 @@ Status TofServer::Start(const ServerOptions& options,
     return InvalidArgument("--listen " + options.listen +
                            ": cannot listen on this address");
   }
-  SetServing(s->server_.get(), true);
+  // From here on the store's changes reach the gauge and the health status.
+  TofServer* self = s.get();
+  s->store_->SetObserver([self] { self->UpdateHealthAndGauge(); });
+  s->UpdateHealthAndGauge();
   const std::string inline_frames =
       inline_max == 0 ? "every frame on them"
                       : "frames up to " + std::to_string(inline_max) +
@@ -123,12 +127,13 @@ Status TofServer::Start(const ServerOptions& options,
       "tof-server {} listening on {} (port {}, {}), metrics on {}, {} workers "
       "({}), "
       "max {} frames in flight per stream, max message {} bytes, "
-      "calibrations in {} ({} versions), calibration writes {}",
+      "calibrations in {} ({} versions{}), calibration writes {}",
       ServerVersion(), options.listen, s->port_, s->tls_ ? (options.tls_client_ca.empty() ? "TLS" : "mutual TLS") : "plaintext",
       options.metrics_listen.empty() ? "(disabled)" : options.metrics_listen,
       s->pool_->size(), inline_frames, options.max_in_flight,
       options.max_message_bytes,
-      options.calibration_dir, s->store_->version_count(),
+      s->store_->description(), s->store_->version_count(),
+      s->store_->writable() ? "" : ", not reachable now",
       !options.token.empty()                  ? "need the bearer token"
       : options.allow_unauthenticated_writes ? "are open (unauthenticated)"
                                               : "are disabled (no token)");
@@ -147,7 +152,11 @@ void TofServer::Shutdown(std::chrono::duration<double> grace) {
     spdlog::info("shutting down: health NOT_SERVING, {:.1f} s grace for "
                  "running RPCs",
                  grace.count());
-    SetServing(server_.get(), false);
+    {
+      std::lock_guard<std::mutex> health_lock(health_mu_);
+      draining_ = true;
+    }
+    UpdateHealthAndGauge();
     const auto deadline =
         std::chrono::system_clock::now() +
         std::chrono::duration_cast<std::chrono::system_clock::duration>(grace);
@@ -157,8 +166,25 @@ void TofServer::Shutdown(std::chrono::duration<double> grace) {
   // cancelled); the pools drain, then the services can go.
   io_pool_.reset();
   pool_.reset();
-  server_.reset();
+  if (store_) store_->SetObserver(nullptr);
+  {
+    std::lock_guard<std::mutex> health_lock(health_mu_);
+    server_.reset();
+  }
   spdlog::info("shutdown complete");
+}
+
+void TofServer::UpdateHealthAndGauge() {
+  metrics_->calibrations().Set(static_cast<double>(store_->version_count()));
+  std::lock_guard<std::mutex> lock(health_mu_);
+  if (!server_) return;
+  grpc::HealthCheckServiceInterface* health = server_->GetHealthCheckService();
+  if (health == nullptr) return;
+  // Reconstruction goes on from the cached calibrations while the store
+  // cannot take writes; only the calibration service reports it.
+  health->SetServingStatus(!draining_);
+  health->SetServingStatus(kReconstructionService, !draining_);
+  health->SetServingStatus(kCalibrationService, !draining_ && store_->writable());
 }
 
 TofServer::~TofServer() { Shutdown(std::chrono::seconds(0)); }

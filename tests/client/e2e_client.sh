@@ -49,7 +49,7 @@ fail() {
 start_server() {
   head -c 24 /dev/urandom | od -An -tx1 | tr -d ' \n' >"$tmp/token"
   "$SERVER" --listen 127.0.0.1:0 --metrics-listen 127.0.0.1:0 \
-    --calibration-dir "$tmp/calibrations" --token-file "$tmp/token" \
+    --calibration-store "dir:$tmp/calibrations" --token-file "$tmp/token" \
     --grace-period-s 2 "$@" >"$tmp/server.log" 2>&1 &
   server_pid=$!
   local port=""

@@ -82,7 +82,7 @@ EOF
   fail "the overlay's probe is not 'tof-client health ...': ${PROBE_CMD[*]}"
 echo "server TLS flags: ${SERVER_TLS_FLAGS[*]//"$WORK"/}"
 
-"$SERVER" --listen "127.0.0.1:$PORT" --metrics-listen "" --calibration-dir "$WORK/calibrations" \
+"$SERVER" --listen "127.0.0.1:$PORT" --metrics-listen "" --calibration-store "dir:$WORK/calibrations" \
   "${SERVER_TLS_FLAGS[@]}" > "$WORK/server.log" 2>&1 &
 SERVER_PID=$!
 

@@ -78,7 +78,7 @@ echo "ports: grpc $GRPC_PORT, metrics $METRICS_PORT, prometheus $PROM_PORT"
 mkdir -p "$WORK/calibrations" "$WORK/prom-data"
 head -c 24 /dev/urandom | od -An -tx1 | tr -d ' \n' > "$WORK/token"
 "$SERVER" --listen "$TARGET" --metrics-listen "127.0.0.1:$METRICS_PORT" \
-  --calibration-dir "$WORK/calibrations" --token-file "$WORK/token" \
+  --calibration-store "dir:$WORK/calibrations" --token-file "$WORK/token" \
   --workers 2 --grace-period-s 10 --log-format json \
   > "$WORK/server.log" 2>&1 &
 SERVER_PID=$!

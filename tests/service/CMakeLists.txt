@@ -39,8 +39,8 @@ tof_add_test(resident_message_buffers_test
   SOURCES resident_message_buffers_test.cc
   LIBS tof_wire)
 
-tof_add_test(calibration_store_test
-  SOURCES calibration_store_test.cc
+tof_add_test(directory_calibration_store_test
+  SOURCES directory_calibration_store_test.cc
   LIBS tof_server)
 
 tof_add_test(server_test
@@ -65,3 +65,25 @@ tof_add_test(server_binary_test
 target_compile_definitions(server_binary_test PRIVATE
   TOF_SERVER_BINARY="$<TARGET_FILE:tof-server>")
 add_dependencies(server_binary_test tof-server)
+
+# Real tof-server processes sharing one calibration store.
+foreach(replicas_test directory_replicas_test postgres_replicas_test)
+  if(replicas_test STREQUAL postgres_replicas_test)
+    set(replicas_labels database)
+  else()
+    set(replicas_labels e2e)
+  endif()
+  tof_add_test(${replicas_test}
+    SOURCES ${replicas_test}.cc
+    LIBS tof_server tof_test_protos
+    LABELS ${replicas_labels})
+  target_compile_definitions(${replicas_test} PRIVATE
+    TOF_SERVER_BINARY="$<TARGET_FILE:tof-server>")
+  add_dependencies(${replicas_test} tof-server)
+endforeach()
+
+# A real PostgreSQL 15 per test (tests/support/postgres_cluster.h).
+tof_add_test(postgres_calibration_store_test
+  SOURCES postgres_calibration_store_test.cc
+  LIBS tof_server
+  LABELS database)

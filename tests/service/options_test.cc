@@ -33,7 +33,8 @@ TEST(ServerOptions, DefaultsAreTheDocumentedOnes) {
   const ServerOptions& o = p.options;
   EXPECT_EQ(o.listen, "127.0.0.1:50051");
   EXPECT_EQ(o.metrics_listen, "127.0.0.1:9464");
-  EXPECT_EQ(o.calibration_dir, "./calibrations");
+  EXPECT_EQ(o.calibration_store, "");  // ResolveCalibrationStore decides
+  EXPECT_EQ(o.calibration_store_file, "");
   EXPECT_EQ(o.workers, 0u);
   EXPECT_EQ(o.max_in_flight, 8u);
   EXPECT_EQ(o.inline_frame_subpixels, kInlineFrameSubpixelsAuto);
@@ -47,7 +48,7 @@ TEST(ServerOptions, DefaultsAreTheDocumentedOnes) {
 
 TEST(ServerOptions, FlagsAreParsed) {
   const ParsedOptions p = Parse(
-      {"--listen", "0.0.0.0:6000", "--metrics-listen", "", "--calibration-dir", "/x",
+      {"--listen", "0.0.0.0:6000", "--metrics-listen", "", "--calibration-store", "dir:/x",
        "--token-file", "/t", "--allow-unauthenticated-writes", "--tls-cert", "c",
        "--tls-key", "k", "--tls-client-ca", "ca", "--workers", "3",
        "--max-in-flight", "2", "--inline-frame-subpixels", "0",
@@ -57,7 +58,7 @@ TEST(ServerOptions, FlagsAreParsed) {
   const ServerOptions& o = p.options;
   EXPECT_EQ(o.listen, "0.0.0.0:6000");
   EXPECT_EQ(o.metrics_listen, "");
-  EXPECT_EQ(o.calibration_dir, "/x");
+  EXPECT_EQ(o.calibration_store, "dir:/x");
   EXPECT_EQ(o.token_file, "/t");
   EXPECT_TRUE(o.allow_unauthenticated_writes);
   EXPECT_EQ(o.tls_cert, "c");
@@ -193,6 +194,40 @@ std::string HttpGetMetrics(int port) {
   return response;
 }
 
+TEST(ServerOptions, CalibrationStoreFromFileFlagEnvironmentOrDefault) {
+  TempDir dir;
+  ServerOptions file;
+  file.calibration_store_file = dir.Sub("dsn");
+  std::ofstream(file.calibration_store_file) << "  postgresql://tof@db:5432/tof\n";
+  ASSERT_TRUE(ResolveCalibrationStore(&file).ok());
+  EXPECT_EQ(file.calibration_store, "postgresql://tof@db:5432/tof");
+  std::ofstream(file.calibration_store_file) << "\n";
+  Status empty = ResolveCalibrationStore(&file);
+  EXPECT_NE(empty.message().find("is empty"), std::string::npos) << empty.message();
+  file.calibration_store_file = dir.Sub("absent");
+  Status absent = ResolveCalibrationStore(&file);
+  EXPECT_NE(absent.message().find("--calibration-store-file"), std::string::npos);
+
+  ::setenv("TOF_CALIBRATION_STORE", "dir:/from-env", 1);
+  ServerOptions flag;
+  flag.calibration_store = "dir:/from-flag";
+  ASSERT_TRUE(ResolveCalibrationStore(&flag).ok());
+  EXPECT_EQ(flag.calibration_store, "dir:/from-flag");
+  ServerOptions env;
+  ASSERT_TRUE(ResolveCalibrationStore(&env).ok());
+  EXPECT_EQ(env.calibration_store, "dir:/from-env");
+  ::unsetenv("TOF_CALIBRATION_STORE");
+  ServerOptions none;
+  ASSERT_TRUE(ResolveCalibrationStore(&none).ok());
+  EXPECT_EQ(none.calibration_store, "dir:./calibrations");
+
+  // The flag and the file are one setting: both is a usage error.
+  EXPECT_EQ(Parse({"--calibration-store", "dir:/a", "--calibration-store-file",
+                   "/b"})
+                .outcome,
+            ParseOutcome::kExit);
+}
+
 TEST(Metrics, EndpointServesEveryFamily) {
   TempDir dir;
   ServerOptions o = tof::testing::TestOptions(dir);
@@ -228,6 +263,9 @@ TEST(Metrics, EndpointServesEveryFamily) {
            "tof_active_streams 0",
            "tof_frames_in_flight 0",
            "tof_calibrations 0",
+           "tof_calibration_store_up 1",
+           "tof_calibration_store_write_seconds_count 0",
+           "tof_calibration_store_notify_lag_seconds_count 0",
            "tof_build_info{kernels=\"" + std::string(PolishBatchKernelIsa()) +
                "\",version=\"",
            "tof_rpc_errors_total{code=\"INVALID_ARGUMENT\",method=\"ReconstructFrame\"} 1",

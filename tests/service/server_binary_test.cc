@@ -51,7 +51,8 @@ TEST(ServerBinary, HelpDocumentsEveryFlag) {
   const std::string help = RunAndCapture(std::string(TOF_SERVER_BINARY) + " --help", &status);
   EXPECT_EQ(WEXITSTATUS(status), 0);
   for (const char* flag :
-       {"--listen", "--metrics-listen", "--calibration-dir", "--token-file",
+       {"--listen", "--metrics-listen", "--calibration-store",
+        "--calibration-store-file", "TOF_CALIBRATION_STORE", "--token-file",
         "--allow-unauthenticated-writes", "--tls-cert", "--tls-key",
         "--tls-client-ca", "--workers", "--max-in-flight", "--max-message-bytes",
         "--grace-period-s", "--log-level", "--log-format", "--config",
@@ -68,12 +69,13 @@ TEST(ServerBinary, SigtermShutsDownGracefully) {
   TempDir dir;
   const int port = FreePort();
   const std::string listen = "127.0.0.1:" + std::to_string(port);
-  const std::string cal = dir.Sub("cal");
+  const std::string cal_dir = dir.Sub("cal");
+  const std::string cal = "dir:" + cal_dir;
   const pid_t pid = ::fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
     ::execl(TOF_SERVER_BINARY, TOF_SERVER_BINARY, "--listen", listen.c_str(),
-            "--metrics-listen", "", "--calibration-dir", cal.c_str(),
+            "--metrics-listen", "", "--calibration-store", cal.c_str(),
             "--log-level", "warn", "--grace-period-s", "2", "--workers", "1",
             static_cast<char*>(nullptr));
     ::_exit(127);
@@ -114,7 +116,7 @@ TEST(ServerBinary, SigtermShutsDownGracefully) {
                                 .count()));
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 0);
-  EXPECT_TRUE(std::filesystem::is_directory(cal));
+  EXPECT_TRUE(std::filesystem::is_directory(cal_dir));
 }
 
 }  // namespace

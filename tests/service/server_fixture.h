@@ -28,7 +28,7 @@ inline server::ServerOptions TestOptions(const TempDir& dir) {
   server::ServerOptions o;
   o.listen = "127.0.0.1:0";
   o.metrics_listen = "";
-  o.calibration_dir = dir.Sub("calibrations");
+  o.calibration_store = "dir:" + dir.Sub("calibrations");
   o.token = kTestToken;
   o.workers = 2;
   o.max_in_flight = 4;

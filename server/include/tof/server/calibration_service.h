@@ -50,8 +50,6 @@ class CalibrationServiceImpl final
                                            grpc::ByteBuffer* response) override;
 
  private:
-  void UpdateGauge();
-
   CalibrationStore* store_;
   const WriteAuthorizer* authorizer_;
   Metrics* metrics_;

@@ -1,25 +1,22 @@
 #pragma once
-// The calibration store: a directory on disk, mirrored in memory.
+// The calibration store: one contract, two backends (a directory on disk,
+// directory_calibration_store.h; PostgreSQL, postgres_calibration_store.h),
+// chosen by --calibration-store (calibration_store_factory.h).
 //
-// Layout: <dir>/<id>/v<version>.pb, each a serialized tof.v1.Calibration.
-// Ids follow tof::wire::IsValidCalibrationId, so they are safe path
-// components. Every write is atomic and durable: the bytes go to a temporary
-// file in the same directory (".v<version>.pb.tmp-..."), which is fsync'ed,
-// renamed over the final name, and the directory is fsync'ed. A crash at any
-// point leaves either the old state or the new one; leftover temporary files
-// are deleted at the next Open.
-//
-// Open loads every file; a corrupt or inconsistent file (unparsable, fails
-// validation, id/version not matching its path) is reported in
-// load_report().problems and skipped - never fatal.
-//
-// Versions are assigned by Put: one more than the highest version the id ever
-// had, starting at 1. Delete records that number in <dir>/<id>/last_version
-// (a decimal number; the id's directory stays for it), so a deleted
-// version's number is not handed out again after a restart either, and a
-// client pinned to a version never silently gets other data. Readers get
-// immutable snapshots (shared_ptr<const ...>), so a stream keeps the
-// calibration it started with while new versions are written.
+// The contract every backend keeps:
+// - Put validates before anything is stored (INVALID_ARGUMENT naming the
+//   field) and assigns the version: one more than the highest version the id
+//   ever had in the backing store, starting at 1, unique across every process
+//   sharing it. Deleted numbers are never handed out again, so a client
+//   pinned to (id, version) never gets other data under it.
+// - Get with version 0 means the latest version.
+// - Reads are served from this process's in-memory snapshot; entries are
+//   immutable (shared_ptr<const ...>), so a stream keeps the calibration it
+//   started with while versions are written or deleted. Versions written or
+//   deleted through other processes reach the snapshot (how fast is the
+//   backend's promise).
+// - Writes that the backing store cannot take now fail with UNAVAILABLE and
+//   a message naming the store; writable() says whether they can be made.
 //
 // Thread-safe.
 
@@ -32,75 +29,116 @@
 #include <vector>
 
 #include <grpcpp/support/status.h>
+#include <prometheus/gauge.h>
+#include <prometheus/histogram.h>
 
 #include "tof/calibration.h"
 #include "tof/v1/calibration.pb.h"
 
 namespace tof::server {
 
-class CalibrationStore final {
+// Where a store reports itself; any member may be null.
+struct CalibrationStoreMetrics {
+  prometheus::Gauge* up = nullptr;                   // 1 while writable()
+  prometheus::Histogram* write_seconds = nullptr;    // one Put or Delete
+  prometheus::Histogram* notify_lag_seconds = nullptr;  // another process's
+                                                     // write -> snapshot
+};
+
+class CalibrationStore {
  public:
   struct Entry {
     std::shared_ptr<const v1::Calibration> proto;
     std::shared_ptr<const CalibrationData> data;
   };
-  struct LoadReport {
-    int loaded = 0;
-    int removed_temp_files = 0;
-    std::vector<std::string> problems;  // one line per skipped file
-  };
 
-  // Creates `dir` if needed and loads it. Fails (INTERNAL) only when the
-  // directory cannot be created or listed.
-  static grpc::Status Open(const std::string& dir,
-                           std::unique_ptr<CalibrationStore>* out);
+  virtual ~CalibrationStore() = default;
+  CalibrationStore(const CalibrationStore&) = delete;
+  CalibrationStore& operator=(const CalibrationStore&) = delete;
 
-  const std::string& dir() const { return dir_; }
-  const LoadReport& load_report() const { return report_; }
+  // What the store is, for logs and error messages, without credentials:
+  // "dir:/var/lib/tof/calibrations", "postgresql://db:5432/tof".
+  virtual std::string description() const = 0;
+  // True while writes can be made (always, for a reachable directory).
+  virtual bool writable() const = 0;
 
-  // Validates `calibration` (id, arrays, consistency; INVALID_ARGUMENT
-  // naming the field), assigns version and create_time_ns, writes it
-  // durably and returns the stored entry. INTERNAL when the disk write
-  // fails (nothing is stored then).
+  // Validates `calibration` (id, arrays, consistency), assigns version and
+  // create_time_ns, stores it durably and returns the stored entry.
+  // INVALID_ARGUMENT for a bad calibration; UNAVAILABLE or INTERNAL when the
+  // backing store fails (nothing is stored then).
   grpc::Status Put(v1::Calibration calibration, Entry* out);
   // version 0 = latest. NOT_FOUND when absent, INVALID_ARGUMENT for a bad id.
-  grpc::Status Get(const std::string& id,
-                   std::uint32_t version,
-                   Entry* out) const;
+  grpc::Status Get(const std::string& id, std::uint32_t version, Entry* out) const;
   // Every stored version (of `id` alone when not empty), by id then version.
   grpc::Status List(const std::string& id,
                     std::vector<v1::CalibrationSummary>* out) const;
   // version 0 = every version of `id`. NOT_FOUND when nothing matched.
-  grpc::Status Delete(const std::string& id,
-                      std::uint32_t version,
+  grpc::Status Delete(const std::string& id, std::uint32_t version,
                       std::uint32_t* deleted);
 
-  // Number of stored versions, all ids.
+  // Number of versions in the snapshot, all ids.
   std::size_t version_count() const;
 
-  // Test hook: runs after the temporary file is written and synced, before
-  // the rename. A hook that throws simulates a crash mid-write.
-  void SetBeforeRenameHookForTest(std::function<void(const std::string&)> hook);
+  // `observer` runs (on any thread, without the store's locks held) whenever
+  // the snapshot or writable() may have changed. One observer; set it before
+  // serving.
+  void SetObserver(std::function<void()> observer);
 
-  // "<dir>/<id>/v<version>.pb".
-  std::string PathFor(const std::string& id, std::uint32_t version) const;
+ protected:
+  CalibrationStore() = default;
+
+  // Stores `calibration` (valid, version and create_time_ns not yet set)
+  // under a new version; sets them in `calibration` and `data`.
+  virtual grpc::Status Insert(v1::Calibration* calibration,
+                              CalibrationData* data) = 0;
+  // Removes the listed versions of `id` from the backing store; *deleted =
+  // how many it removed.
+  virtual grpc::Status Remove(const std::string& id,
+                              const std::vector<std::uint32_t>& versions,
+                              std::uint32_t* deleted) = 0;
+  // Get found nothing for (id, version): a backend that can learn of other
+  // processes' writes cheaply looks now. Default: nothing.
+  virtual void RefreshOnMiss(const std::string& /*id*/) const {}
+
+  // The snapshot: a cache of the backing store, so refreshing it is const.
+  // Every version of an id, by version.
+  using Versions = std::map<std::uint32_t, Entry>;
+  void SnapshotPut(Entry entry) const;
+  void SnapshotErase(const std::string& id, std::uint32_t version) const;
+  // Replaces the versions of `id` (all ids with ReplaceAll); empty erases.
+  // True if the set of versions changed.
+  bool SnapshotReplace(const std::string& id, Versions versions) const;
+  bool SnapshotReplaceAll(std::map<std::string, Versions> all) const;
+  // The cached entry of (id, version), if any.
+  bool SnapshotFind(const std::string& id, std::uint32_t version,
+                    Entry* out) const;
+  std::vector<std::uint32_t> SnapshotVersions(const std::string& id) const;
+  void NotifyObserver() const;
 
  private:
-  explicit CalibrationStore(std::string dir) : dir_(std::move(dir)) {}
-  void Load();
-  // Writes <dir>/<id>/<file_name> atomically and durably (see above).
-  grpc::Status WriteDurably(const std::string& id,
-                            const std::string& file_name,
-                            const std::string& bytes);
+  grpc::Status FindInSnapshot(const std::string& id, std::uint32_t version,
+                              Entry* out) const;
 
-  const std::string dir_;
-  LoadReport report_;
-  std::mutex write_mu_;  // serialises writers (disk I/O outside mu_)
   mutable std::mutex mu_;
-  std::map<std::string, std::map<std::uint32_t, Entry>> entries_;
-  std::map<std::string, std::uint32_t> last_version_;
-  std::function<void(const std::string&)> before_rename_hook_;
-  std::uint64_t temp_counter_ = 0;
+  mutable std::map<std::string, Versions> entries_;
+  std::function<void()> observer_;
 };
+
+// Checks a calibration id (wire::ValidateCalibrationId) as a gRPC status:
+// INVALID_ARGUMENT naming `field`.
+grpc::Status CheckCalibrationId(const std::string& id, const char* field);
+
+// Wall-clock time, ns since the Unix epoch (create_time_ns).
+std::int64_t NowUnixNs();
+
+// The List summary of a stored calibration.
+v1::CalibrationSummary SummarizeCalibration(const v1::Calibration& c);
+
+// A parsed, validated calibration from stored bytes, or the reason it is
+// not one (unparsable, invalid, or not holding `id` / `version`).
+grpc::Status DecodeStoredCalibration(const std::string& bytes,
+                                     const std::string& id,
+                                     std::uint32_t version,
+                                     CalibrationStore::Entry* out);
 
 }  // namespace tof::server

@@ -9,6 +9,10 @@
 //   tof_active_streams                                        gauge
 //   tof_frames_in_flight                                      gauge
 //   tof_calibrations (stored calibration versions)            gauge
+//   tof_calibration_store_up (1 while writes can be made)     gauge
+//   tof_calibration_store_write_seconds (one put or delete)   histogram
+//   tof_calibration_store_notify_lag_seconds (another
+//     replica's write -> this replica's snapshot)             histogram
 //   tof_build_info{kernels="avx512"|"avx2"|"generic", version="..."} = 1
 //                                                             gauge
 //   tof_rpc_errors_total{method, code}                        counter
@@ -62,6 +66,13 @@ class Metrics final {
   prometheus::Gauge& active_streams() { return *active_streams_; }
   prometheus::Gauge& frames_in_flight() { return *frames_in_flight_; }
   prometheus::Gauge& calibrations() { return *calibrations_; }
+  prometheus::Gauge& calibration_store_up() { return *store_up_; }
+  prometheus::Histogram& calibration_store_write_seconds() {
+    return *store_write_;
+  }
+  prometheus::Histogram& calibration_store_notify_lag_seconds() {
+    return *store_notify_lag_;
+  }
   // Counts one failed RPC; `code` is the gRPC code name ("INVALID_ARGUMENT").
   void CountRpcError(std::string_view method, std::string_view code);
 
@@ -81,6 +92,9 @@ class Metrics final {
   prometheus::Gauge* active_streams_ = nullptr;
   prometheus::Gauge* frames_in_flight_ = nullptr;
   prometheus::Gauge* calibrations_ = nullptr;
+  prometheus::Gauge* store_up_ = nullptr;
+  prometheus::Histogram* store_write_ = nullptr;
+  prometheus::Histogram* store_notify_lag_ = nullptr;
 };
 
 // gRPC status code name, e.g. "INVALID_ARGUMENT".

@@ -23,7 +23,10 @@ inline constexpr std::uint64_t kDefaultMaxCadzowPixelIterations = 65536 * 15;
 struct ServerOptions {
   std::string listen = "127.0.0.1:50051";       // host:port; port 0 = any
   std::string metrics_listen = "127.0.0.1:9464";  // "" disables /metrics
-  std::string calibration_dir = "./calibrations";
+  // dir:PATH, a postgresql:// URI or a libpq key-value DSN (see
+  // calibration_store_factory.h). Resolved by ResolveCalibrationStore.
+  std::string calibration_store;
+  std::string calibration_store_file;  // a file holding the spec (a Secret)
   std::string token_file;  // bearer token for calibration writes
   // Resolved token: contents of token_file (trimmed), else $TOF_SERVER_TOKEN.
   std::string token;
@@ -79,6 +82,16 @@ ParsedOptions ParseServerOptions(int argc,
 // or, if no file is given, from the environment variable TOF_SERVER_TOKEN.
 // Errors: unreadable or empty file.
 Status ResolveToken(ServerOptions* options);
+
+inline constexpr char kCalibrationStoreEnvironmentVariable[] =
+    "TOF_CALIBRATION_STORE";
+inline constexpr char kDefaultCalibrationStore[] = "dir:./calibrations";
+
+// Sets options->calibration_store from, in order: --calibration-store-file
+// (its content, surrounding whitespace trimmed), --calibration-store, the
+// environment variable TOF_CALIBRATION_STORE, kDefaultCalibrationStore.
+// Errors: unreadable or empty file.
+Status ResolveCalibrationStore(ServerOptions* options);
 
 // Checks values CLI11 cannot (TLS files come in pairs, readable files).
 Status ValidateServerOptions(const ServerOptions& options);

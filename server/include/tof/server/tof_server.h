@@ -57,6 +57,8 @@ class TofServer final {
 
  private:
   TofServer() = default;
+  // tof_calibrations and the health statuses from the store and the drain.
+  void UpdateHealthAndGauge();
 
   ServerOptions options_;
   std::unique_ptr<Metrics> metrics_;
@@ -71,6 +73,8 @@ class TofServer final {
   bool tls_ = false;
   std::mutex shutdown_mu_;
   bool shut_down_ = false;
+  std::mutex health_mu_;  // guards server_'s health service and draining_
+  bool draining_ = false;
 };
 
 }  // namespace tof::server

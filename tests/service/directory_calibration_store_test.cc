@@ -1,7 +1,8 @@
-// Tests of the on-disk calibration store: round trips, versioning,
-// validation, durability layout and crash safety.
+// Tests of the directory calibration store: round trips, versioning,
+// validation, durability layout, crash safety, and several stores (as
+// several processes would) sharing one directory.
 
-#include "tof/server/calibration_store.h"
+#include "tof/server/directory_calibration_store.h"
 
 #include <filesystem>
 #include <fstream>
@@ -11,6 +12,7 @@
 
 #include <chrono>
 #include <stdexcept>
+#include <map>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -37,14 +39,19 @@ v1::Calibration MakeCalibration(const std::string& id, double gain_phase) {
   return proto;
 }
 
-std::unique_ptr<CalibrationStore> OpenStore(const std::string& dir) {
-  std::unique_ptr<CalibrationStore> store;
-  grpc::Status s = CalibrationStore::Open(dir, &store);
+// No periodic re-scan unless asked: the tests say when the directory is read.
+std::unique_ptr<DirectoryCalibrationStore> OpenStore(
+    const std::string& dir,
+    std::chrono::milliseconds rescan_interval = std::chrono::milliseconds(0)) {
+  DirectoryCalibrationStore::Options options;
+  options.rescan_interval = rescan_interval;
+  std::unique_ptr<DirectoryCalibrationStore> store;
+  grpc::Status s = DirectoryCalibrationStore::Open(dir, options, &store);
   EXPECT_TRUE(s.ok()) << s.error_message();
   return store;
 }
 
-TEST(CalibrationStore, PutAssignsVersionsAndGetReturnsThem) {
+TEST(DirectoryCalibrationStore, PutAssignsVersionsAndGetReturnsThem) {
   TempDir dir;
   auto store = OpenStore(dir.path());
   CalibrationStore::Entry e1, e2;
@@ -73,7 +80,7 @@ TEST(CalibrationStore, PutAssignsVersionsAndGetReturnsThem) {
   EXPECT_EQ(store->version_count(), 2u);
 }
 
-TEST(CalibrationStore, RejectsBadIdsAndInvalidCalibrations) {
+TEST(DirectoryCalibrationStore, RejectsBadIdsAndInvalidCalibrations) {
   TempDir dir;
   auto store = OpenStore(dir.path());
   for (const char* id : {"", "..", "a/b", "../../etc/passwd", "with space"}) {
@@ -92,7 +99,7 @@ TEST(CalibrationStore, RejectsBadIdsAndInvalidCalibrations) {
   EXPECT_TRUE(fs::is_empty(dir.path()));
 }
 
-TEST(CalibrationStore, ListAndDelete) {
+TEST(DirectoryCalibrationStore, ListAndDelete) {
   TempDir dir;
   auto store = OpenStore(dir.path());
   for (const char* id : {"b", "a", "b"}) {
@@ -119,7 +126,7 @@ TEST(CalibrationStore, ListAndDelete) {
   ASSERT_TRUE(store->Delete("a", 0, &deleted).ok());
   EXPECT_EQ(deleted, 1u);
   EXPECT_FALSE(fs::exists(dir.Sub("a/v1.pb")));
-  EXPECT_TRUE(fs::exists(dir.Sub("a/last_version")));
+  EXPECT_TRUE(fs::exists(dir.Sub("a/v1.deleted")));  // the tombstone
   // A new version never reuses a deleted number within the process.
   CalibrationStore::Entry e;
   ASSERT_TRUE(store->Put(MakeCalibration("b", 0), &e).ok());
@@ -128,7 +135,7 @@ TEST(CalibrationStore, ListAndDelete) {
 }
 
 // A client pinned to (id, version) must never get other data under it.
-TEST(CalibrationStore, DeletedVersionNumbersAreNotReusedAfterARestart) {
+TEST(DirectoryCalibrationStore, DeletedVersionNumbersAreNotReusedAfterARestart) {
   TempDir dir;
   {
     auto store = OpenStore(dir.path());
@@ -154,7 +161,7 @@ TEST(CalibrationStore, DeletedVersionNumbersAreNotReusedAfterARestart) {
   EXPECT_EQ(e.proto->version(), 3u);
 }
 
-TEST(CalibrationStore, ReloadsEverythingAfterRestart) {
+TEST(DirectoryCalibrationStore, ReloadsEverythingAfterRestart) {
   TempDir dir;
   {
     auto store = OpenStore(dir.path());
@@ -173,15 +180,15 @@ TEST(CalibrationStore, ReloadsEverythingAfterRestart) {
   EXPECT_EQ(e.proto->version(), 3u);
 }
 
-TEST(CalibrationStore, CrashBeforeRenameKeepsTheLastGoodVersion) {
+TEST(DirectoryCalibrationStore, CrashBeforeLinkKeepsTheLastGoodVersion) {
   TempDir dir;
   std::string temp_path;
   {
     auto store = OpenStore(dir.path());
     ASSERT_TRUE(store->Put(MakeCalibration("cam", 0.1), nullptr).ok());
     // Simulate the process dying after the temporary file is written but
-    // before the rename: truncate it to half and abort the write.
-    store->SetBeforeRenameHookForTest([&](const std::string& path) {
+    // before it is linked: truncate it to half and abort the write.
+    store->SetBeforeLinkHookForTest([&](const std::string& path) {
       temp_path = path;
       fs::resize_file(path, fs::file_size(path) / 2);
       throw std::runtime_error("simulated crash");
@@ -203,7 +210,7 @@ TEST(CalibrationStore, CrashBeforeRenameKeepsTheLastGoodVersion) {
   EXPECT_NEAR(std::arg(e.data->irf_gains(0)), 0.1, 1e-12);
 }
 
-TEST(CalibrationStore, ProcessKilledWhileWritingLeavesALoadableStore) {
+TEST(DirectoryCalibrationStore, ProcessKilledWhileWritingLeavesALoadableStore) {
   // A child process writes versions as fast as it can and is SIGKILLed at
   // an arbitrary moment; every version on disk must still load, and the
   // newest one must be intact.
@@ -212,8 +219,8 @@ TEST(CalibrationStore, ProcessKilledWhileWritingLeavesALoadableStore) {
     const pid_t pid = ::fork();
     ASSERT_GE(pid, 0);
     if (pid == 0) {
-      std::unique_ptr<CalibrationStore> store;
-      if (!CalibrationStore::Open(dir.path(), &store).ok()) ::_exit(1);
+      std::unique_ptr<DirectoryCalibrationStore> store;
+      if (!DirectoryCalibrationStore::Open(dir.path(), &store).ok()) ::_exit(1);
       for (int i = 0;; ++i) {
         (void)store->Put(MakeCalibration(i % 2 ? "a" : "b", 0.001 * i), nullptr);
       }
@@ -250,7 +257,7 @@ TEST(CalibrationStore, ProcessKilledWhileWritingLeavesALoadableStore) {
   }
 }
 
-TEST(CalibrationStore, CorruptFilesAreReportedAndSkipped) {
+TEST(DirectoryCalibrationStore, CorruptFilesAreReportedAndSkipped) {
   TempDir dir;
   {
     auto store = OpenStore(dir.path());
@@ -286,7 +293,7 @@ TEST(CalibrationStore, CorruptFilesAreReportedAndSkipped) {
   EXPECT_TRUE(fs::exists(v2));
 }
 
-TEST(CalibrationStore, SnapshotsSurviveNewVersionsAndDeletes) {
+TEST(DirectoryCalibrationStore, SnapshotsSurviveNewVersionsAndDeletes) {
   TempDir dir;
   auto store = OpenStore(dir.path());
   CalibrationStore::Entry held;
@@ -297,6 +304,102 @@ TEST(CalibrationStore, SnapshotsSurviveNewVersionsAndDeletes) {
   EXPECT_EQ(deleted, 2u);
   EXPECT_NEAR(std::arg(held.data->irf_gains(0)), 0.1, 1e-12);
   EXPECT_EQ(held.proto->version(), 1u);
+}
+
+
+// An earlier layout recorded an id's highest version in last_version; its
+// numbers stay used.
+TEST(DirectoryCalibrationStore, LegacyLastVersionFileKeepsItsNumbersUsed) {
+  TempDir dir;
+  fs::create_directory(dir.Sub("cam"));
+  std::ofstream(dir.Sub("cam/last_version")) << "7\n";
+  auto store = OpenStore(dir.path());
+  CalibrationStore::Entry e;
+  ASSERT_TRUE(store->Put(MakeCalibration("cam", 0.1), &e).ok());
+  EXPECT_EQ(e.proto->version(), 8u);
+}
+
+// Two stores on one directory, as two server processes sharing it: neither
+// overwrites the other's versions, each sees the other's writes on a miss
+// and by its periodic re-scan, and deletes travel the same way.
+TEST(DirectoryCalibrationStore, StoresSharingADirectoryNeverOverwriteEachOther) {
+  TempDir dir;
+  auto a = OpenStore(dir.path());
+  auto b = OpenStore(dir.path(), std::chrono::milliseconds(50));
+  CalibrationStore::Entry ea, eb;
+  ASSERT_TRUE(a->Put(MakeCalibration("cam", 0.1), &ea).ok());
+  // b has not re-scanned yet, yet must not hand out 1 again.
+  ASSERT_TRUE(b->Put(MakeCalibration("cam", 0.2), &eb).ok());
+  EXPECT_EQ(ea.proto->version(), 1u);
+  EXPECT_EQ(eb.proto->version(), 2u);
+
+  // a learns of v2 on a miss.
+  CalibrationStore::Entry got;
+  ASSERT_TRUE(a->Get("cam", 2, &got).ok());
+  EXPECT_NEAR(std::arg(got.data->irf_gains(0)), 0.2, 1e-12);
+  // b learns of a's v3 as "latest" by its periodic re-scan.
+  ASSERT_TRUE(a->Put(MakeCalibration("cam", 0.3), nullptr).ok());
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (std::chrono::steady_clock::now() < until &&
+         !(b->Get("cam", 0, &got).ok() && got.proto->version() == 3u)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ASSERT_EQ(got.proto->version(), 3u);
+
+  std::uint32_t deleted = 0;
+  ASSERT_TRUE(a->Delete("cam", 3, &deleted).ok());
+  EXPECT_EQ(deleted, 1u);
+  // b deleting it too finds it gone (its miss re-scan sees the tombstone).
+  EXPECT_EQ(b->Delete("cam", 3, &deleted).error_code(), grpc::StatusCode::NOT_FOUND);
+  ASSERT_TRUE(b->Put(MakeCalibration("cam", 0.4), &eb).ok());
+  EXPECT_EQ(eb.proto->version(), 4u);  // 3 stays used
+}
+
+// Writers in two processes race for the same numbers: every acknowledged
+// version is on disk exactly once with the bytes its writer wrote.
+TEST(DirectoryCalibrationStore, TwoProcessesWritingConcurrentlyLoseNothing) {
+  TempDir dir;
+  constexpr int kPerProcess = 60;
+  pid_t children[2];
+  for (int p = 0; p < 2; ++p) {
+    children[p] = ::fork();
+    ASSERT_GE(children[p], 0);
+    if (children[p] == 0) {
+      auto store = OpenStore(dir.path());
+      std::ofstream log(dir.Sub("log-" + std::to_string(p)));
+      for (int i = 0; i < kPerProcess; ++i) {
+        const double phase = 0.001 * (p * kPerProcess + i);
+        CalibrationStore::Entry e;
+        if (!store->Put(MakeCalibration("cam", phase), &e).ok()) ::_exit(2);
+        log << e.proto->version() << " " << (p * kPerProcess + i) << "\n";
+      }
+      log.close();
+      ::_exit(0);
+    }
+  }
+  for (pid_t child : children) {
+    int status = 0;
+    ASSERT_EQ(::waitpid(child, &status, 0), child);
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  }
+  std::map<std::uint32_t, int> acknowledged;  // version -> writer's index
+  for (int p = 0; p < 2; ++p) {
+    std::ifstream log(dir.Sub("log-" + std::to_string(p)));
+    std::uint32_t v;
+    int index;
+    while (log >> v >> index) {
+      EXPECT_TRUE(acknowledged.emplace(v, index).second) << "version " << v << " twice";
+    }
+  }
+  ASSERT_EQ(acknowledged.size(), 2u * kPerProcess);
+  EXPECT_EQ(acknowledged.begin()->first, 1u);
+  EXPECT_EQ(acknowledged.rbegin()->first, 2u * kPerProcess);
+  auto store = OpenStore(dir.path());
+  for (const auto& [version, index] : acknowledged) {
+    CalibrationStore::Entry e;
+    ASSERT_TRUE(store->Get("cam", version, &e).ok()) << version;
+    EXPECT_NEAR(std::arg(e.data->irf_gains(0)), 0.001 * index, 1e-12) << version;
+  }
 }
 
 }  // namespace

@@ -1,0 +1,106 @@
+#pragma once
+// A real tof-server process for multi-replica tests: started with fork/exec
+// on a free loopback port, waited for through grpc.health.v1, signalled and
+// reaped. The binary is TOF_SERVER_BINARY (a compile definition).
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <grpcpp/grpcpp.h>
+
+#include "grpc/health/v1/health.grpc.pb.h"
+
+namespace tof::testing {
+
+inline int FreeLoopbackPort() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr));
+  socklen_t len = sizeof(addr);
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
+  ::close(fd);
+  return ntohs(addr.sin_port);
+}
+
+class ServerProcess final {
+ public:
+  // `args` come after --listen/--metrics-listen/--log-level/--workers.
+  explicit ServerProcess(std::vector<std::string> args) : args_(std::move(args)) {
+    port_ = FreeLoopbackPort();
+    Start();
+  }
+  ~ServerProcess() { Kill(SIGKILL); }
+  ServerProcess(const ServerProcess&) = delete;
+  ServerProcess& operator=(const ServerProcess&) = delete;
+
+  int port() const { return port_; }
+  std::string target() const { return "127.0.0.1:" + std::to_string(port_); }
+  pid_t pid() const { return pid_; }
+
+  // Starts it again (same port and arguments) after Kill.
+  void Start() {
+    std::vector<std::string> argv = {TOF_SERVER_BINARY, "--listen", target(),
+                                     "--metrics-listen", "", "--log-level", "warn",
+                                     "--workers", "1"};
+    argv.insert(argv.end(), args_.begin(), args_.end());
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      std::vector<char*> c;
+      for (std::string& a : argv) c.push_back(a.data());
+      c.push_back(nullptr);
+      ::execv(TOF_SERVER_BINARY, c.data());
+      ::_exit(127);
+    }
+  }
+
+  // The grpc.health.v1 status of `service` ("" = the server), waiting up to
+  // `timeout` for the server to listen. False when it cannot be asked.
+  bool Serving(const std::string& service = "",
+               std::chrono::milliseconds timeout = std::chrono::seconds(10)) const {
+    grpc::ChannelArguments args;
+    args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 50);
+    args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 50);
+    args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 200);
+    auto channel =
+        grpc::CreateCustomChannel(target(), grpc::InsecureChannelCredentials(), args);
+    auto health = grpc::health::v1::Health::NewStub(channel);
+    grpc::ClientContext context;
+    context.set_wait_for_ready(true);
+    context.set_deadline(std::chrono::system_clock::now() + timeout);
+    grpc::health::v1::HealthCheckRequest request;
+    request.set_service(service);
+    grpc::health::v1::HealthCheckResponse response;
+    return health->Check(&context, request, &response).ok() &&
+           response.status() == grpc::health::v1::HealthCheckResponse::SERVING;
+  }
+
+  // Sends `signal`; for SIGKILL/SIGTERM also reaps the process. Returns its
+  // wait status (or 0 when not reaped).
+  int Kill(int signal) {
+    if (pid_ <= 0) return 0;
+    ::kill(pid_, signal);
+    if (signal != SIGKILL && signal != SIGTERM) return 0;
+    int status = 0;
+    ::waitpid(pid_, &status, 0);
+    pid_ = -1;
+    return status;
+  }
+
+ private:
+  std::vector<std::string> args_;
+  int port_ = 0;
+  pid_t pid_ = -1;
+};
+
+}  // namespace tof::testing
