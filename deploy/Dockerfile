@@ -18,14 +18,14 @@ FROM ${BASE} AS build
 ARG DEBIAN_FRONTEND=noninteractive
 # The project's scripts/setup.sh list, less what only tests, benchmarks,
 # docs and the metrics test use (GTest stays: the top-level CMakeLists.txt
-# finds it unconditionally).
+# finds it unconditionally). libpq-dev: the PostgreSQL calibration store.
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
       build-essential cmake pkg-config \
       libeigen3-dev libgtest-dev libgmock-dev libcli11-dev libpng-dev \
       libprotobuf-dev protobuf-compiler \
       libgrpc++-dev libgrpc-dev protobuf-compiler-grpc \
-      libspdlog-dev prometheus-cpp-dev nlohmann-json3-dev \
+      libspdlog-dev prometheus-cpp-dev nlohmann-json3-dev libpq-dev \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY . .
@@ -46,13 +46,15 @@ FROM ${BASE} AS runtime
 ARG DEBIAN_FRONTEND=noninteractive
 # Runtime libraries only: gRPC C++ (pulls libgrpc29, abseil, re2, c-ares,
 # OpenSSL), protobuf, spdlog + fmt, prometheus-cpp (pull pulls civetweb),
-# libpng. ca-certificates for TLS to outside peers.
+# libpng, libpq (the PostgreSQL calibration store). ca-certificates for TLS
+# to outside peers (a DSN's sslrootcert= may name their bundle,
+# /etc/ssl/certs/ca-certificates.crt).
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
       libgrpc++1.51 libprotobuf32 libspdlog1.10 libfmt9 \
       libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 \
-      libpng16-16 zlib1g ca-certificates \
- && rm -rf /var/lib/apt/lists/*
+      libpng16-16 zlib1g libpq5 ca-certificates \
+ && apt-get clean && rm -rf /var/lib/apt/lists/*
 
 # A fixed numeric uid/gid so Kubernetes' runAsUser / fsGroup can match it.
 RUN groupadd --system --gid 10001 tof \
@@ -71,7 +73,9 @@ USER 10001:10001
 WORKDIR /var/lib/tof
 # gRPC (Reconstruction, Calibration, grpc.health.v1) and Prometheus /metrics.
 EXPOSE 50051 9464
-# Calibrations persist across restarts (a volume here, a PVC in Kubernetes).
+# The default calibration store, dir:/var/lib/tof/calibrations, persists in
+# this volume. A PostgreSQL store (--calibration-store postgresql://...,
+# --calibration-store-file, or TOF_CALIBRATION_STORE) leaves it unused.
 VOLUME ["/var/lib/tof/calibrations"]
 
 # The health check asks grpc.health.v1 through the shipped client; set
@@ -86,5 +90,5 @@ ENTRYPOINT ["tof-server"]
 # Arguments replace this whole list (Kubernetes `args:`, `podman run IMAGE ...`).
 CMD ["--listen", "0.0.0.0:50051", \
      "--metrics-listen", "0.0.0.0:9464", \
-     "--calibration-dir", "/var/lib/tof/calibrations", \
+     "--calibration-store", "dir:/var/lib/tof/calibrations", \
      "--log-format", "json"]

@@ -1,17 +1,36 @@
 #!/usr/bin/env bash
-# Smoke test of the container image with podman (no Docker engine, no
-# registry): builds deploy/Dockerfile on a Debian 12 base made from Debian's
-# own packages, starts the image, checks its health through grpc.health.v1
-# (the host's tof-client and the image's own HEALTHCHECK), streams frames to
-# it with tof-client, scrapes /metrics and requires the frame counter to equal
-# the frames sent, then stops it with SIGTERM and requires a clean exit.
+# Smoke test of the container images with podman (no Docker engine, no
+# registry), on a Debian 12 base made from Debian's own packages.
 #
-# Not part of ctest: it needs root, podman and a few minutes. Run as root:
+# dir store (--store dir or both): builds deploy/Dockerfile, starts the image
+# with its default store kind (--calibration-store dir:...), checks its health
+# through grpc.health.v1 (the host's tof-client and the image's own
+# HEALTHCHECK), streams frames to it with tof-client, scrapes /metrics and
+# requires the frame counter to equal the frames sent, then stops it with
+# SIGTERM and requires a clean exit.
+#
+# PostgreSQL store (--store postgres or both): builds deploy/postgres/Dockerfile,
+# starts the database (host network, a free port, a random password given as
+# a podman secret file), requires password logins to work and wrong ones to
+# fail, then starts TWO tof-server containers on it
+# (--calibration-store postgresql://tof@127.0.0.1:PORT/tof, the password in
+# PGPASSWORD through `-e`, never on a command line). A calibration built
+# through replica 1 must be listed by replica 2 and used by streams through
+# both; a delete through replica 2 must reach replica 1. With the database
+# stopped, both must report tof.v1.CalibrationService NOT_SERVING while the
+# server as a whole stays SERVING and streams still reconstruct with the
+# cached calibration; once it is back, both must be SERVING again. Both stop
+# cleanly on SIGTERM. --db-only checks the database image alone (no tof-server
+# image is built).
+#
+# Not part of ctest: it needs root, podman and a few minutes (the tof-server
+# image build is the long part). Run as root:
 #   deploy/smoke.sh [--build-dir build] [--frames 20] [--keep-image] [--worktree]
-# The image is built from the committed tree (git archive HEAD), or with
+#                   [--store dir|postgres|both] [--db-only]
+# The images are built from the committed tree (git archive HEAD), or with
 # --worktree from the working tree as it is. The host build (for tof-client)
 # comes from --build-dir (default ./build); without one, the image's own
-# tof-client streams the frames.
+# tof-client is used.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -19,22 +38,33 @@ BUILD_DIR=${TOF_BUILD_DIR:-build}
 FRAMES=20
 KEEP_IMAGE=0
 WORKTREE=0
+STORE=both
+DB_ONLY=0
 while (($#)); do
   case "$1" in
     --build-dir) BUILD_DIR=$2; shift 2 ;;
     --frames) FRAMES=$2; shift 2 ;;
     --keep-image) KEEP_IMAGE=1; shift ;;
     --worktree) WORKTREE=1; shift ;;
-    -h|--help) sed -n '2,15p' "$0"; exit 0 ;;
+    --store) STORE=$2; shift 2 ;;
+    --db-only) DB_ONLY=1; STORE=postgres; shift ;;
+    -h|--help) sed -n '2,33p' "$0"; exit 0 ;;
     *) echo "smoke: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
 [[ "$FRAMES" =~ ^[1-9][0-9]*$ ]] || { echo "smoke: --frames must be a positive integer" >&2; exit 2; }
+[[ "$STORE" =~ ^(dir|postgres|both)$ ]] || { echo "smoke: --store must be dir, postgres or both" >&2; exit 2; }
 
 BASE_IMAGE=localhost/debian:bookworm-slim
 IMAGE=localhost/tof-server:smoke
+PG_IMAGE=localhost/tof-postgres:smoke
 NAME=tof-smoke-$$
 VOLUME=tof-smoke-calibrations-$$
+PG_NAME=tof-smoke-pg-$$
+PG_VOLUME=tof-smoke-pgdata-$$
+PG_SECRET=tof-smoke-pgpw-$$
+R1=tof-smoke-r1-$$
+R2=tof-smoke-r2-$$
 # Work-arounds for this sandbox (see shared notes on containers): runc instead
 # of crun, explicit ulimits at or below the current ones, host networking.
 P=(podman --runtime runc)
@@ -42,6 +72,17 @@ LIM=(--network host --ulimit nproc=1000:1000 --ulimit nofile=1024:1024)
 
 step() { printf '\n== %s\n' "$*"; }
 fail() { echo "SMOKE FAIL: $*" >&2; exit 1; }
+# Random printable secrets, never echoed.
+random_secret() { head -c 24 /dev/urandom | od -An -tx1 | tr -d ' \n'; }
+free_ports() {
+  python3 - "$1" <<'EOF'
+import socket, sys
+socks = [socket.socket() for _ in range(int(sys.argv[1]))]
+for s in socks:
+    s.bind(("127.0.0.1", 0))
+print(*[s.getsockname()[1] for s in socks])
+EOF
+}
 
 # -------------------------------------------------------------- tools ----
 if ! command -v podman >/dev/null || ! command -v runc >/dev/null || ! command -v debootstrap >/dev/null; then
@@ -58,9 +99,13 @@ CONTEXT=""
 cleanup() {
   local rc=$?
   [[ -n "$CONTEXT" ]] && rm -rf "$CONTEXT"
-  "${P[@]}" rm -f -t 0 "$NAME" >/dev/null 2>&1 || true
-  "${P[@]}" volume rm -f "$VOLUME" >/dev/null 2>&1 || true
-  ((KEEP_IMAGE)) || "${P[@]}" rmi -f "$IMAGE" >/dev/null 2>&1 || true
+  local c
+  for c in "$NAME" "$R1" "$R2" "$PG_NAME"; do
+    "${P[@]}" rm -f -v -t 0 "$c" >/dev/null 2>&1 || true
+  done
+  "${P[@]}" volume rm -f "$VOLUME" "$PG_VOLUME" >/dev/null 2>&1 || true
+  "${P[@]}" secret rm "$PG_SECRET" >/dev/null 2>&1 || true
+  ((KEEP_IMAGE)) || "${P[@]}" rmi -f "$IMAGE" "$PG_IMAGE" >/dev/null 2>&1 || true
   exit "$rc"
 }
 trap cleanup EXIT
@@ -68,6 +113,7 @@ trap cleanup EXIT
 # --------------------------------------------------------- base image ----
 if ! "${P[@]}" image exists "$BASE_IMAGE"; then
   step "base image $BASE_IMAGE from debootstrap (once)"
+  t0=$SECONDS
   ROOTFS=$(mktemp -d /tmp/tof-rootfs.XXXXXX)
   debootstrap --variant=minbase bookworm "$ROOTFS" >/dev/null
   # The same package sources as the official debian:bookworm-slim image.
@@ -89,10 +135,10 @@ EOF
   rm -rf "$ROOTFS"/var/lib/apt/lists/*
   tar -C "$ROOTFS" -c . | "${P[@]}" import --change 'CMD ["bash"]' - "$BASE_IMAGE"
   rm -rf "$ROOTFS"
+  echo "base image in $((SECONDS - t0)) s"
 fi
 "${P[@]}" image ls "$BASE_IMAGE"
 
-# -------------------------------------------------------------- build ----
 if ((WORKTREE)); then
   SRC=.
   echo "build context: the working tree"
@@ -102,90 +148,299 @@ else
   SRC=$CONTEXT
   echo "build context: git archive of $(git rev-parse --short HEAD)"
 fi
-step "podman build -f deploy/Dockerfile (BASE=$BASE_IMAGE)"
-t0=$SECONDS
-# --format docker keeps HEALTHCHECK (the OCI format has no field for it).
-"${P[@]}" build --format docker "${LIM[@]}" \
-  --build-arg BASE="$BASE_IMAGE" -t "$IMAGE" -f "$SRC/deploy/Dockerfile" "$SRC" > /tmp/tof-smoke-build.log 2>&1 ||
-  { tail -n 40 /tmp/tof-smoke-build.log; fail "image build failed (full log /tmp/tof-smoke-build.log)"; }
-echo "built in $((SECONDS - t0)) s (log: /tmp/tof-smoke-build.log)"
-"${P[@]}" image ls "$IMAGE"
-"${P[@]}" image inspect "$IMAGE" --format \
-  'user={{.Config.User}} entrypoint={{.Config.Entrypoint}} ports={{range $p, $_ := .Config.ExposedPorts}}{{$p}} {{end}}volumes={{range $v, $_ := .Config.Volumes}}{{$v}} {{end}}'
-"${P[@]}" image inspect "$IMAGE" --format 'healthcheck={{.Config.Healthcheck.Test}}'
-"${P[@]}" run --rm "${LIM[@]}" --entrypoint id "$IMAGE"
-"${P[@]}" run --rm "${LIM[@]}" "$IMAGE" --help | head -n 5
 
-# -------------------------------------------------------------- ports ----
-read -r GRPC_PORT METRICS_PORT < <(python3 - <<'EOF'
-import socket
-socks = [socket.socket() for _ in range(2)]
-for s in socks:
-    s.bind(("127.0.0.1", 0))
-print(*[s.getsockname()[1] for s in socks])
-EOF
-)
-TARGET=127.0.0.1:$GRPC_PORT
+# build_image IMAGE DOCKERFILE LOG
+build_image() {
+  step "podman build -f $2 (BASE=$BASE_IMAGE)"
+  local t0=$SECONDS
+  # --format docker keeps HEALTHCHECK and STOPSIGNAL (the OCI format has no field for them).
+  "${P[@]}" build --format docker "${LIM[@]}" \
+    --build-arg BASE="$BASE_IMAGE" -t "$1" -f "$SRC/$2" "$SRC" > "$3" 2>&1 ||
+    { tail -n 40 "$3"; fail "image build failed (full log $3)"; }
+  echo "built in $((SECONDS - t0)) s (log: $3)"
+  "${P[@]}" image ls "$1"
+}
 
-# --------------------------------------------------------------- run -----
-step "podman run (gRPC $TARGET, metrics 127.0.0.1:$METRICS_PORT)"
-"${P[@]}" run -d --name "$NAME" "${LIM[@]}" \
-  -v "$VOLUME:/var/lib/tof/calibrations" \
-  -e TOF_HEALTH_TARGET="$TARGET" \
-  "$IMAGE" \
-  --listen "$TARGET" --metrics-listen "127.0.0.1:$METRICS_PORT" \
-  --calibration-dir /var/lib/tof/calibrations --log-format json --grace-period-s 10
+# ------------------------------------------------------ server image ----
+if ! ((DB_ONLY)); then
+  build_image "$IMAGE" deploy/Dockerfile /tmp/tof-smoke-build.log
+  "${P[@]}" image inspect "$IMAGE" --format \
+    'user={{.Config.User}} entrypoint={{.Config.Entrypoint}} ports={{range $p, $_ := .Config.ExposedPorts}}{{$p}} {{end}}volumes={{range $v, $_ := .Config.Volumes}}{{$v}} {{end}}'
+  "${P[@]}" image inspect "$IMAGE" --format 'healthcheck={{.Config.Healthcheck.Test}}'
+  "${P[@]}" run --rm "${LIM[@]}" --entrypoint id "$IMAGE"
+  "${P[@]}" run --rm "${LIM[@]}" "$IMAGE" --help | head -n 5
 
-CLIENT="$BUILD_DIR/client/tof-client"
-[[ -x "$CLIENT" ]] || CLIENT=$(find "$BUILD_DIR" -type f -name tof-client -perm -u+x 2>/dev/null | head -n1)
-if [[ -n "$CLIENT" && -x "$CLIENT" ]]; then
-  echo "client: host build $CLIENT"
-  client() { "$CLIENT" "$@"; }
-else
-  echo "client: no host build under $BUILD_DIR; using the image's tof-client"
-  client() { "${P[@]}" run --rm "${LIM[@]}" --entrypoint tof-client "$IMAGE" "$@"; }
+  CLIENT="$BUILD_DIR/client/tof-client"
+  [[ -x "$CLIENT" ]] || CLIENT=$(find "$BUILD_DIR" -type f -name tof-client -perm -u+x 2>/dev/null | head -n1)
+  if [[ -n "$CLIENT" && -x "$CLIENT" ]]; then
+    echo "client: host build $CLIENT"
+    client() { "$CLIENT" "$@"; }
+  else
+    echo "client: no host build under $BUILD_DIR; using the image's tof-client"
+    # TOF_TOKEN (calibration writes) passes through when it is set.
+    client() { "${P[@]}" run --rm "${LIM[@]}" -e TOF_TOKEN --entrypoint tof-client "$IMAGE" "$@"; }
+  fi
 fi
 
-step "health"
-for i in $(seq 1 50); do
-  if client health --target "$TARGET"; then break; fi
-  [[ $("${P[@]}" inspect -f '{{.State.Running}}' "$NAME") == true ]] ||
-    { "${P[@]}" logs "$NAME" | tail -n 20; fail "container exited"; }
-  ((i < 50)) || fail "not SERVING after 25 s"
-  sleep 0.5
-done
-# The image's HEALTHCHECK, run once by podman.
-if "${P[@]}" healthcheck run "$NAME"; then
-  echo "podman healthcheck run: healthy"
-else
-  fail "the image's HEALTHCHECK failed"
+# wait_serving CONTAINER TARGET [SERVICE]: SERVING within 25 s, or fail.
+wait_serving() {
+  local i svc=()
+  [[ -n "${3:-}" ]] && svc=(--service "$3")
+  for i in $(seq 1 50); do
+    if client health --target "$2" "${svc[@]}"; then return 0; fi
+    [[ $("${P[@]}" inspect -f '{{.State.Running}}' "$1") == true ]] ||
+      { "${P[@]}" logs "$1" 2>&1 | tail -n 20; fail "container $1 exited"; }
+    ((i < 50)) || fail "$2 ${3:-(server)} not SERVING after 25 s"
+    sleep 0.5
+  done
+}
+
+# metric TEXT NAME: the sum of every series of NAME (0 when absent).
+metric() { awk -v n="$2" '$1 == n || index($1, n "{") == 1 {s += $NF} END {print s + 0}' <<<"$1"; }
+scrape() { curl -fsS --max-time 5 "http://127.0.0.1:$1/metrics"; }
+
+# stop_clean CONTAINER: SIGTERM (the image's STOPSIGNAL), exit code 0.
+stop_clean() {
+  local t0=$SECONDS code
+  "${P[@]}" stop -t 20 "$1" >/dev/null
+  code=$("${P[@]}" inspect -f '{{.State.ExitCode}}' "$1")
+  echo "$1 stopped in $((SECONDS - t0)) s, exit code $code"
+  [[ "$code" == 0 ]] || { "${P[@]}" logs "$1" 2>&1 | tail -n 10; fail "$1: exit code $code after its stop signal"; }
+}
+
+# ============================================================ dir store ====
+if [[ "$STORE" == dir || "$STORE" == both ]]; then
+  read -r GRPC_PORT METRICS_PORT < <(free_ports 2)
+  TARGET=127.0.0.1:$GRPC_PORT
+
+  step "podman run, dir store (gRPC $TARGET, metrics 127.0.0.1:$METRICS_PORT)"
+  "${P[@]}" run -d --name "$NAME" "${LIM[@]}" \
+    -v "$VOLUME:/var/lib/tof/calibrations" \
+    -e TOF_HEALTH_TARGET="$TARGET" \
+    "$IMAGE" \
+    --listen "$TARGET" --metrics-listen "127.0.0.1:$METRICS_PORT" \
+    --calibration-store dir:/var/lib/tof/calibrations --log-format json --grace-period-s 10
+
+  step "health"
+  wait_serving "$NAME" "$TARGET"
+  # The image's HEALTHCHECK, run once by podman.
+  if "${P[@]}" healthcheck run "$NAME"; then
+    echo "podman healthcheck run: healthy"
+  else
+    fail "the image's HEALTHCHECK failed"
+  fi
+  "${P[@]}" exec "$NAME" id
+
+  step "stream $FRAMES frames (scene two-bounce)"
+  t0=$SECONDS
+  client stream --target "$TARGET" --scene two-bounce --frames "$FRAMES" --save none
+  echo "streamed in $((SECONDS - t0)) s"
+
+  step "scrape http://127.0.0.1:$METRICS_PORT/metrics"
+  METRICS=$(scrape "$METRICS_PORT")
+  grep -E '^tof_(frames_total|macropixels_total|active_streams|frames_in_flight|calibrations|calibration_store_up|build_info)' <<<"$METRICS"
+  grep -E '^tof_stage_duration_seconds_(count|sum)' <<<"$METRICS"
+  ok=$(awk '/^tof_frames_total\{.*status="ok"/ {s += $NF} END {print s + 0}' <<<"$METRICS")
+  [[ "$ok" == "$FRAMES" ]] || fail "tof_frames_total{status=ok} = $ok, expected $FRAMES"
+  echo "tof_frames_total{status=\"ok\"} = $ok == frames sent"
+  if command -v promtool >/dev/null; then
+    # Lints the exposition format (parse errors, naming conventions).
+    promtool check metrics <<<"$METRICS" && echo "promtool check metrics: clean" ||
+      echo "promtool check metrics: lint findings above"
+  fi
+
+  step "stop (SIGTERM, graceful)"
+  stop_clean "$NAME"
+  "${P[@]}" logs "$NAME" 2>&1 | tail -n 4
 fi
-"${P[@]}" exec "$NAME" id
 
-step "stream $FRAMES frames (scene two-bounce)"
-t0=$SECONDS
-client stream --target "$TARGET" --scene two-bounce --frames "$FRAMES" --save none
-echo "streamed in $((SECONDS - t0)) s"
+# ===================================================== PostgreSQL store ====
+if [[ "$STORE" == postgres || "$STORE" == both ]]; then
+  build_image "$PG_IMAGE" deploy/postgres/Dockerfile /tmp/tof-smoke-postgres-build.log
+  "${P[@]}" image inspect "$PG_IMAGE" --format \
+    'user={{.Config.User}} entrypoint={{.Config.Entrypoint}} ports={{range $p, $_ := .Config.ExposedPorts}}{{$p}} {{end}}volumes={{range $v, $_ := .Config.Volumes}}{{$v}} {{end}}stopsignal={{.Config.StopSignal}}'
+  "${P[@]}" image inspect "$PG_IMAGE" --format 'healthcheck={{.Config.Healthcheck.Test}}'
 
-step "scrape http://127.0.0.1:$METRICS_PORT/metrics"
-METRICS=$(curl -fsS --max-time 5 "http://127.0.0.1:$METRICS_PORT/metrics")
-grep -E '^tof_(frames_total|macropixels_total|active_streams|frames_in_flight|calibrations|build_info)' <<<"$METRICS"
-grep -E '^tof_stage_duration_seconds_(count|sum)' <<<"$METRICS"
-ok=$(awk '/^tof_frames_total\{.*status="ok"/ {s += $NF} END {print s + 0}' <<<"$METRICS")
-[[ "$ok" == "$FRAMES" ]] || fail "tof_frames_total{status=ok} = $ok, expected $FRAMES"
-echo "tof_frames_total{status=\"ok\"} = $ok == frames sent"
-if command -v promtool >/dev/null; then
-  # Lints the exposition format (parse errors, naming conventions).
-  promtool check metrics <<<"$METRICS" && echo "promtool check metrics: clean" ||
-    echo "promtool check metrics: lint findings above"
+  read -r PG_PORT GRPC1 METRICS1 GRPC2 METRICS2 < <(free_ports 5)
+  PGPW=$(random_secret)
+  printf '%s' "$PGPW" | "${P[@]}" secret create "$PG_SECRET" - >/dev/null
+
+  step "postgres (127.0.0.1:$PG_PORT, password from a podman secret file)"
+  t0=$SECONDS
+  "${P[@]}" run -d --name "$PG_NAME" "${LIM[@]}" \
+    --secret "$PG_SECRET,target=postgres-password,uid=999,mode=0400" \
+    -e POSTGRES_PASSWORD_FILE=/run/secrets/postgres-password \
+    -e POSTGRES_USER=tof -e POSTGRES_DB=tof -e PGPORT="$PG_PORT" \
+    -v "$PG_VOLUME:/var/lib/postgresql/data" \
+    "$PG_IMAGE" >/dev/null
+  # pg_isready_wait: accepting connections within 60 s, or fail.
+  pg_isready_wait() {
+    local i
+    for i in $(seq 1 120); do
+      "${P[@]}" exec "$PG_NAME" pg_isready -q -h 127.0.0.1 -p "$PG_PORT" 2>/dev/null && return 0
+      [[ $("${P[@]}" inspect -f '{{.State.Running}}' "$PG_NAME") == true ]] ||
+        { "${P[@]}" logs "$PG_NAME" 2>&1 | tail -n 20; fail "postgres exited"; }
+      sleep 0.5
+    done
+    fail "postgres not accepting connections after 60 s"
+  }
+  pg_isready_wait
+  echo "accepting connections after $((SECONDS - t0)) s"
+  "${P[@]}" exec "$PG_NAME" pg_isready -h 127.0.0.1 -p "$PG_PORT"
+  if "${P[@]}" healthcheck run "$PG_NAME"; then
+    echo "podman healthcheck run: healthy"
+  else
+    fail "the postgres image's HEALTHCHECK failed"
+  fi
+  # psql: over TCP with the password from the environment (-e NAME copies it).
+  # The host's psql when installed, else the image's.
+  psql_as() {  # PASSWORD SQL
+    if command -v psql >/dev/null; then
+      PGPASSWORD=$1 psql -X -w -v ON_ERROR_STOP=1 -h 127.0.0.1 -p "$PG_PORT" -U tof -d tof -Atc "$2"
+    else
+      PGPASSWORD=$1 "${P[@]}" exec -e PGPASSWORD "$PG_NAME" \
+        psql -X -w -v ON_ERROR_STOP=1 -h 127.0.0.1 -p "$PG_PORT" -U tof -d tof -Atc "$2"
+    fi
+  }
+  psql_as "$PGPW" "select 'login ok: user=' || current_user || ' db=' || current_database() || ' ' || version()" ||
+    fail "psql with the password failed"
+  if psql_as "wrong-$PGPW" "select 1" 2>/dev/null; then fail "a wrong password was accepted"; fi
+  echo "wrong password: rejected"
+  if psql_as "" "select 1" 2>/dev/null; then fail "a login without password was accepted"; fi
+  echo "no password: rejected"
+  echo "postgres runs as uid $("${P[@]}" exec "$PG_NAME" id -u)"
+  [[ $("${P[@]}" exec "$PG_NAME" id -u) == 999 ]] || fail "postgres does not run as uid 999"
+
+  if ((DB_ONLY)); then
+    step "stop postgres (SIGINT, fast shutdown)"
+    stop_clean "$PG_NAME"
+    step "SMOKE PASS (database image only)"
+    exit 0
+  fi
+
+  # ------------------------------------------------- two replicas ----
+  TOKEN=$(random_secret)
+  DSN="postgresql://tof@127.0.0.1:$PG_PORT/tof?sslmode=disable&connect_timeout=3"
+  step "two tof-server replicas on $DSN (password in PGPASSWORD via -e)"
+  # Started together: both create or migrate the schema at the same time.
+  for r in "$R1:$GRPC1:$METRICS1" "$R2:$GRPC2:$METRICS2"; do
+    IFS=: read -r name grpc metrics <<<"$r"
+    PGPASSWORD=$PGPW TOF_SERVER_TOKEN=$TOKEN "${P[@]}" run -d --name "$name" "${LIM[@]}" \
+      -e PGPASSWORD -e TOF_SERVER_TOKEN -e TOF_HEALTH_TARGET="127.0.0.1:$grpc" \
+      "$IMAGE" \
+      --listen "127.0.0.1:$grpc" --metrics-listen "127.0.0.1:$metrics" \
+      --calibration-store "$DSN" --log-format json --grace-period-s 10 >/dev/null
+    echo "$name: gRPC 127.0.0.1:$grpc, metrics 127.0.0.1:$metrics"
+  done
+  # No process on this machine carries the password in its arguments (the
+  # pattern comes from a file descriptor, so grep's own arguments do not).
+  if ps -eo args= | grep -q -F -f <(printf '%s\n' "$PGPW"); then
+    fail "the database password shows in a process's command line"
+  fi
+  echo "password on no command line (ps)"
+  T1=127.0.0.1:$GRPC1
+  T2=127.0.0.1:$GRPC2
+
+  step "health of both replicas"
+  for r in "$R1:$T1" "$R2:$T2"; do
+    name=${r%%:*}; target=${r#*:}
+    wait_serving "$name" "$target"
+    wait_serving "$name" "$target" tof.v1.CalibrationService
+    "${P[@]}" healthcheck run "$name" >/dev/null || fail "$name: the image's HEALTHCHECK failed"
+  done
+  for m in "$METRICS1" "$METRICS2"; do
+    up=$(metric "$(scrape "$m")" tof_calibration_store_up)
+    [[ "$up" == 1 ]] || fail "tof_calibration_store_up = $up on 127.0.0.1:$m, expected 1"
+  done
+  echo "tof_calibration_store_up = 1 on both"
+
+  step "calib build through replica 1, calib list through replica 2"
+  export TOF_TOKEN=$TOKEN
+  client calib build --target "$T1" --id smoke-pg || fail "calib build through replica 1 failed"
+  t0=$(date +%s%N)
+  for i in $(seq 1 50); do
+    LIST=$(client calib list --target "$T2")
+    grep -q '^calibration id=smoke-pg ' <<<"$LIST" && break
+    ((i < 50)) || { echo "$LIST"; fail "replica 2 does not list smoke-pg after 5 s"; }
+    sleep 0.1
+  done
+  echo "$LIST"
+  echo "replica 2 lists it after $(( ($(date +%s%N) - t0) / 1000000 )) ms"
+  M2=$(scrape "$METRICS2")
+  grep -E '^tof_calibration(s|_store_notify_lag_seconds_(count|sum)) ' <<<"$M2" || true
+  [[ $(metric "$M2" tof_calibration_store_notify_lag_seconds_count) -ge 1 ]] ||
+    fail "replica 2 observed no change notification (tof_calibration_store_notify_lag_seconds_count = 0)"
+  M1=$(scrape "$METRICS1")
+  grep -E '^tof_calibration_store_write_seconds_(count|sum) ' <<<"$M1" || true
+  [[ $(metric "$M1" tof_calibration_store_write_seconds_count) -ge 1 ]] ||
+    fail "replica 1 recorded no store write (tof_calibration_store_write_seconds_count = 0)"
+
+  step "stream $FRAMES frames through each replica with the shared calibration (--refine sc)"
+  for t in "$T1" "$T2"; do
+    client stream --target "$t" --scene two-bounce --frames "$FRAMES" --save none \
+      --refine sc --calibration-id smoke-pg || fail "stream through $t failed"
+  done
+  for m in "$METRICS1" "$METRICS2"; do
+    ok=$(awk '/^tof_frames_total\{.*status="ok"/ {s += $NF} END {print s + 0}' <<<"$(scrape "$m")")
+    [[ "$ok" == "$FRAMES" ]] || fail "tof_frames_total{status=ok} = $ok on 127.0.0.1:$m, expected $FRAMES"
+  done
+  echo "tof_frames_total{status=\"ok\"} = $FRAMES on each replica"
+
+  step "database down: writes refused, reconstruction goes on"
+  "${P[@]}" stop -t 20 "$PG_NAME" >/dev/null
+  for r in "$R1:$T1:$METRICS1" "$R2:$T2:$METRICS2"; do
+    IFS=: read -r name host port metrics <<<"$r"
+    target=$host:$port
+    for i in $(seq 1 60); do
+      client health --target "$target" --service tof.v1.CalibrationService >/dev/null 2>&1 || break
+      ((i < 60)) || fail "$name: tof.v1.CalibrationService still SERVING 30 s after the database stopped"
+      sleep 0.5
+    done
+    client health --target "$target" --service tof.v1.CalibrationService || true
+    client health --target "$target" || fail "$name: the server is not SERVING while the database is down"
+    client health --target "$target" --service tof.v1.Reconstruction ||
+      fail "$name: tof.v1.Reconstruction is not SERVING while the database is down"
+    up=$(metric "$(scrape "$metrics")" tof_calibration_store_up)
+    [[ "$up" == 0 ]] || fail "$name: tof_calibration_store_up = $up with the database down"
+  done
+  echo "tof_calibration_store_up = 0 on both"
+  client stream --target "$T2" --scene two-bounce --frames "$FRAMES" --save none \
+    --refine sc --calibration-id smoke-pg || fail "stream with the cached calibration failed"
+  if client calib build --target "$T1" --deadline-s 10 --id smoke-pg-2 >/dev/null 2>&1; then
+    fail "a calibration write succeeded with the database down"
+  fi
+  echo "calibration write with the database down: refused"
+
+  step "database back: both replicas reconnect"
+  t0=$SECONDS
+  "${P[@]}" start "$PG_NAME" >/dev/null
+  pg_isready_wait
+  for r in "$R1:$T1" "$R2:$T2"; do
+    name=${r%%:*}; target=${r#*:}
+    for i in $(seq 1 120); do
+      client health --target "$target" --service tof.v1.CalibrationService >/dev/null 2>&1 && break
+      ((i < 120)) || fail "$name: tof.v1.CalibrationService not SERVING 60 s after the database came back"
+      sleep 0.5
+    done
+  done
+  echo "both SERVING again $((SECONDS - t0)) s after the database restart"
+
+  step "calib delete through replica 2 reaches replica 1"
+  client calib delete --target "$T2" smoke-pg || fail "calib delete through replica 2 failed"
+  for i in $(seq 1 50); do
+    LIST=$(client calib list --target "$T1")
+    grep -q '^calibration id=smoke-pg ' <<<"$LIST" || break
+    ((i < 50)) || { echo "$LIST"; fail "replica 1 still lists smoke-pg 5 s after the delete"; }
+    sleep 0.1
+  done
+  echo "$LIST"
+  unset TOF_TOKEN
+
+  step "stop (SIGTERM to the replicas, then SIGINT to the database)"
+  stop_clean "$R1"
+  stop_clean "$R2"
+  "${P[@]}" logs "$R2" 2>&1 | tail -n 3
+  stop_clean "$PG_NAME"
 fi
-
-step "stop (SIGTERM, graceful)"
-t0=$SECONDS
-"${P[@]}" stop -t 20 "$NAME" >/dev/null
-code=$("${P[@]}" inspect -f '{{.State.ExitCode}}' "$NAME")
-echo "stopped in $((SECONDS - t0)) s, exit code $code"
-"${P[@]}" logs "$NAME" 2>&1 | tail -n 4
-[[ "$code" == 0 ]] || fail "exit code $code after SIGTERM"
 
 step "SMOKE PASS"

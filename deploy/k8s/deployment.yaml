@@ -1,6 +1,9 @@
 # The reconstruction server. Each pod is CPU bound and uses every core it is
 # given (--workers matches the CPU limit); requests == limits gives the pod
-# Guaranteed QoS so frame latency doesn't depend on neighbours.
+# Guaranteed QoS so frame latency doesn't depend on neighbours. Calibrations
+# live in PostgreSQL, shared by every replica: the connection string comes
+# from the Secret tof-calibration-store (key `dsn`, password included), read
+# through --calibration-store-file; the pods keep no calibration state.
 apiVersion: apps/v1
 kind: Deployment
 metadata:
@@ -37,7 +40,7 @@ spec:
         runAsNonRoot: true
         runAsUser: 10001     # the image's `tof` user
         runAsGroup: 10001
-        fsGroup: 10001       # makes the calibration volume writable
+        fsGroup: 10001       # group of the Secret files (mode 0440)
         seccompProfile:
           type: RuntimeDefault
       # Spread replicas over machines: one node down costs one replica.
@@ -55,7 +58,7 @@ spec:
           args:
             - --listen=0.0.0.0:50051
             - --metrics-listen=0.0.0.0:9464
-            - --calibration-dir=/var/lib/tof/calibrations
+            - --calibration-store-file=/etc/tof/calibration-store/dsn
             - --token-file=/etc/tof/token/token
             - --workers=2
             - --max-in-flight=64
@@ -106,8 +109,9 @@ spec:
             capabilities:
               drop: ["ALL"]
           volumeMounts:
-            - name: calibrations
-              mountPath: /var/lib/tof/calibrations
+            - name: calibration-store
+              mountPath: /etc/tof/calibration-store
+              readOnly: true
             - name: token
               mountPath: /etc/tof/token
               readOnly: true
@@ -117,9 +121,12 @@ spec:
             - name: tmp
               mountPath: /tmp
       volumes:
-        - name: calibrations
-          persistentVolumeClaim:
-            claimName: tof-calibrations
+        # Every key becomes a file: `dsn`, and optionally the CA certificate
+        # the DSN's sslrootcert= names (e.g. ca.crt).
+        - name: calibration-store
+          secret:
+            secretName: tof-calibration-store
+            defaultMode: 0440
         - name: token
           secret:
             secretName: tof-server-token

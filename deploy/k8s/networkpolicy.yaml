@@ -1,8 +1,10 @@
 # Default deny for the server pods, then: gRPC only from pods labelled
 # tof.io/client=true in this namespace or in namespaces labelled
 # tof.io/clients=true; /metrics only from the `monitoring` namespace; egress
-# only to cluster DNS (the server calls nothing else). Kubelet probes come from
-# the node and are not subject to NetworkPolicy on common CNIs.
+# only to cluster DNS and to the calibration store's PostgreSQL on 5432 (the
+# server calls nothing else). Kubelet probes come from the node and are not
+# subject to NetworkPolicy on common CNIs. postgres/networkpolicy.yaml is the
+# other half: the database admits only these pods.
 apiVersion: networking.k8s.io/v1
 kind: NetworkPolicy
 metadata:
@@ -51,4 +53,14 @@ spec:
         - port: 53
           protocol: UDP
         - port: 53
+          protocol: TCP
+    # The example database (postgres/). For an external PostgreSQL, replace
+    # `to:` by its address, e.g. `- ipBlock: {cidr: 10.20.0.15/32}`, and the
+    # port by its port.
+    - to:
+        - podSelector:
+            matchLabels:
+              app.kubernetes.io/name: tof-postgres
+      ports:
+        - port: 5432
           protocol: TCP

@@ -46,3 +46,25 @@ groups:
           severity: warning
         annotations:
           summary: "p95 queue wait above 50 ms: the worker pool is saturated"
+
+      - alert: TofCalibrationStoreDown
+        # The replica cannot write to its calibration store (PostgreSQL down
+        # or unreachable): calibration writes fail and tof.v1.CalibrationService
+        # reports NOT_SERVING; reconstruction goes on from cached calibrations.
+        expr: tof_calibration_store_up == 0
+        for: 2m
+        labels:
+          severity: warning
+        annotations:
+          summary: "tof-server {{ $labels.instance }} cannot reach its calibration store"
+
+      - alert: TofCalibrationNotifyLagHigh
+        # Changes reach the other replicas later than the store's 1 s promise.
+        expr: |
+          histogram_quantile(0.99,
+            sum by (le) (rate(tof_calibration_store_notify_lag_seconds_bucket[10m]))) > 1
+        for: 10m
+        labels:
+          severity: warning
+        annotations:
+          summary: "p99 calibration change propagation above 1 s"

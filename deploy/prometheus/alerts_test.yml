@@ -91,3 +91,53 @@ tests:
           - exp_labels: {severity: warning}
             exp_annotations:
               summary: "p95 queue wait above 50 ms: the worker pool is saturated"
+
+  # One replica loses its calibration store for 4 m; the other keeps it.
+  - interval: 1m
+    input_series:
+      - series: 'tof_calibration_store_up{job="tof-server", instance="pod-a:9464"}'
+        values: '1 0 0 0 0 1'
+      - series: 'tof_calibration_store_up{job="tof-server", instance="pod-b:9464"}'
+        values: '1 1 1 1 1 1'
+    alert_rule_test:
+      - eval_time: 2m
+        alertname: TofCalibrationStoreDown
+        exp_alerts: []          # down, but not yet for 2 m
+      - eval_time: 4m
+        alertname: TofCalibrationStoreDown
+        exp_alerts:
+          - exp_labels: {severity: warning, job: tof-server, instance: "pod-a:9464"}
+            exp_annotations:
+              summary: "tof-server pod-a:9464 cannot reach its calibration store"
+      - eval_time: 5m
+        alertname: TofCalibrationStoreDown
+        exp_alerts: []          # back
+
+  # Notifications arrive in 0.5..2 s: p99 above 1 s. All within 0.1 s: silent.
+  - interval: 1m
+    input_series:
+      - series: 'tof_calibration_store_notify_lag_seconds_bucket{le="0.1"}'
+        values: '0+10x40'
+      - series: 'tof_calibration_store_notify_lag_seconds_bucket{le="0.5"}'
+        values: '0+10x40'
+      - series: 'tof_calibration_store_notify_lag_seconds_bucket{le="2"}'
+        values: '0+20x40'
+      - series: 'tof_calibration_store_notify_lag_seconds_bucket{le="+Inf"}'
+        values: '0+20x40'
+    alert_rule_test:
+      - eval_time: 35m
+        alertname: TofCalibrationNotifyLagHigh
+        exp_alerts:
+          - exp_labels: {severity: warning}
+            exp_annotations:
+              summary: "p99 calibration change propagation above 1 s"
+  - interval: 1m
+    input_series:
+      - series: 'tof_calibration_store_notify_lag_seconds_bucket{le="0.1"}'
+        values: '0+20x40'
+      - series: 'tof_calibration_store_notify_lag_seconds_bucket{le="+Inf"}'
+        values: '0+20x40'
+    alert_rule_test:
+      - eval_time: 35m
+        alertname: TofCalibrationNotifyLagHigh
+        exp_alerts: []

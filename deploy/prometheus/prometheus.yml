@@ -1,5 +1,6 @@
-# Prometheus configuration for deploy/compose.yaml: scrapes the
-# reconstruction server's /metrics (prometheus-cpp exposition) every 5 s.
+# Prometheus configuration for deploy/compose.yaml: scrapes both
+# reconstruction server replicas' /metrics (prometheus-cpp exposition) every
+# 5 s.
 global:
   scrape_interval: 5s
   evaluation_interval: 5s
@@ -13,8 +14,9 @@ scrape_configs:
   - job_name: tof-server
     metrics_path: /metrics
     static_configs:
-      # Compose service name and the --metrics-listen port.
-      - targets: ["tof-server:9464"]
+      # Compose service names and the --metrics-listen port (inside the
+      # Compose network every replica listens on 9464).
+      - targets: ["tof-server-1:9464", "tof-server-2:9464"]
         labels:
           service: tof-reconstruction
 
