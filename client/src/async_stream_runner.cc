@@ -1,9 +1,11 @@
 #include "tof/client/async_stream_runner.h"
 
 #include <algorithm>
+#include <deque>
 #include <atomic>
 #include <chrono>
 #include <memory>
+#include <random>
 #include <utility>
 
 #include <grpc/support/time.h>
@@ -40,6 +42,7 @@ enum class Event {
   kPaced,
   kHalfClosed,
   kFinished,
+  kBackoff,
   kStopPoll,
 };
 
@@ -52,33 +55,43 @@ struct Tag {
   Event event;
 };
 
-// One stream's state. Send side: the config write, then frames (one write or
-// one pacing alarm at a time), then WritesDone. Receive side: one Read
+// One stream's state, across the calls that failover opens for it. Send
+// side: the config write, the frames to re-send, then new frames (one write
+// or one pacing alarm at a time), then WritesDone. Receive side: one Read
 // always outstanding until it fails, which means the call is over; Finish is
-// issued once nothing else is outstanding.
+// issued once nothing else is outstanding. A call that ends with a failover
+// status while frames are unanswered or to come is replaced by a new one
+// after a backoff alarm.
 struct Stream {
   const RequestSource* source = nullptr;
   const ResultSink* sink = nullptr;  // nullptr or empty = none
-  grpc::ClientContext context;
+  std::unique_ptr<grpc::ClientContext> context;
   std::unique_ptr<Call> call;
   StreamLedger ledger;
+  tof::v1::ReconstructRequest config_request;  // the current call's first write
+  std::deque<StreamLedger::Request> resend;    // written after the config
   tof::v1::DepthResult result;  // the outstanding Read's buffer
   grpc::Alarm pace;
+  grpc::Alarm backoff;
   grpc::Status status;  // filled by Finish
   StreamRunReport report;
   Clock::time_point schedule_start{};  // t_0 of t_i = t_0 + i / rate_hz
   std::uint64_t next_index = 0;
+  std::uint32_t attempts_without_progress = 0;
   // Frame next_index, produced and waiting for its due time (valid until
   // the source is called again), or null.
   const tof::v1::ReconstructRequest* ready = nullptr;
+  bool source_done = false;     // exhausted, failed or stopped
   bool started = false;         // StartCall completed
-  bool config_written = false;  // frames may follow
+  bool config_written = false;  // frames may follow on this call
+  bool scheduled = false;       // schedule_start is set
   bool sending = true;          // more frames (or the half-close) may follow
   bool write_pending = false;   // the config or a frame
   bool pace_pending = false;
   bool half_close_pending = false;
   bool read_over = false;  // a Read failed: no more results
   bool finish_pending = false;
+  bool backoff_pending = false;
   bool done = false;  // `report` is final
 
   Tag started_tag{this, Event::kStarted};
@@ -87,26 +100,30 @@ struct Stream {
   Tag paced_tag{this, Event::kPaced};
   Tag half_closed_tag{this, Event::kHalfClosed};
   Tag finished_tag{this, Event::kFinished};
+  Tag backoff_tag{this, Event::kBackoff};
 };
 
 class Driver final {
  public:
   Driver(const tof::v1::StreamConfig& config, const StreamRunOptions& options)
-      : options_(options) {
-    *config_request_.mutable_config() = config;
+      : config_(config), options_(options), rng_(std::random_device{}()) {
+    if (options.deadline_s > 0) {
+      deadline_ = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                     std::chrono::duration<double>(options.deadline_s));
+    }
   }
 
   std::vector<StreamRunReport> Run(
       tof::v1::Reconstruction::StubInterface& stub,
       std::span<const RequestSource> sources,
       std::span<const ResultSink> sinks) {
+    stub_ = &stub;
     for (std::size_t i = 0; i < sources.size(); ++i) {
       auto& s = *streams_.emplace_back(std::make_unique<Stream>());
       s.source = &sources[i];
       s.sink = i < sinks.size() ? &sinks[i] : nullptr;
-      SetDeadline(options_.deadline_s, &s.context);
-      s.call = stub.PrepareAsyncReconstruct(&s.context, &cq_);
-      s.call->StartCall(&s.started_tag);
+      *s.config_request.mutable_config() = config_;
+      StartCall(stub, s);
     }
     active_ = streams_.size();
     if (options_.stop != nullptr && active_ > 0) ArmStopPoll();
@@ -130,6 +147,55 @@ class Driver final {
     return options_.stop != nullptr && options_.stop->load();
   }
 
+  // A new call for `s` (its first, or one failover opens).
+  void StartCall(tof::v1::Reconstruction::StubInterface& stub, Stream& s) {
+    s.context = std::make_unique<grpc::ClientContext>();
+    if (deadline_ != Clock::time_point::max()) {
+      SetDeadline(std::chrono::duration<double>(deadline_ - Clock::now()).count(),
+                  s.context.get());
+    }
+    s.call = stub.PrepareAsyncReconstruct(s.context.get(), &cq_);
+    s.started = false;
+    s.config_written = false;
+    s.sending = !s.source_done || !s.resend.empty();
+    s.read_over = false;
+    s.call->StartCall(&s.started_tag);
+  }
+
+  // The call of `s` ended with `s.status`: a new call after a backoff, or
+  // the stream's end.
+  void OnCallFinished(Stream& s) {
+    const bool work_left = s.ledger.HasUnanswered() || !s.source_done;
+    grpc::Status status = s.status;
+    if (!status.ok() && IsFailoverStatus(status) && !work_left) {
+      status = grpc::Status::OK;  // every frame was answered before it went
+    }
+    if (!status.ok() && IsFailoverStatus(status) &&
+        s.ledger.report().reconnects < options_.failover.max_reconnects &&
+        Clock::now() < deadline_) {
+      s.attempts_without_progress =
+          s.ledger.received_since_reconnect() > 0 ? 1 : s.attempts_without_progress + 1;
+      const double wait_s = FailoverBackoffSeconds(
+          options_.failover, s.attempts_without_progress, jitter_(rng_));
+      s.backoff_pending = true;
+      s.backoff.Set(&cq_,
+                    MonotonicDeadlineIn(std::chrono::duration_cast<Clock::duration>(
+                        std::chrono::duration<double>(wait_s))),
+                    &s.backoff_tag);
+      return;
+    }
+    s.done = true;
+    s.report = s.ledger.Finish(status);
+    if (--active_ == 0 && stop_poll_pending_) stop_poll_.Cancel();
+  }
+
+  void Reconnect(Stream& s) {
+    *s.config_request.mutable_config() = internal::FailoverConfig(config_, s.ledger);
+    const std::vector<StreamLedger::Request> unanswered = s.ledger.Reconnect();
+    s.resend.assign(unanswered.begin(), unanswered.end());
+    StartCall(*stub_, s);
+  }
+
   void ArmStopPoll() {
     stop_poll_pending_ = true;
     stop_poll_.Set(&cq_, MonotonicDeadlineIn(kStopPollPeriod), &stop_poll_tag_);
@@ -151,7 +217,7 @@ class Driver final {
           break;
         }
         s.write_pending = true;
-        s.call->Write(config_request_, &s.written_tag);
+        s.call->Write(s.config_request, &s.written_tag);
         s.call->Read(&s.result, &s.read_tag);
         break;
       case Event::kWritten:
@@ -162,7 +228,10 @@ class Driver final {
           s.sending = false;
         } else if (!s.config_written) {
           s.config_written = true;
-          s.schedule_start = now;
+          if (!s.scheduled) {
+            s.scheduled = true;
+            s.schedule_start = now;
+          }
         }
         break;
       case Event::kRead:
@@ -173,7 +242,7 @@ class Driver final {
         }
         {
           const StreamLedger::Answer answer = s.ledger.Received(s.result, now);
-          if (s.sink != nullptr && *s.sink) {
+          if (answer.deliver && s.sink != nullptr && *s.sink) {
             (*s.sink)(answer.index, s.result, answer.latency_s);
           }
         }
@@ -187,9 +256,11 @@ class Driver final {
         break;
       case Event::kFinished:
         s.finish_pending = false;
-        s.done = true;
-        s.report = s.ledger.Finish(s.status);
-        if (--active_ == 0 && stop_poll_pending_) stop_poll_.Cancel();
+        OnCallFinished(s);
+        return;
+      case Event::kBackoff:
+        s.backoff_pending = false;
+        Reconnect(s);
         return;
       case Event::kStopPoll:
         return;  // handled above
@@ -215,14 +286,19 @@ class Driver final {
 
   // Issues what stream `s` can do next: a frame, the half-close, or Finish.
   void Advance(Stream& s, Clock::time_point now) {
-    if (!s.started || s.finish_pending || s.done) return;
+    if (!s.started || s.finish_pending || s.backoff_pending || s.done) return;
     const auto send_side_idle = [&] {
       return !s.write_pending && !s.pace_pending && !s.half_close_pending;
     };
     if (s.sending && send_side_idle()) {
       if (s.read_over) {
         s.sending = false;  // the call is over: nothing more may be written
-      } else if (!SendNext(s, now)) {
+      } else if (!s.resend.empty()) {
+        s.write_pending = true;
+        s.call->Write(*s.resend.front(), &s.written_tag);
+        s.resend.pop_front();
+      } else if (s.source_done || !SendNext(s, now)) {
+        s.source_done = true;
         s.sending = false;
         s.half_close_pending = true;
         s.call->WritesDone(&s.half_closed_tag);
@@ -268,18 +344,28 @@ class Driver final {
       }
     }
     if (Stopped()) return false;  // raised while the frame was produced
-    s.ledger.Sent(s.next_index, s.ready->frame().frame_id(), Clock::now());
+    // Kept for re-sending when failover may need it; the copy is what goes
+    // out, so the source may rewrite its request at once.
+    StreamLedger::Request kept =
+        options_.failover.max_reconnects > 0
+            ? std::make_shared<const tof::v1::ReconstructRequest>(*s.ready)
+            : nullptr;
+    s.ledger.Sent(s.next_index, s.ready->frame().frame_id(), Clock::now(), kept);
     ++s.next_index;
     s.write_pending = true;
-    s.call->Write(*s.ready, &s.written_tag);
+    s.call->Write(kept ? *kept : *s.ready, &s.written_tag);
     s.ready = nullptr;
     return true;
   }
 
   // Declared first: destroyed after the calls that use it.
   grpc::CompletionQueue cq_;
+  const tof::v1::StreamConfig config_;
   const StreamRunOptions& options_;
-  tof::v1::ReconstructRequest config_request_;  // every stream's first write
+  Clock::time_point deadline_ = Clock::time_point::max();
+  tof::v1::Reconstruction::StubInterface* stub_ = nullptr;
+  std::mt19937_64 rng_;
+  std::uniform_real_distribution<double> jitter_{0.0, 1.0};
   std::vector<std::unique_ptr<Stream>> streams_;
   std::size_t active_ = 0;  // streams not yet done
   grpc::Alarm stop_poll_;

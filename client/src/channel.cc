@@ -41,18 +41,42 @@ StatusOr<std::string> ReadFileToString(const std::string& path) {
   return contents.str();
 }
 
+std::string EffectiveLbPolicy(const ChannelOptions& options) {
+  if (!options.lb_policy.empty()) return options.lb_policy;
+  const bool several = options.target.find(',') != std::string::npos ||
+                       options.target.starts_with("dns:");
+  return several ? "round_robin" : "pick_first";
+}
+
 StatusOr<std::shared_ptr<grpc::Channel>> MakeChannel(
     const ChannelOptions& options) {
   if (options.target.empty()) return InvalidArgument("--target is empty");
   if (!options.target.starts_with("unix:")) {
-    StatusOr<HostPort> parsed = ParseHostPort(options.target);
+    StatusOr<std::vector<HostPort>> parsed = ParseTargetAddresses(options.target);
     if (!parsed.ok()) {
       return InvalidArgument("--target: " + parsed.status().message());
     }
   }
+  const std::string lb = EffectiveLbPolicy(options);
+  if (lb != "round_robin" && lb != "pick_first") {
+    return InvalidArgument("--lb: '" + lb + "' is not round_robin or pick_first");
+  }
+  if (options.keepalive_time_s < 0 || options.keepalive_timeout_s < 0) {
+    return InvalidArgument("--keepalive-s: must not be negative");
+  }
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(kMaxClientMessageBytes);
   args.SetMaxSendMessageSize(kMaxClientMessageBytes);
+  args.SetLoadBalancingPolicyName(lb);
+  if (options.keepalive_time_s > 0) {
+    args.SetInt(GRPC_ARG_KEEPALIVE_TIME_MS,
+                static_cast<int>(1000 * options.keepalive_time_s));
+    args.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS,
+                static_cast<int>(1000 * options.keepalive_timeout_s));
+  }
+  // A replica that restarts is dialled again soon, not after gRPC's default
+  // backoff of up to 120 s.
+  args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 1000);
   const bool tls = !options.tls_ca_file.empty();
   const bool has_cert = !options.tls_cert_file.empty();
   const bool has_key = !options.tls_key_file.empty();

@@ -22,6 +22,10 @@ LoadReport AggregateLoad(const LoadRunInfo& info,
     out.received += s.received;
     out.ok += s.ok;
     out.out_of_order += s.out_of_order;
+    out.reconnects += s.reconnects;
+    out.frames_resent += s.frames_resent;
+    out.duplicates += s.duplicates;
+    out.calibration_mismatches += s.calibration_mismatches;
     for (const auto& [name, count] : s.errors_by_status) {
       out.errors_by_status[name] += count;
     }
@@ -66,6 +70,10 @@ std::string LoadReportToJson(const LoadReport& r) {
   j["frames_ok"] = r.ok;
   j["frames_lost"] = r.lost;
   j["out_of_order"] = r.out_of_order;
+  j["failover"] = {{"reconnects", r.reconnects},
+                   {"frames_resent", r.frames_resent},
+                   {"duplicates_dropped", r.duplicates},
+                   {"calibration_mismatches", r.calibration_mismatches}};
   j["failed_streams"] = r.failed_streams;
   j["throughput"] = {{"frames_per_s", r.frames_per_s},
                      {"macro_pixels_per_s", r.macro_pixels_per_s}};
@@ -126,6 +134,14 @@ std::string LoadReportToText(const LoadReport& r) {
   if (r.out_of_order > 0) {
     out += "out_of_order=" + std::to_string(r.out_of_order) + "\n";
   }
+  std::snprintf(line, sizeof(line),
+                "failover reconnects=%llu frames_resent=%llu duplicates_dropped=%llu "
+                "calibration_mismatches=%llu\n",
+                static_cast<unsigned long long>(r.reconnects),
+                static_cast<unsigned long long>(r.frames_resent),
+                static_cast<unsigned long long>(r.duplicates),
+                static_cast<unsigned long long>(r.calibration_mismatches));
+  out += line;
   std::snprintf(line, sizeof(line),
                 "loadgen cpu_s=%.3f cpu_ms_per_frame=%.3f\n", r.cpu_s,
                 r.cpu_ms_per_frame);

@@ -132,12 +132,29 @@ AddressClass ClassifyIpv6(const std::uint8_t (&a)[16]) {
   return AddressClass::kPublic;
 }
 
-Status CheckLoadTestTarget(std::string_view target,
-                           bool allow_remote_test_host) {
-  StatusOr<HostPort> parsed = ParseHostPort(target);
-  if (!parsed.ok()) return parsed.status();
-  const std::string& host = parsed->host;
+StatusOr<std::vector<HostPort>> ParseTargetAddresses(std::string_view target) {
+  std::vector<HostPort> out;
+  for (std::string_view scheme : {"ipv4:", "ipv6:"}) {
+    if (!target.starts_with(scheme)) continue;
+    std::string_view list = target.substr(scheme.size());
+    for (;;) {
+      const auto comma = list.find(',');
+      StatusOr<HostPort> one = ParseHostPort(list.substr(0, comma));
+      if (!one.ok()) return one.status();
+      out.push_back(*one);
+      if (comma == std::string_view::npos) return out;
+      list.remove_prefix(comma + 1);
+    }
+  }
+  StatusOr<HostPort> one = ParseHostPort(target);
+  if (!one.ok()) return one.status();
+  out.push_back(*one);
+  return out;
+}
 
+namespace {
+
+Status CheckLoadTestHost(const std::string& host, bool allow_remote_test_host) {
   addrinfo hints{};
   hints.ai_family = AF_UNSPEC;
   hints.ai_socktype = SOCK_STREAM;
@@ -180,6 +197,18 @@ Status CheckLoadTestTarget(std::string_view target,
     return FailedPrecondition("host '" + host + "' has no IP address");
   }
   return verdict;
+}
+
+}  // namespace
+
+Status CheckLoadTestTarget(std::string_view target,
+                           bool allow_remote_test_host) {
+  StatusOr<std::vector<HostPort>> addresses = ParseTargetAddresses(target);
+  if (!addresses.ok()) return addresses.status();
+  for (const HostPort& a : *addresses) {
+    TOF_RETURN_IF_ERROR(CheckLoadTestHost(a.host, allow_remote_test_host));
+  }
+  return Status::Ok();
 }
 
 }  // namespace tof::client

@@ -8,6 +8,7 @@
 #include <grpcpp/grpcpp.h>
 
 #include "tof/client/channel.h"
+#include "tof/client/stream_runner.h"
 #include "tof/status.h"
 
 namespace tof::client::cli {
@@ -19,11 +20,13 @@ inline constexpr int kExitBadInput = 2;  // flags, files or data are wrong
 
 struct ConnectionFlags {
   ChannelOptions channel;
+  FailoverOptions failover{.max_reconnects = 8};
   std::string token_file;
   double deadline_s = 0;  // 0 = the command's default
 };
 
-// --target, --tls-ca, --tls-cert, --tls-key, --tls-server-name, --token-file,
+// --target, --lb, --keepalive-s, --max-reconnects, --reconnect-backoff-s,
+// --tls-ca, --tls-cert, --tls-key, --tls-server-name, --token-file,
 // --deadline-s on `app` (inherited by subcommands through `fallthrough`).
 void AddConnectionFlags(CLI::App* app, ConnectionFlags* flags);
 

@@ -99,6 +99,7 @@ void AddReplayCommand(CLI::App* app, ConnectionFlags* connection,
       return reader->Next(frame);
     };
     spec.run.rate_hz = flags->rate_hz;
+    spec.run.failover = connection->failover;
     spec.run.deadline_s = EffectiveDeadline(*connection, 0.0);
     std::ostringstream header;
     header << "replay target=" << connection->channel.target

@@ -107,6 +107,7 @@ void AddStreamCommand(CLI::App* app, ConnectionFlags* connection,
     };
     spec.total_frames = frames;
     spec.run.rate_hz = rate_hz;
+    spec.run.failover = connection->failover;
     // Default deadline: the schedule plus a generous margin per frame.
     spec.run.deadline_s = EffectiveDeadline(
         *connection,

@@ -178,6 +178,15 @@ int RunStreamSession(const ConnectionFlags& connection,
                 errors.empty() ? "none" : errors.c_str() + 1, report.elapsed_s,
                 report.elapsed_s > 0 ? report.ok / report.elapsed_s : 0.0);
   std::cout << line;
+  std::snprintf(line, sizeof(line),
+                "failover reconnects=%llu frames_resent=%llu frames_lost=%llu "
+                "duplicates_dropped=%llu calibration_mismatches=%llu\n",
+                static_cast<unsigned long long>(report.reconnects),
+                static_cast<unsigned long long>(report.frames_resent),
+                static_cast<unsigned long long>(report.frames_lost),
+                static_cast<unsigned long long>(report.duplicates),
+                static_cast<unsigned long long>(report.calibration_mismatches));
+  std::cout << line;
   if (!method.empty()) {
     std::cout << "result method=" << method << " calibration="
               << (calibration.empty() ? "none" : calibration) << "\n";
@@ -229,13 +238,18 @@ int RunStreamSession(const ConnectionFlags& connection,
     PrintError(save_status);
     exit_code = kExitFailure;
   }
-  if (report.ok != report.sent || report.out_of_order > 0) {
+  if (report.ok != report.sent || report.out_of_order > 0 ||
+      report.calibration_mismatches > 0) {
     if (exit_code == kExitOk) {
       PrintError(std::to_string(report.sent - report.ok) +
                  " frame(s) did not come back OK" +
                  (report.out_of_order > 0
                       ? ", " + std::to_string(report.out_of_order) +
                             " out of order"
+                      : "") +
+                 (report.calibration_mismatches > 0
+                      ? ", " + std::to_string(report.calibration_mismatches) +
+                            " with another calibration version"
                       : ""));
     }
     exit_code = kExitFailure;

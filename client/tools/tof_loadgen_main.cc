@@ -117,6 +117,7 @@ int Run(LoadgenFlags& f) {
   run.rate_hz = f.load.rate_hz;
   run.max_in_flight = f.load.max_in_flight;
   run.stop = &stop;
+  run.failover = f.connection.failover;
   // Hard bound: sending stops at duration_s; results get a grace period.
   run.deadline_s = f.load.duration_s + 60.0;
 
@@ -214,7 +215,8 @@ int Run(LoadgenFlags& f) {
     }
   }
   const bool clean = report.lost == 0 && report.errors_by_status.empty() &&
-                     report.out_of_order == 0 && report.sent > 0;
+                     report.out_of_order == 0 &&
+                     report.calibration_mismatches == 0 && report.sent > 0;
   return clean ? kExitOk : kExitFailure;
 }
 

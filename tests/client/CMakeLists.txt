@@ -10,6 +10,7 @@ tof_add_test(client_unit_test
     calibration_sweep_test.cc
     stream_runner_test.cc
     async_stream_runner_test.cc
+    balancing_test.cc
     client_pipeline_test.cc
     depth_output_test.cc
   LIBS tof_client)

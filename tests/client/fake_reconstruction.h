@@ -7,6 +7,7 @@
 #include <atomic>
 #include <chrono>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -25,7 +26,11 @@ namespace tof::client {
 // calibration_id kUnknownCalibration is refused with INVALID_ARGUMENT.
 // `hold_results`: every result is written only after the client's
 // half-close. `hang`: no result at all; the call waits for its cancellation
-// (the client's deadline). Counts streams, and the most open at once.
+// (the client's deadline). `drop_streams` streams in a row (the first ones)
+// each read `drop_after_reads` frames, answer all but the last
+// `drop_unanswered` of them and end with UNAVAILABLE, as a replica that goes
+// away does. Counts streams, and the most open at once; records every
+// config and every frame id read, in order.
 class FakeReconstruction final : public tof::v1::Reconstruction::Service {
  public:
   static constexpr const char* kUnknownCalibration = "missing";
@@ -35,6 +40,9 @@ class FakeReconstruction final : public tof::v1::Reconstruction::Service {
   std::chrono::milliseconds delay{0};
   bool hold_results = false;
   bool hang = false;
+  std::atomic<int> drop_streams{0};
+  std::uint64_t drop_after_reads = 0;
+  std::uint64_t drop_unanswered = 0;
   std::atomic<int> streams{0};
   std::atomic<int> max_open{0};
   std::atomic<bool> saw_config_first{true};
@@ -66,18 +74,36 @@ class FakeReconstruction final : public tof::v1::Reconstruction::Service {
     if (request.config().calibration_id() == kUnknownCalibration) {
       return {grpc::StatusCode::INVALID_ARGUMENT, "unknown calibration"};
     }
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      configs_.push_back(request.config());
+    }
+    const bool drop = drop_streams.fetch_sub(1) > 0;
+    std::uint64_t reads = 0;
     std::vector<tof::v1::DepthResult> held;
     while (stream->Read(&request)) {
       if (!request.has_frame()) {
         return {grpc::StatusCode::INVALID_ARGUMENT, "second config"};
       }
       const auto id = request.frame().frame_id();
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        frames_read_.push_back(id);
+      }
+      ++reads;
+      if (drop && reads > drop_after_reads - drop_unanswered) {
+        if (reads == drop_after_reads) {
+          return {grpc::StatusCode::UNAVAILABLE, "replica going away"};
+        }
+        continue;  // read, never answered
+      }
       if (id == abort_at) {
         return {grpc::StatusCode::RESOURCE_EXHAUSTED, "too much"};
       }
       std::this_thread::sleep_for(delay);
       tof::v1::DepthResult result;
       result.set_frame_id(id);
+      result.set_calibration_version(7);
       if (fail_every > 0 && id % fail_every == 0) {
         result.set_status_code(grpc::StatusCode::INVALID_ARGUMENT);
         result.set_error_message("bad frame");
@@ -100,6 +126,21 @@ class FakeReconstruction final : public tof::v1::Reconstruction::Service {
   }
 
   std::atomic<int> open_{0};
+
+ public:
+  std::vector<tof::v1::StreamConfig> configs() {
+    std::lock_guard<std::mutex> lock(mu_);
+    return configs_;
+  }
+  std::vector<std::uint64_t> frames_read() {
+    std::lock_guard<std::mutex> lock(mu_);
+    return frames_read_;
+  }
+
+ private:
+  std::mutex mu_;
+  std::vector<tof::v1::StreamConfig> configs_;
+  std::vector<std::uint64_t> frames_read_;
 };
 
 class FakeServerTest : public ::testing::Test {

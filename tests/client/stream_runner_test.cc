@@ -119,6 +119,98 @@ TEST_P(StreamRunnerTest, StreamFailureCountsLostFrames) {
   EXPECT_DOUBLE_EQ(load.cpu_ms_per_frame, 25.0);  // 0.5 s over 20 results
 }
 
+// A server that goes away twice mid-stream with frames unanswered: the
+// runner reconnects, re-sends exactly those frames, pins the calibration
+// version, and every result reaches the sink once, in order.
+TEST_P(StreamRunnerTest, FailoverResendsUnansweredFramesAndDeliversEachOnce) {
+  service_.drop_streams = 2;
+  service_.drop_after_reads = 10;
+  service_.drop_unanswered = 3;
+  StreamRunOptions options;
+  options.max_in_flight = 4;
+  options.failover.max_reconnects = 5;
+  options.failover.initial_backoff_s = 0.001;
+  std::vector<std::uint64_t> order;
+  tof::v1::StreamConfig config;
+  config.set_calibration_id("cam");
+  const StreamRunReport r = GetParam().run(
+      *stub_, config, Frames(40),
+      [&](std::uint64_t index, const tof::v1::DepthResult& result, double) {
+        EXPECT_EQ(result.frame_id(), 100 + index);
+        order.push_back(index);
+      },
+      options);
+  EXPECT_TRUE(r.final_status.ok()) << r.final_status.error_message();
+  ASSERT_EQ(order.size(), 40u);
+  for (std::uint64_t i = 0; i < 40; ++i) EXPECT_EQ(order[i], i);
+  EXPECT_EQ(r.sent, 40u);
+  EXPECT_EQ(r.received, 40u);
+  EXPECT_EQ(r.frames_lost, 0u);
+  EXPECT_EQ(r.reconnects, 2u);
+  // The three frames each dropped stream read but did not answer, and any
+  // the window let out that it never read.
+  EXPECT_GE(r.frames_resent, 6u);
+  EXPECT_LE(r.frames_resent, 8u);
+  EXPECT_EQ(r.duplicates, 0u);
+  EXPECT_EQ(r.calibration_mismatches, 0u);
+  EXPECT_TRUE(r.errors_by_status.empty());
+  // Each new stream asked for the version the first results named.
+  const std::vector<tof::v1::StreamConfig> configs = service_.configs();
+  ASSERT_EQ(configs.size(), 3u);
+  EXPECT_EQ(configs[0].calibration_version(), 0u);
+  EXPECT_EQ(configs[1].calibration_version(), 7u);
+  EXPECT_EQ(configs[2].calibration_version(), 7u);
+  // The second stream started with the first one's three unanswered frames.
+  const std::vector<std::uint64_t> read = service_.frames_read();
+  ASSERT_GE(read.size(), 13u);
+  EXPECT_EQ(read[10], 107u);
+  EXPECT_EQ(read[11], 108u);
+  EXPECT_EQ(read[12], 109u);
+}
+
+TEST_P(StreamRunnerTest, FailoverGivesUpWhenItsReconnectsAreSpentAndCountsTheLoss) {
+  service_.drop_streams = 100;
+  service_.drop_after_reads = 5;
+  service_.drop_unanswered = 2;
+  StreamRunOptions options;
+  options.max_in_flight = 4;
+  options.failover.max_reconnects = 3;
+  options.failover.initial_backoff_s = 0.001;
+  const StreamRunReport r = GetParam().run(*stub_, {}, Frames(100), nullptr, options);
+  EXPECT_EQ(r.final_status.error_code(), grpc::StatusCode::UNAVAILABLE);
+  EXPECT_EQ(r.reconnects, 3u);
+  EXPECT_GT(r.frames_lost, 0u);
+  EXPECT_EQ(r.frames_lost, r.sent - r.received);
+  EXPECT_EQ(service_.streams.load(), 4);
+}
+
+TEST_P(StreamRunnerTest, NoFailoverWithoutReconnects) {
+  service_.drop_streams = 1;
+  service_.drop_after_reads = 5;
+  service_.drop_unanswered = 2;
+  const StreamRunReport r = Run(Frames(20), nullptr, {});
+  EXPECT_EQ(r.final_status.error_code(), grpc::StatusCode::UNAVAILABLE);
+  EXPECT_EQ(r.reconnects, 0u);
+  EXPECT_EQ(service_.streams.load(), 1);
+}
+
+TEST(FailoverPolicy, RetryableStatusesAndBackoff) {
+  EXPECT_TRUE(IsFailoverStatus(grpc::Status(grpc::StatusCode::UNAVAILABLE, "")));
+  EXPECT_TRUE(IsFailoverStatus(grpc::Status(grpc::StatusCode::CANCELLED, "")));
+  EXPECT_TRUE(IsFailoverStatus(grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED, "")));
+  EXPECT_FALSE(IsFailoverStatus(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "")));
+  EXPECT_FALSE(IsFailoverStatus(grpc::Status(grpc::StatusCode::DEADLINE_EXCEEDED, "")));
+  EXPECT_FALSE(IsFailoverStatus(grpc::Status::OK));
+  FailoverOptions o;
+  o.initial_backoff_s = 0.1;
+  o.max_backoff_s = 1.0;
+  EXPECT_DOUBLE_EQ(FailoverBackoffSeconds(o, 1, 1.0), 0.1);
+  EXPECT_DOUBLE_EQ(FailoverBackoffSeconds(o, 2, 1.0), 0.2);
+  EXPECT_DOUBLE_EQ(FailoverBackoffSeconds(o, 3, 0.0), 0.2);  // jitter halves
+  EXPECT_DOUBLE_EQ(FailoverBackoffSeconds(o, 10, 1.0), 1.0);
+  EXPECT_DOUBLE_EQ(FailoverBackoffSeconds(o, 1000, 1.0), 1.0);
+}
+
 TEST_P(StreamRunnerTest, WindowLimitsFramesInFlight) {
   service_.delay = std::chrono::milliseconds(2);
   std::atomic<std::uint64_t> sent_by_source{0};

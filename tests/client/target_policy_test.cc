@@ -99,5 +99,30 @@ TEST(CheckLoadTestTargetTest, PublicIsNeverAllowed) {
   EXPECT_FALSE(CheckLoadTestTarget("no-port", true).ok());
 }
 
+TEST(ParseTargetAddressesTest, ListsAndSingleTargets) {
+  StatusOr<std::vector<HostPort>> list =
+      ParseTargetAddresses("ipv4:127.0.0.1:5001,127.0.0.2:5002");
+  ASSERT_TRUE(list.ok()) << list.status().ToString();
+  ASSERT_EQ(list->size(), 2u);
+  EXPECT_EQ((*list)[1].host, "127.0.0.2");
+  EXPECT_EQ((*list)[1].port, 5002);
+  StatusOr<std::vector<HostPort>> v6 = ParseTargetAddresses("ipv6:[::1]:5001,[::1]:5002");
+  ASSERT_TRUE(v6.ok());
+  EXPECT_EQ(v6->size(), 2u);
+  StatusOr<std::vector<HostPort>> dns = ParseTargetAddresses("dns:///tof-server:50051");
+  ASSERT_TRUE(dns.ok());
+  EXPECT_EQ(dns->front().host, "tof-server");
+  Status bad = ParseTargetAddresses("ipv4:127.0.0.1:5001,127.0.0.1").status();
+  EXPECT_NE(bad.message().find("127.0.0.1"), std::string::npos) << bad.message();
+  EXPECT_FALSE(ParseTargetAddresses("ipv4:127.0.0.1:5001,").ok());
+}
+
+TEST(CheckLoadTestTargetTest, EveryAddressOfAListIsChecked) {
+  EXPECT_TRUE(CheckLoadTestTarget("ipv4:127.0.0.1:5001,127.0.0.1:5002", false).ok());
+  Status refused = CheckLoadTestTarget("ipv4:127.0.0.1:5001,8.8.8.8:5002", true);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.message().find("8.8.8.8"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace tof::client

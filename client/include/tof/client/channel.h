@@ -16,9 +16,19 @@ namespace tof::client {
 inline constexpr int kMaxClientMessageBytes = 256 << 20;
 
 struct ChannelOptions {
-  // host:port, [v6]:port (optionally dns:/// ipv4: ipv6: prefixed) or
-  // unix:path.
+  // host:port, [v6]:port (optionally dns:/// ipv4: ipv6: prefixed), a list
+  // "ipv4:host:p1,host:p2" (or ipv6: with [v6]:port entries), or unix:path.
   std::string target = "127.0.0.1:50051";
+  // "round_robin" (each new call, and so each stream, to the next ready
+  // server; a stream stays on its server), "pick_first", or "" = round_robin
+  // for a list or a dns: target (a headless Service's replicas), else
+  // pick_first.
+  std::string lb_policy;
+  // HTTP/2 keepalive pings while calls are open, so a server that vanished
+  // without closing the connection is found: interval and how long a ping
+  // may stay unanswered, s. 0 = gRPC's default (no pings).
+  double keepalive_time_s = 20;
+  double keepalive_timeout_s = 10;
   // TLS: with tls_ca_file set the channel is TLS and verifies the server
   // against that CA bundle; tls_cert_file + tls_key_file (both or neither)
   // add a client certificate (mTLS). All empty = plaintext.
@@ -30,7 +40,10 @@ struct ChannelOptions {
   std::string tls_server_name;
 };
 
-// Builds the channel. Errors: a malformed target, unreadable PEM files
+// The load-balancing policy MakeChannel uses for `options`.
+std::string EffectiveLbPolicy(const ChannelOptions& options);
+
+// Builds the channel. Errors: a malformed target, an unknown lb_policy, unreadable PEM files
 // (names the file), a
 // client certificate without its key or the reverse, cert/key without a CA.
 StatusOr<std::shared_ptr<grpc::Channel>> MakeChannel(

@@ -11,7 +11,11 @@
 //   errors       per-frame error results by status name, plus failed
 //                streams as "stream:<CODE>"
 //   frames_lost  frames sent minus results received (any status); a
-//                healthy server gives 0
+//                healthy server gives 0, and so does failover when a server
+//                goes away (its unanswered frames are re-sent elsewhere)
+//   failover     reconnects, frames re-sent, duplicate results dropped,
+//                results under another calibration version than the
+//                stream's first
 //   loadgen CPU  the load generator's own user + system CPU time over the
 //                run (all its threads, getrusage), and that per result
 //                received: what the measurement takes from the cores it
@@ -50,6 +54,10 @@ struct LoadReport {
   std::uint64_t ok = 0;
   std::uint64_t lost = 0;
   std::uint64_t out_of_order = 0;
+  std::uint64_t reconnects = 0;     // failover, all streams (stream_runner.h)
+  std::uint64_t frames_resent = 0;
+  std::uint64_t duplicates = 0;
+  std::uint64_t calibration_mismatches = 0;
   int failed_streams = 0;
   std::map<std::string, std::uint64_t> errors_by_status;
   double frames_per_s = 0;

@@ -30,6 +30,32 @@ using ResultSink = std::function<void(std::uint64_t index,
                                       const tof::v1::DepthResult& result,
                                       double latency_s)>;
 
+// Failover, the capture gateway's promise: when a stream ends with a status
+// that means "this server cannot go on, another may" (IsFailoverStatus), the
+// runner opens a new stream with the same config, its calibration_version
+// pinned to the one the first result named, re-sends every frame that was
+// sent but not answered, in order, and goes on. Each frame's result reaches
+// the sink exactly once and in order (a result for a frame already answered
+// is dropped and counted). A frame is lost only when the reconnects are spent
+// (or the stream ends otherwise), and it is counted, never dropped silently.
+struct FailoverOptions {
+  // Reconnects per stream; 0 = no failover (frames are not retained).
+  std::uint32_t max_reconnects = 0;
+  // Backoff before reconnect k (k = 1, 2, ... since the last result):
+  // initial * 2^(k-1), at most max, times a uniform jitter in [0.5, 1].
+  double initial_backoff_s = 0.05;
+  double max_backoff_s = 2.0;
+};
+
+// UNAVAILABLE (a server gone, draining, or not reachable), CANCELLED by the
+// server, RESOURCE_EXHAUSTED (a server at its stream limit), ABORTED.
+bool IsFailoverStatus(const grpc::Status& status);
+
+// The delay before reconnect `attempt` (1-based, counted since the last
+// result), `unit_jitter` in [0, 1).
+double FailoverBackoffSeconds(const FailoverOptions& options, std::uint32_t attempt,
+                              double unit_jitter);
+
 struct StreamRunOptions {
   // Frames per second on a fixed schedule t_i = t_0 + i / rate_hz
   // independent of results (open-loop arrivals; a frame the stream could not
@@ -44,6 +70,7 @@ struct StreamRunOptions {
   // When set and true, no further frames are sent; results of frames
   // already sent are still awaited.
   const std::atomic<bool>* stop = nullptr;
+  FailoverOptions failover;
 };
 
 struct StreamRunReport {
@@ -54,6 +81,13 @@ struct StreamRunReport {
   // final status when it is not OK (key "stream:<CODE>").
   std::map<std::string, std::uint64_t> errors_by_status;
   std::uint64_t out_of_order = 0;  // results whose frame_id was unexpected
+  std::uint64_t reconnects = 0;     // new streams opened after a failover status
+  std::uint64_t frames_resent = 0;  // frames sent again on a new stream
+  // Frames sent and never answered when the stream finally ended.
+  std::uint64_t frames_lost = 0;
+  std::uint64_t duplicates = 0;  // results for frames already answered (dropped)
+  // Results naming another calibration version than the stream's first.
+  std::uint64_t calibration_mismatches = 0;
   grpc::Status final_status;
   Status source_status;  // the FrameSource's error, if it failed
   double elapsed_s = 0;  // first send to last result
@@ -63,7 +97,7 @@ struct StreamRunReport {
 std::string RpcCodeName(int code);
 
 // Runs one stream to completion (all frames sent and answered, stop, the
-// deadline, or a stream error).
+// deadline, or a stream error the failover options do not recover).
 StreamRunReport RunReconstructStream(tof::v1::Reconstruction::StubInterface& stub,
                                      const tof::v1::StreamConfig& config,
                                      const FrameSource& source,

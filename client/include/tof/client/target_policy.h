@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "tof/status.h"
 
@@ -31,6 +32,11 @@ struct HostPort {
 // "ipv4:" / "ipv6:" (gRPC target spellings). Errors name what is missing.
 StatusOr<HostPort> ParseHostPort(std::string_view target);
 
+// Every address of a gRPC target: one for "host:port" and "dns:///host:port"
+// (DNS may still yield several), the comma-separated list of
+// "ipv4:a:p,b:p" and "ipv6:[a]:p,[b]:p". Errors name the address at fault.
+StatusOr<std::vector<HostPort>> ParseTargetAddresses(std::string_view target);
+
 enum class AddressClass { kLoopback, kPrivateOrTest, kPublic };
 
 // Classifies an IPv4 address given in host byte order.
@@ -39,7 +45,7 @@ AddressClass ClassifyIpv4(std::uint32_t address);
 // addresses (::ffff:a.b.c.d) are classified as their IPv4 address.
 AddressClass ClassifyIpv6(const std::uint8_t (&address)[16]);
 
-// Resolves the host of `target` (numeric literals need no DNS) and checks
+// Resolves every host of `target` (numeric literals need no DNS) and checks
 // every resulting address against the policy above. OK when allowed;
 // INVALID_ARGUMENT when the target is malformed, FAILED_PRECONDITION naming
 // the offending address when it is not allowed.
