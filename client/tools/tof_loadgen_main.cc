@@ -50,6 +50,7 @@ struct LoadgenFlags {
   SimulationOptions simulation;
   ReconstructionOptions reconstruction;
   std::string json;               // "" = none, "-" = stdout
+  std::string frame_log;          // "" = none
   std::string progress = "auto";  // auto | always | never
 };
 
@@ -73,6 +74,14 @@ int Run(LoadgenFlags& f) {
   }
   auto channel = ConnectOrPrint(f.connection);
   if (!channel) return kExitBadInput;
+  std::ofstream frame_log;
+  if (!f.frame_log.empty()) {
+    frame_log.open(f.frame_log, std::ios::trunc);
+    if (!frame_log) {
+      PrintError("cannot write --frame-log '" + f.frame_log + "'");
+      return kExitBadInput;
+    }
+  }
 
   // Pre-render: `prerender` distinct noise realisations per stream, as whole
   // requests that are sent in place (only frame_id and capture_time_ns
@@ -122,6 +131,18 @@ int Run(LoadgenFlags& f) {
   run.deadline_s = f.load.duration_s + 60.0;
 
   const Clock::time_point start = Clock::now();
+  if (frame_log.is_open()) {
+    // received_s counts from start_unix_s, so other tools can place their
+    // own events on the same time line.
+    char header[96];
+    std::snprintf(header, sizeof(header), "# start_unix_s=%.6f\n",
+                  std::chrono::duration<double>(
+                      std::chrono::system_clock::now().time_since_epoch())
+                      .count());
+    frame_log << header
+              << "stream,frame_id,received_s,latency_s,status_code,"
+                 "calibration_version\n";
+  }
   std::vector<RequestSource> sources;
   std::vector<ResultSink> sinks;
   for (int s = 0; s < streams; ++s) {
@@ -143,6 +164,14 @@ int Run(LoadgenFlags& f) {
     sinks.push_back([&, s](std::uint64_t, const tof::v1::DepthResult& r,
                            double latency_s) {
       latencies[s].push_back(latency_s);
+      if (frame_log.is_open()) {
+        char row[160];
+        std::snprintf(row, sizeof(row), "%d,%llu,%.6f,%.6f,%u,%u\n", s,
+                      static_cast<unsigned long long>(r.frame_id()),
+                      std::chrono::duration<double>(Clock::now() - start).count(),
+                      latency_s, r.status_code(), r.calibration_version());
+        frame_log << row;
+      }
       total_received.fetch_add(1);
       if (r.status_code() != 0) total_errors.fetch_add(1);
     });
@@ -188,6 +217,7 @@ int Run(LoadgenFlags& f) {
   const std::vector<StreamRunReport> reports =
       RunReconstructStreamsAsync(*stub, *config, sources, sinks, run);
   const double cpu_s = ProcessCpuSeconds() - cpu_before_s;
+  frame_log.close();
   finished.store(true);
   watcher.join();
   progress.Finish();
@@ -264,6 +294,11 @@ int main(int argc, char** argv) {
   app.add_option("--json", f.json,
                  "Write the report as JSON to this file ('-' = stdout "
                  "instead of text)");
+  app.add_option("--frame-log", f.frame_log,
+                 "Write one CSV line per result (stream, frame_id, received_s "
+                 "since the start, latency_s, status_code, "
+                 "calibration_version), in the order each stream delivered "
+                 "them");
   app.add_option("--progress", f.progress,
                  "Progress line on stderr: auto, always, never")
       ->check(CLI::IsMember({"auto", "always", "never"}))

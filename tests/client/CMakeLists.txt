@@ -28,3 +28,11 @@ if(TARGET tof-server)
       LABELS "e2e" TIMEOUT 180)
   endforeach()
 endif()
+
+# scripts/chaos.sh: three replicas, 8 streams round robin, a replica killed,
+# one drained, one stopped; every frame answered once, in order.
+if(TARGET tof-server)
+  add_test(NAME chaos_failover
+    COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/chaos.sh --build-dir ${PROJECT_BINARY_DIR})
+  set_tests_properties(chaos_failover PROPERTIES LABELS "chaos" TIMEOUT 300 RUN_SERIAL TRUE)
+endif()
