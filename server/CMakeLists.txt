@@ -6,6 +6,7 @@ add_library(tof_server STATIC
   src/calibration_store.cc
   src/calibration_store_factory.cc
   src/directory_calibration_store.cc
+  src/file_system.cc
   src/grpc_status.cc
   src/logging.cc
   src/metrics.cc

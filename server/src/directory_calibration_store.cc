@@ -57,13 +57,6 @@ class FileDescriptor final {
   int fd_;
 };
 
-grpc::Status FsyncDirectory(const std::string& path) {
-  FileDescriptor fd(::open(path.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
-  if (fd.get() < 0) return Internal(ErrnoText("open", path));
-  if (::fsync(fd.get()) != 0) return Internal(ErrnoText("fsync", path));
-  return grpc::Status::OK;
-}
-
 std::string NumberedName(std::uint32_t version, std::string_view suffix) {
   std::string name(1, 'v');
   name += std::to_string(version);
@@ -133,7 +126,16 @@ bool RemoveIfAbandoned(const std::string& path) {
 
 DirectoryCalibrationStore::DirectoryCalibrationStore(std::string dir,
                                                      Options options)
-    : dir_(std::move(dir)), options_(std::move(options)) {}
+    : dir_(std::move(dir)),
+      options_(std::move(options)),
+      fs_(options_.file_system ? *options_.file_system : FileSystem::System()) {}
+
+grpc::Status DirectoryCalibrationStore::SyncDirectory(const std::string& path) {
+  FileDescriptor fd(fs_.Open(path, O_RDONLY | O_DIRECTORY | O_CLOEXEC, 0));
+  if (fd.get() < 0) return Internal(ErrnoText("open", path));
+  if (fs_.Fsync(fd.get(), path) != 0) return Internal(ErrnoText("fsync", path));
+  return grpc::Status::OK;
+}
 
 grpc::Status DirectoryCalibrationStore::Open(
     const std::string& dir,
@@ -330,37 +332,38 @@ grpc::Status DirectoryCalibrationStore::CreateOnce(const std::string& id_dir,
       id_dir + "/." + final_name + std::string(kTempMarker) + host + "-" +
       std::to_string(::getpid()) + "-" + std::to_string(++temp_counter_);
   FileDescriptor fd(
-      ::open(temp_path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644));
+      fs_.Open(temp_path, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644));
   if (fd.get() < 0) return Internal(ErrnoText("create", temp_path));
   // Held until this function returns: a scan of another process sees the
   // file is being written and leaves it alone.
   if (::flock(fd.get(), LOCK_EX) != 0) {
     grpc::Status s = Internal(ErrnoText("flock", temp_path));
-    ::unlink(temp_path.c_str());
+    fs_.Unlink(temp_path);
     return s;
   }
-  auto fail = [&temp_path](const std::string& what) {
+  auto fail = [this, &temp_path](const std::string& what) {
     grpc::Status s = Internal(ErrnoText(what, temp_path));
-    ::unlink(temp_path.c_str());
+    fs_.Unlink(temp_path);
     return s;
   };
   std::size_t written = 0;
   while (written < bytes.size()) {
-    const ssize_t n = ::write(fd.get(), bytes.data() + written, bytes.size() - written);
+    const ssize_t n =
+        fs_.Write(fd.get(), temp_path, bytes.data() + written, bytes.size() - written);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) return fail("write");
     written += static_cast<std::size_t>(n);
   }
-  if (::fsync(fd.get()) != 0) return fail("fsync");
+  if (fs_.Fsync(fd.get(), temp_path) != 0) return fail("fsync");
   if (before_link_hook_) before_link_hook_(temp_path);
-  if (::link(temp_path.c_str(), final_path.c_str()) != 0) {
+  if (fs_.Link(temp_path, final_path) != 0) {
     const int link_errno = errno;
     struct stat st {};
     // Over NFS a retransmitted LINK can report an error for a link that was
     // made; the link count tells.
     const bool made = ::stat(temp_path.c_str(), &st) == 0 && st.st_nlink == 2;
     if (!made) {
-      ::unlink(temp_path.c_str());
+      fs_.Unlink(temp_path);
       if (link_errno == EEXIST) {
         return grpc::Status(grpc::StatusCode::ALREADY_EXISTS, final_path);
       }
@@ -368,8 +371,8 @@ grpc::Status DirectoryCalibrationStore::CreateOnce(const std::string& id_dir,
       return Internal(ErrnoText("link", final_path));
     }
   }
-  ::unlink(temp_path.c_str());
-  return FsyncDirectory(id_dir);
+  fs_.Unlink(temp_path);
+  return SyncDirectory(id_dir);
 }
 
 grpc::Status DirectoryCalibrationStore::Insert(v1::Calibration* calibration,
@@ -378,8 +381,8 @@ grpc::Status DirectoryCalibrationStore::Insert(v1::Calibration* calibration,
   const std::string& id = calibration->id();
   const std::string id_dir = dir_ + "/" + id;
   std::lock_guard<std::mutex> lock(write_mu_);
-  if (::mkdir(id_dir.c_str(), 0755) == 0) {
-    grpc::Status s = FsyncDirectory(dir_);
+  if (fs_.Mkdir(id_dir, 0755) == 0) {
+    grpc::Status s = SyncDirectory(dir_);
     if (!s.ok()) return s;
   } else if (errno != EEXIST) {
     return Internal(ErrnoText("mkdir", id_dir));
@@ -433,24 +436,31 @@ grpc::Status DirectoryCalibrationStore::Remove(
   std::vector<std::uint32_t> ours;
   for (std::uint32_t v : versions) {
     const std::string tombstone = id_dir + "/" + TombstoneName(v);
-    FileDescriptor fd(::open(tombstone.c_str(),
-                             O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644));
+    FileDescriptor fd(
+        fs_.Open(tombstone, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644));
     if (fd.get() >= 0) {
       ours.push_back(v);
     } else if (errno != EEXIST) {  // EEXIST: another process deleted it
-      return Internal(ErrnoText("create", tombstone));
+      grpc::Status failed = Internal(ErrnoText("create", tombstone));
+      for (std::uint32_t mine : ours) fs_.Unlink(id_dir + "/" + TombstoneName(mine));
+      return failed;
     }
   }
-  grpc::Status synced = FsyncDirectory(id_dir);
-  if (!synced.ok()) return synced;
+  grpc::Status synced = SyncDirectory(id_dir);
+  if (!synced.ok()) {
+    // Not durable, so not done: the versions stay (a scan would otherwise
+    // take the tombstones as deletes).
+    for (std::uint32_t v : ours) fs_.Unlink(id_dir + "/" + TombstoneName(v));
+    return synced;
+  }
   for (std::uint32_t v : versions) {
     const std::string path = PathFor(id, v);
-    if (::unlink(path.c_str()) != 0 && errno != ENOENT) {
+    if (fs_.Unlink(path) != 0 && errno != ENOENT) {
       return Internal(ErrnoText("unlink", path));
     }
   }
   *deleted = static_cast<std::uint32_t>(ours.size());
-  grpc::Status done = FsyncDirectory(id_dir);
+  grpc::Status done = SyncDirectory(id_dir);
   if (done.ok() && options_.metrics.write_seconds) {
     options_.metrics.write_seconds->Observe(
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start)

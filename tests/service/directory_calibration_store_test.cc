@@ -4,6 +4,8 @@
 
 #include "tof/server/directory_calibration_store.h"
 
+#include <fcntl.h>
+
 #include <filesystem>
 #include <fstream>
 #include <signal.h>
@@ -306,6 +308,123 @@ TEST(DirectoryCalibrationStore, SnapshotsSurviveNewVersionsAndDeletes) {
   EXPECT_EQ(held.proto->version(), 1u);
 }
 
+
+// Records the durability calls in order (file names only) and fails the
+// first call whose record starts with `fail_prefix`.
+class RecordingFileSystem final : public FileSystem {
+ public:
+  std::vector<std::string> calls;
+  std::string fail_prefix;
+
+  int Open(const std::string& path, int flags, mode_t mode) override {
+    if (flags & O_EXCL) {
+      if (Fail("create " + Name(path))) return -1;
+    }
+    return FileSystem::Open(path, flags, mode);
+  }
+  ssize_t Write(int fd, const std::string& path, const char* data,
+                std::size_t size) override {
+    if (Fail("write " + Name(path))) return -1;
+    return FileSystem::Write(fd, path, data, size);
+  }
+  int Fsync(int fd, const std::string& path) override {
+    if (Fail("fsync " + Name(path))) return -1;
+    return FileSystem::Fsync(fd, path);
+  }
+  int Link(const std::string& from, const std::string& to) override {
+    if (Fail("link " + Name(from) + " " + Name(to))) return -1;
+    return FileSystem::Link(from, to);
+  }
+  int Unlink(const std::string& path) override {
+    if (Fail("unlink " + Name(path))) return -1;
+    return FileSystem::Unlink(path);
+  }
+
+ private:
+  // Temporary names vary: ".v1.pb.tmp-host-pid-n" -> "tmp".
+  static std::string Name(const std::string& path) {
+    const std::string name = fs::path(path).filename().string();
+    return name.find(".tmp-") != std::string::npos ? "tmp" : name;
+  }
+  bool Fail(const std::string& call) {
+    calls.push_back(call);
+    if (!fail_prefix.empty() && call.rfind(fail_prefix, 0) == 0) {
+      fail_prefix.clear();
+      errno = EIO;
+      return true;
+    }
+    return false;
+  }
+};
+
+std::unique_ptr<DirectoryCalibrationStore> OpenStoreOn(const std::string& dir,
+                                                       FileSystem* file_system) {
+  DirectoryCalibrationStore::Options options;
+  options.rescan_interval = std::chrono::milliseconds(0);
+  options.file_system = file_system;
+  std::unique_ptr<DirectoryCalibrationStore> store;
+  EXPECT_TRUE(DirectoryCalibrationStore::Open(dir, options, &store).ok());
+  return store;
+}
+
+// A version is durable before it is visible: its bytes are written and
+// fsync'ed before the link gives it its name, and the directory is fsync'ed
+// after; a delete makes its tombstone durable before the file goes.
+TEST(DirectoryCalibrationStore, WritesAreDurableInOrder) {
+  TempDir dir;
+  RecordingFileSystem rec;
+  auto store = OpenStoreOn(dir.path(), &rec);
+  ASSERT_TRUE(store->Put(MakeCalibration("cam", 0.1), nullptr).ok());
+  const std::string id_dir = fs::path(dir.Sub("cam")).filename().string();
+  EXPECT_EQ(rec.calls, (std::vector<std::string>{
+                           "fsync " + fs::path(dir.path()).filename().string(),
+                           "create tmp", "write tmp", "fsync tmp",
+                           "link tmp v1.pb", "unlink tmp", "fsync cam"}));
+  rec.calls.clear();
+  std::uint32_t deleted = 0;
+  ASSERT_TRUE(store->Delete("cam", 1, &deleted).ok());
+  EXPECT_EQ(rec.calls, (std::vector<std::string>{"create v1.deleted", "fsync cam",
+                                                 "unlink v1.pb", "fsync cam"}));
+}
+
+// A failure at any step before the link leaves no version behind, names the
+// call and the file, and the next write still works.
+TEST(DirectoryCalibrationStore, AFailedStepBeforeTheLinkStoresNothing) {
+  for (const char* step : {"create tmp", "write tmp", "fsync tmp", "link tmp"}) {
+    TempDir dir;
+    RecordingFileSystem rec;
+    auto store = OpenStoreOn(dir.path(), &rec);
+    rec.fail_prefix = step;
+    grpc::Status s = store->Put(MakeCalibration("cam", 0.1), nullptr);
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::INTERNAL) << step;
+    EXPECT_NE(s.error_message().find("Input/output error"), std::string::npos)
+        << step << ": " << s.error_message();
+    EXPECT_FALSE(fs::exists(dir.Sub("cam/v1.pb"))) << step;
+    EXPECT_EQ(store->version_count(), 0u) << step;
+    std::size_t leftovers = 0;
+    for (const auto& f : fs::directory_iterator(dir.Sub("cam"))) {
+      leftovers += f.path().filename().string().find(".tmp-") != std::string::npos;
+    }
+    EXPECT_EQ(leftovers, 0u) << step;
+    CalibrationStore::Entry e;
+    ASSERT_TRUE(store->Put(MakeCalibration("cam", 0.2), &e).ok()) << step;
+    EXPECT_EQ(e.proto->version(), 1u) << step;
+  }
+}
+
+// A delete whose tombstone cannot be made durable removes nothing.
+TEST(DirectoryCalibrationStore, AFailedTombstoneKeepsTheVersion) {
+  TempDir dir;
+  RecordingFileSystem rec;
+  auto store = OpenStoreOn(dir.path(), &rec);
+  ASSERT_TRUE(store->Put(MakeCalibration("cam", 0.1), nullptr).ok());
+  rec.fail_prefix = "fsync cam";
+  std::uint32_t deleted = 0;
+  EXPECT_EQ(store->Delete("cam", 1, &deleted).error_code(), grpc::StatusCode::INTERNAL);
+  EXPECT_TRUE(fs::exists(dir.Sub("cam/v1.pb")));
+  CalibrationStore::Entry e;
+  EXPECT_TRUE(store->Get("cam", 1, &e).ok());
+}
 
 // An earlier layout recorded an id's highest version in last_version; its
 // numbers stay used.

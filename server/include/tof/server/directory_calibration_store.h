@@ -37,6 +37,7 @@
 #include <vector>
 
 #include "tof/server/calibration_store.h"
+#include "tof/server/file_system.h"
 
 namespace tof::server {
 
@@ -46,6 +47,8 @@ class DirectoryCalibrationStore final : public CalibrationStore {
     // Full re-scan period; 0 = never (only on a miss).
     std::chrono::milliseconds rescan_interval{1000};
     CalibrationStoreMetrics metrics;
+    // The calls writes are made durable with; null = the real ones.
+    FileSystem* file_system = nullptr;
   };
   struct LoadReport {
     int loaded = 0;
@@ -104,6 +107,8 @@ class DirectoryCalibrationStore final : public CalibrationStore {
   bool ScanAll(LoadReport* report);
   // Writes `bytes` to a new file named `final_name` in `id_dir` (see the
   // layout above). ALREADY_EXISTS when another process holds the name.
+  // fsync of a directory, through fs_.
+  grpc::Status SyncDirectory(const std::string& path);
   grpc::Status CreateOnce(const std::string& id_dir,
                           const std::string& final_name,
                           const std::string& bytes);
@@ -111,6 +116,7 @@ class DirectoryCalibrationStore final : public CalibrationStore {
 
   const std::string dir_;
   const Options options_;
+  FileSystem& fs_;
   LoadReport report_;
   // Serialises this process's writers and scans, so a scan never drops a
   // version that a write of this process is adding.
