@@ -6,12 +6,14 @@
 #include <thread>
 #include <vector>
 
+#include <Eigen/LU>
 #include <gtest/gtest.h>
 
 #include "support/phasor_model.h"
 #include "tof/path_count.h"
 #include "tof/pipeline.h"
 #include "tof/self_compensation.h"
+#include "tof/units.h"
 #include "tof/worker_pool.h"
 
 namespace tof {
@@ -116,6 +118,52 @@ TEST(Pipeline, RefinementsRunInOrderWithTheCalibration) {
   ASSERT_TRUE((*pipeline)->Run({4, 4, SampleLayout::kFourTap, samples}, nullptr, &maps).ok());
   EXPECT_NEAR(maps.depth(0, 0, 0), 7.0, 5e-3);
   EXPECT_NEAR(maps.amplitude[0], 1.0, 1e-2);  // the IRF gain of 2 divided out
+}
+
+// PDF-weighted self-compensation applies the calibration's PDF matrix (eq.
+// 21), not the plain one (eq. 19): a frame mixed by M (here a pure 1 m
+// delay, X_l -> X_l exp(-j w_l 2 (1 m) / c)) is put right only by the
+// matrix that undoes M, whichever refinement holds it.
+TEST(Pipeline, PdfSelfCompensationAppliesThePdfMatrix) {
+  PipelineConfig config;
+  const int n = config.plan.size();
+  PhasorMatrix mixing = PhasorMatrix::Zero(n, n);
+  for (int i = 0; i < n; ++i) {
+    mixing(i, i) = std::polar(1.0, -config.plan.angular_frequency(i) * DepthToDelay(1.0));
+  }
+  const double truth_m = 7.3;
+  std::vector<float> samples =
+      Frame(config, 1, 1, [](int) { return std::vector<testing::Path>{{7.3, 1.0}}; });
+  // Re-mix the ideal frame's phasors by M, tap by tap.
+  const PhasorVector ideal = testing::IdealPhasors(config.plan, {{truth_m, 1.0}});
+  const PhasorVector mixed = mixing * ideal;
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) {
+      const Complex v = mixed[config.plan.IndexOf(config.tile.harmonic_at(r, c))];
+      float* t = &samples[(static_cast<std::size_t>(r) * 4 + c) * 4];
+      t[0] = 1000 + 0.5f * v.real();
+      t[1] = 1000 - 0.5f * v.real();
+      t[2] = 1000 - 0.5f * v.imag();
+      t[3] = 1000 + 0.5f * v.imag();
+    }
+  }
+  auto calibration = std::make_shared<CalibrationData>();
+  calibration->id = "pdf";
+  calibration->compensation = PhasorMatrix::Identity(n, n);
+  calibration->pdf_compensation = mixing.inverse();
+  auto depth_with = [&](Refinement refinement) {
+    PipelineConfig c = config;
+    c.max_paths = 1;
+    c.refinements = {refinement};
+    auto pipeline = Pipeline::Create(c, calibration);
+    EXPECT_TRUE(pipeline.ok()) << pipeline.status().ToString();
+    DepthMaps maps;
+    EXPECT_TRUE((*pipeline)->Run({4, 4, SampleLayout::kFourTap, samples}, nullptr, &maps).ok());
+    return maps.depth(0, 0, 0);
+  };
+  EXPECT_NEAR(depth_with(Refinement::kPdfSelfCompensation), truth_m, 5e-3);
+  EXPECT_NEAR(depth_with(Refinement::kSelfCompensation), truth_m + 1.0, 5e-3)
+      << "the plain matrix (identity) leaves the delay in";
 }
 
 TEST(Pipeline, RejectsConfigurationsItCannotRun) {
