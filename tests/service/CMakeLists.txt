@@ -47,6 +47,10 @@ tof_add_test(server_test
   SOURCES server_test.cc
   LIBS tof_server tof_test_protos)
 
+tof_add_test(auth_test
+  SOURCES auth_test.cc
+  LIBS tof_server)
+
 tof_add_test(calibration_service_test
   SOURCES calibration_service_test.cc
   LIBS tof_server)
