@@ -265,8 +265,11 @@ TEST_F(AsyncStreamRunnerTest, PacedStreamEndsWithItsLastFrame) {
   EXPECT_TRUE(reports[0].final_status.ok());
   EXPECT_EQ(reports[0].received, kFrames);
   EXPECT_GE(took_s, (kFrames - 1) / kRateHz);
-  // One period late would be >= 1.5 s.
-  EXPECT_LT(took_s, kFrames / kRateHz - 0.1) << "ended a period late";
+  // Measured where it happens, so a loaded machine's slow start does not
+  // count: a half-close one period late would come >= 0.5 s after the last
+  // frame.
+  EXPECT_LT(service_.seconds_from_last_frame_to_half_close(), 0.5 / 2)
+      << "half-closed a period late";
 }
 
 TEST_F(AsyncStreamRunnerTest, NoStreamsIsANoOp) {

@@ -30,7 +30,8 @@ namespace tof::client {
 // each read `drop_after_reads` frames, answer all but the last
 // `drop_unanswered` of them and end with UNAVAILABLE, as a replica that goes
 // away does. Counts streams, and the most open at once; records every
-// config and every frame id read, in order.
+// config and every frame id read, in order, and when the last frame and the
+// half-close arrived.
 class FakeReconstruction final : public tof::v1::Reconstruction::Service {
  public:
   static constexpr const char* kUnknownCalibration = "missing";
@@ -89,6 +90,7 @@ class FakeReconstruction final : public tof::v1::Reconstruction::Service {
       {
         std::lock_guard<std::mutex> lock(mu_);
         frames_read_.push_back(id);
+        last_frame_read_at_ = std::chrono::steady_clock::now();
       }
       ++reads;
       if (drop && reads > drop_after_reads - drop_unanswered) {
@@ -115,6 +117,10 @@ class FakeReconstruction final : public tof::v1::Reconstruction::Service {
         stream->Write(result);
       }
     }
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      half_closed_at_ = std::chrono::steady_clock::now();
+    }
     if (hang) {
       while (!context->IsCancelled()) {
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -136,11 +142,18 @@ class FakeReconstruction final : public tof::v1::Reconstruction::Service {
     std::lock_guard<std::mutex> lock(mu_);
     return frames_read_;
   }
+  // From the last frame read to the client's half-close, on the last stream.
+  double seconds_from_last_frame_to_half_close() {
+    std::lock_guard<std::mutex> lock(mu_);
+    return std::chrono::duration<double>(half_closed_at_ - last_frame_read_at_).count();
+  }
 
  private:
   std::mutex mu_;
   std::vector<tof::v1::StreamConfig> configs_;
   std::vector<std::uint64_t> frames_read_;
+  std::chrono::steady_clock::time_point last_frame_read_at_{};
+  std::chrono::steady_clock::time_point half_closed_at_{};
 };
 
 class FakeServerTest : public ::testing::Test {
