@@ -8,7 +8,9 @@ add_library(tof_server STATIC
   src/directory_calibration_store.cc
   src/file_system.cc
   src/grpc_status.cc
+  src/in_flight_budget.cc
   src/logging.cc
+  src/memory_limit.cc
   src/metrics.cc
   src/options.cc
   src/postgres_calibration_store.cc

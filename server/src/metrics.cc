@@ -53,6 +53,27 @@ Metrics::Metrics(const std::string& version, const std::string& kernels)
                                  "streams")
                            .Register(r)
                            .Add({});
+  in_flight_bytes_ = &BuildGauge()
+                          .Name("tof_in_flight_bytes")
+                          .Help("Raw request bytes of the frames read but not "
+                                "yet answered, all streams "
+                                "(--max-in-flight-bytes)")
+                          .Register(r)
+                          .Add({});
+  rejected_streams_ = &BuildCounter()
+                           .Name("tof_rejected_streams_total")
+                           .Help("Reconstruct streams refused with "
+                                 "RESOURCE_EXHAUSTED because --max-streams "
+                                 "were open")
+                           .Register(r)
+                           .Add({});
+  admission_wait_ = &BuildHistogram()
+                         .Name("tof_admission_wait_seconds")
+                         .Help("Time a stream waited for room in "
+                               "--max-in-flight-bytes before its next read "
+                               "started")
+                         .Register(r)
+                         .Add({}, LatencyBuckets());
   calibrations_ = &BuildGauge()
                        .Name("tof_calibrations")
                        .Help("Calibration versions in the store")

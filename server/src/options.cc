@@ -9,6 +9,8 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "tof/server/memory_limit.h"
+
 namespace tof::server {
 namespace {
 
@@ -47,7 +49,10 @@ class JsonConfig final : public CLI::Config {
       throw CLI::FileError("config file must hold a JSON object");
     }
     std::vector<CLI::ConfigItem> items;
-    for (const auto& [key, value] : j.items()) {
+    for (const auto& entry : j.items()) {
+      // Named, not structured bindings: clang 14 cannot capture those.
+      const std::string& key = entry.key();
+      const nlohmann::json& value = entry.value();
       CLI::ConfigItem item;
       item.name = key;
       for (char& c : item.name) {
@@ -156,6 +161,26 @@ ParsedOptions ParseServerOptions(int argc,
                  "stops reading a stream when it is full (a stream may ask "
                  "for fewer)")
       ->check(CLI::Range(1u, 1024u));
+  app.add_option("--max-streams", o.max_streams,
+                 "Reconstruct streams open at once, all clients; one more is "
+                 "refused with RESOURCE_EXHAUSTED; 0 = one per 64 MiB of the "
+                 "memory limit (the cgroup's, else the machine's RAM), at "
+                 "least 4")
+      ->check(CLI::Range(0u, 1000000u));
+  app.add_option("--max-in-flight-bytes", o.max_in_flight_bytes,
+                 "bytes of frames read but not yet answered, all streams "
+                 "together (each frame's request size until its result is "
+                 "written); when full the server stops reading and HTTP/2 "
+                 "flow control holds clients back; a frame larger than it "
+                 "still passes when nothing else is in flight; also sizes "
+                 "gRPC's buffer quota; 0 = a quarter of the memory limit")
+      ->check(CLI::Range(std::uint64_t{0}, std::uint64_t{1} << 50));
+  app.add_option("--max-connection-age-s", o.max_connection_age_s,
+                 "connections older than this get GOAWAY (gRPC adds +-10 % "
+                 "jitter) and --grace-period-s for their RPCs, then close, "
+                 "so long-lived clients move to replicas added since; 0 = "
+                 "never")
+      ->check(CLI::Range(0.0, 1e7));
   app.add_option("--inline-frame-subpixels", o.inline_frame_subpixels,
                  "frames of at most this many subpixels (rows x cols) are "
                  "reconstructed in one piece on the gRPC thread that read "
@@ -243,6 +268,41 @@ std::size_t InlineFrameSubpixels(const ServerOptions& options,
         0, options.inline_frame_subpixels));
   }
   return workers <= 2 ? kDefaultInlineFrameSubpixels : 0;
+}
+
+std::uint64_t DefaultMaxInFlightBytes(std::uint64_t memory_limit_bytes) {
+  return std::max<std::uint64_t>(1, memory_limit_bytes / 4);
+}
+
+unsigned DefaultMaxStreams(std::uint64_t memory_limit_bytes) {
+  constexpr std::uint64_t kBytesPerStream = 64 * kMebibyte;
+  return static_cast<unsigned>(std::clamp<std::uint64_t>(
+      memory_limit_bytes / kBytesPerStream, 4, 1000000));
+}
+
+Status ResolveAdmission(ServerOptions* options, const std::string& root) {
+  if (options->max_in_flight_bytes != 0 && options->max_streams != 0) {
+    return Status::Ok();
+  }
+  StatusOr<MemoryLimit> limit = DetectMemoryLimit(root);
+  if (!limit.ok()) {
+    return InvalidArgument("--max-in-flight-bytes, --max-streams: no default "
+                           "without a " + limit.status().message());
+  }
+  if (options->max_in_flight_bytes == 0) {
+    options->max_in_flight_bytes = DefaultMaxInFlightBytes(limit->bytes);
+  }
+  if (options->max_streams == 0) {
+    options->max_streams = DefaultMaxStreams(limit->bytes);
+  }
+  options->memory_limit_bytes = limit->bytes;
+  options->memory_limit_source = limit->source;
+  return Status::Ok();
+}
+
+std::uint64_t GrpcBufferQuotaBytes(std::uint64_t max_in_flight_bytes,
+                                   std::size_t max_message_bytes) {
+  return max_in_flight_bytes + 2 * static_cast<std::uint64_t>(max_message_bytes);
 }
 
 Status ValidateServerOptions(const ServerOptions& o) {

@@ -5,6 +5,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <spdlog/spdlog.h>
 
@@ -18,6 +19,11 @@ constexpr std::string_view kUnaryMethod = "ReconstructFrame";
 // The status message of a stream or unary call that was cancelled.
 constexpr const char* kCancelledMessage =
     "cancelled by the client or its deadline";
+// The status message (with UNAVAILABLE) of a stream ended or refused by
+// Drain; clients take it as "re-send what was not answered elsewhere".
+constexpr const char* kDrainingMessage =
+    "tof-server draining: this replica is shutting down; every frame it read "
+    "on this stream was answered, send the others to another replica";
 
 void UpdatePeak(std::atomic<std::int64_t>* peak, std::int64_t value) {
   std::int64_t old = peak->load();
@@ -32,49 +38,92 @@ void UpdatePeak(std::atomic<std::int64_t>* peak, std::int64_t value) {
 // Concurrency: reactions (OnReadDone, OnWriteDone, OnCancel) may run
 // concurrently with each other and with threads finishing frames (pool
 // threads, or an OnReadDone that runs a small frame after releasing mu_:
-// gRPC calls OnDone only once every reaction has returned). All state lives
-// under mu_, except the read's buffer and its parsed request, which only the
-// one read in flight and its OnReadDone touch. Every gRPC operation
-// (StartRead, StartWrite, Finish) is issued by Pump(), which one thread at a
-// time runs: it decides
+// gRPC calls OnDone only once every reaction has returned), with the
+// budget's grant (OnBudgetGranted, on the thread that gave bytes back) and
+// with Drain. All state lives under mu_, except the read's buffer, its
+// parsed request and read_reserved_, which only the one read in flight and
+// its OnReadDone touch. Every gRPC operation (StartRead, StartWrite,
+// Finish) is issued by Pump(), which one thread at a time runs: it decides
 // under the lock and acts outside it, and loops while others changed the
 // state meanwhile. So no operation is ever started after Finish, and the
-// lock is never held across a call into gRPC.
+// lock is never held across a call into gRPC. Budget calls that give bytes
+// back (and may so run other streams' grants) are made without mu_ held;
+// lock order: the service's streams_mu_, then mu_, then the budget's.
 //
-// Lifetime: refs_ counts frames and configs being processed and running
-// pumps; the object deletes itself once gRPC called OnDone and refs_ is 0.
+// Lifetime: refs_ counts frames and configs being processed, running
+// pumps, a request parked in the budget and Drain; the object deletes
+// itself once gRPC called OnDone and refs_ is 0.
 class ReconstructStream final
     : public grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer> {
  public:
   ReconstructStream(ReconstructionService* service,
                     grpc::CallbackServerContext* context)
-      : service_(service), context_(context) {
+      : service_(service),
+        context_(context),
+        account_(service->budget_, [this] { OnBudgetGranted(); }) {
     service_->stats_.live_streams.fetch_add(1);
     service_->metrics_->active_streams().Increment();
+  }
+
+  // Starts the first read (of the configuration).
+  void Start() { Pump(); }
+
+  // A reference for ReconstructionService::Drain, unless the stream is
+  // being deleted already.
+  bool TryRef() {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (done_ && refs_ == 0) return false;
+    ++refs_;
+    return true;
+  }
+
+  // Stops reading; the stream ends once every frame it read is answered.
+  // Drops the reference TryRef took.
+  void Drain() {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      draining_ = true;
+    }
     Pump();
+    Release();
   }
 
   void OnReadDone(bool ok) override {
     std::optional<FrameTask> here;  // a frame to reconstruct on this thread
     // Outside the lock: no read is in flight, so nothing else touches
-    // read_bytes_ or reading_ until this reaction starts the next one.
+    // read_bytes_, reading_ or read_reserved_ until this reaction starts
+    // the next one.
+    const std::uint64_t request_bytes = ok ? read_bytes_.Length() : 0;
     const std::string error =
         ok ? ParseRequest(&read_bytes_, "ReconstructRequest", &reading_) : "";
+    InFlightBudget::Charge charge;
+    if (read_reserved_) {
+      if (ok) {
+        charge = account_.Commit(request_bytes);
+      } else {
+        account_.CancelReservation();
+      }
+      read_reserved_ = false;
+    }
+    bool taken = false;
     {
       std::lock_guard<std::mutex> lock(mu_);
       read_in_flight_ = false;
       if (!ok) {
         reads_done_ = true;  // half-close by the client, or cancellation
         if (context_->IsCancelled()) EndCancelledLocked();
+      } else if (finished_ || end_status_) {
+        // Ending (or drained and finished): the request is not taken.
       } else if (!configured_ && !error.empty()) {
         EndLocked(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
                                error + " (the stream's first request)"));
       } else if (!configured_) {
         HandleConfigLocked();
       } else {
-        here = HandleFrameLocked(error);
+        here = HandleFrameLocked(error, charge, &taken);
       }
     }
+    if (!taken && charge.bytes > 0) account_.Release(charge);
     // The next read starts first, so the stream's next frame can arrive
     // (and be reconstructed on another thread) while this one runs.
     Pump();
@@ -83,10 +132,10 @@ class ReconstructStream final
   }
 
   void OnWriteDone(bool ok) override {
+    InFlightBudget::Charge answered;
     {
       std::lock_guard<std::mutex> lock(mu_);
       write_in_flight_ = false;
-      writing_.Clear();
       write_bytes_.Clear();
       if (!ok) {
         broken_ = true;
@@ -95,8 +144,13 @@ class ReconstructStream final
       } else {
         --in_flight_;
         service_->metrics_->frames_in_flight().Decrement();
+        answered = writing_charge_;
       }
+      writing_charge_ = {};
     }
+    // The frame is answered: its bytes go back to the budget (on !ok they
+    // stay held until the stream is deleted).
+    if (ok) account_.Release(answered);
     Pump();
   }
 
@@ -121,9 +175,26 @@ class ReconstructStream final
 
  private:
   ~ReconstructStream() override {
+    {
+      std::lock_guard<std::mutex> lock(service_->streams_mu_);
+      service_->streams_.erase(this);
+    }
     service_->metrics_->frames_in_flight().Decrement(static_cast<double>(in_flight_));
     service_->metrics_->active_streams().Decrement();
     service_->stats_.live_streams.fetch_sub(1);
+    // account_ (destroyed after this body) gives back what the stream
+    // still holds in the budget.
+  }
+
+  // The budget granted the request parked by ReserveLocked.
+  void OnBudgetGranted() {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      parked_ = false;
+      granted_ = true;
+    }
+    Pump();
+    Release();  // the reference the parked request held
   }
 
   // The stream ends with `status` once no operation is pending.
@@ -189,19 +260,29 @@ class ReconstructStream final
     Clock::time_point received;
     std::string request_error;  // why the request is not a frame, or empty
     bool split;          // over the pool (large frames) or in one piece
+    InFlightBudget::Charge charge;  // its request bytes in the budget
+  };
+
+  // A result ready to be written, with the bytes its frame holds.
+  struct Answer {
+    v1::DepthResult result;
+    InFlightBudget::Charge charge;
   };
 
   // Accepts the frame just read (or, with `request_error`, a request that did
-  // not parse: it gets an error result in its place in the stream). Returns
-  // it when it is to be reconstructed on the calling (gRPC) thread;
-  // otherwise it has gone to the pool.
-  std::optional<FrameTask> HandleFrameLocked(std::string request_error) {
+  // not parse: it gets an error result in its place in the stream), setting
+  // *taken. Returns it when it is to be reconstructed on the calling (gRPC)
+  // thread; otherwise it has gone to the pool (or was refused: *taken false).
+  std::optional<FrameTask> HandleFrameLocked(std::string request_error,
+                                             InFlightBudget::Charge charge,
+                                             bool* taken) {
     if (reading_.has_config()) {
       EndLocked(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
                              "config: sent again after the first request; a "
                              "stream has one configuration"));
       return std::nullopt;
     }
+    *taken = true;
     ++in_flight_;
     ++refs_;
     service_->metrics_->frames_in_flight().Increment();
@@ -209,6 +290,7 @@ class ReconstructStream final
     UpdatePeak(&service_->stats_.peak_stream_in_flight, in_flight_);
     FrameTask task;
     task.seq = next_seq_++;
+    task.charge = charge;
     // Moving the frame out is cheap (the sample bytes are not copied).
     task.frame = std::make_shared<v1::RawFrame>();
     if (reading_.has_frame()) task.frame->Swap(reading_.mutable_frame());
@@ -247,9 +329,12 @@ class ReconstructStream final
                      task.received, Clock::now(), &cancellation_, &result);
       }
     }
+    // The request's bytes are freed here; only the result waits.
+    task.frame.reset();
+    account_.Reconstructed(task.charge);
     {
       std::lock_guard<std::mutex> lock(mu_);
-      ready_.emplace(task.seq, std::move(result));
+      ready_.emplace(task.seq, Answer{std::move(result), task.charge});
     }
     Pump();
     Release();
@@ -266,14 +351,41 @@ class ReconstructStream final
 
   struct Actions {
     bool read = false;
-    const v1::DepthResult* write = nullptr;
+    // The next result to write: serialised into write_bytes_ and dropped,
+    // so a result waiting for a slow client is held once, as bytes.
+    std::optional<v1::DepthResult> write;
     std::optional<grpc::Status> finish;
+    bool cancel_reservation = false;  // a granted request no longer wanted
   };
+
+  // Asks the budget for the next frame read's room; false when parked.
+  bool ReserveLocked() {
+    if (account_.Reserve(session_->frame_request_bytes)) return true;
+    parked_ = true;
+    ++refs_;  // until OnBudgetGranted, or a successful Withdraw
+    return false;
+  }
+
+  // The stream will not read again: takes back a parked or granted request.
+  void WithdrawLocked(Actions* a) {
+    if (parked_ && account_.Withdraw()) {
+      parked_ = false;
+      --refs_;  // never the last: the running Pump holds one
+    }
+    if (granted_) {
+      granted_ = false;
+      a->cancel_reservation = true;
+    }
+  }
 
   Actions DecideLocked() {
     Actions a;
-    if (finished_) return a;
+    if (finished_) {
+      WithdrawLocked(&a);  // a grant that raced the end
+      return a;
+    }
     if (end_status_) {
+      WithdrawLocked(&a);
       if (!read_in_flight_ && !write_in_flight_) {
         finished_ = true;
         a.finish = *end_status_;
@@ -283,21 +395,35 @@ class ReconstructStream final
     if (!write_in_flight_) {
       auto it = ready_.find(next_write_);
       if (it != ready_.end()) {
-        writing_ = std::move(it->second);
+        a.write = std::move(it->second.result);
+        writing_charge_ = it->second.charge;
         ready_.erase(it);
         ++next_write_;
         write_in_flight_ = true;
-        a.write = &writing_;
       }
     }
     const unsigned limit = configured_ ? session_->max_in_flight : 1;
-    if (!read_in_flight_ && !reads_done_ && !configuring_ && in_flight_ < limit) {
+    const bool want_read = !read_in_flight_ && !reads_done_ && !configuring_ &&
+                           !draining_ && in_flight_ < limit;
+    if (!want_read) {
+      WithdrawLocked(&a);
+    } else if (!configured_) {
+      read_in_flight_ = true;  // the configuration: not counted in the budget
+      a.read = true;
+    } else if (granted_ || (!parked_ && ReserveLocked())) {
+      granted_ = false;
+      read_reserved_ = true;
       read_in_flight_ = true;
       a.read = true;
     }
     if (reads_done_ && in_flight_ == 0 && !read_in_flight_ && !write_in_flight_) {
       finished_ = true;
       a.finish = grpc::Status::OK;
+    } else if (draining_ && in_flight_ == 0) {
+      // Every frame read is answered (so no write is in flight); a read
+      // still waiting for the client ends with the stream.
+      finished_ = true;
+      a.finish = grpc::Status(grpc::StatusCode::UNAVAILABLE, kDrainingMessage);
     }
     return a;
   }
@@ -314,8 +440,10 @@ class ReconstructStream final
       repump_ = false;
       Actions a = DecideLocked();
       lock.unlock();
+      if (a.cancel_reservation) account_.CancelReservation();
       if (a.write) {
         const grpc::Status serialized = SerializeResponse(*a.write, &write_bytes_);
+        a.write.reset();
         if (serialized.ok()) {
           StartWrite(&write_bytes_);
         } else {
@@ -332,9 +460,10 @@ class ReconstructStream final
         if (!a.finish->ok()) {
           service_->metrics_->CountRpcError(
               kStreamMethod, GrpcCodeName(a.finish->error_code()));
-          spdlog::log(a.finish->error_code() == grpc::StatusCode::CANCELLED
-                          ? spdlog::level::debug
-                          : spdlog::level::info,
+          const bool routine =
+              a.finish->error_code() == grpc::StatusCode::CANCELLED ||
+              a.finish->error_message() == kDrainingMessage;
+          spdlog::log(routine ? spdlog::level::debug : spdlog::level::info,
                       "stream {} ended: {}", context_->peer(),
                       a.finish->error_message());
         }
@@ -352,20 +481,26 @@ class ReconstructStream final
   grpc::CallbackServerContext* const context_;
   // Set by OnCancel; the frames running poll it (Pipeline::Run).
   Cancellation cancellation_;
+  // The stream's bytes in the server-wide budget.
+  InFlightBudget::Account account_;
 
   std::mutex mu_;
   grpc::ByteBuffer read_bytes_;     // target of the one read in flight
   v1::ReconstructRequest reading_;  // read_bytes_, parsed
-  v1::DepthResult writing_;         // the result of the one write in flight
-  grpc::ByteBuffer write_bytes_;    // writing_, serialised
+  bool read_reserved_ = false;      // the read in flight holds a reservation
+  grpc::ByteBuffer write_bytes_;    // the result of the one write in flight
+  InFlightBudget::Charge writing_charge_;  // the bytes of its frame
   std::shared_ptr<const Session> session_;
-  std::map<std::uint64_t, v1::DepthResult> ready_;  // done, not yet written
+  std::map<std::uint64_t, Answer> ready_;  // done, not yet written
   std::uint64_t next_seq_ = 0;    // frames accepted
   std::uint64_t next_write_ = 0;  // next frame to write
   unsigned in_flight_ = 0;        // accepted, not yet written
   int refs_ = 0;
   bool configured_ = false;
   bool configuring_ = false;  // OpenSession running on the pool
+  bool parked_ = false;       // a request waits in the budget
+  bool granted_ = false;      // the budget granted it; the read not started
+  bool draining_ = false;
   bool read_in_flight_ = false;
   bool write_in_flight_ = false;
   bool reads_done_ = false;
@@ -377,20 +512,71 @@ class ReconstructStream final
   std::optional<grpc::Status> end_status_;
 };
 
+// A stream refused before it starts (--max-streams, draining).
+class RefusedStream final
+    : public grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer> {
+ public:
+  explicit RefusedStream(grpc::Status status) { Finish(std::move(status)); }
+  void OnDone() override { delete this; }
+};
+
 ReconstructionService::ReconstructionService(const CalibrationStore* store,
                                              WorkerPool* pool,
                                              Metrics* metrics,
+                                             InFlightBudget* budget,
                                              SessionLimits limits,
-                                             std::size_t inline_max_subpixels)
+                                             std::size_t inline_max_subpixels,
+                                             unsigned max_streams)
     : store_(store),
       pool_(pool),
       metrics_(metrics),
+      budget_(budget),
       limits_(limits),
-      inline_max_subpixels_(inline_max_subpixels) {}
+      inline_max_subpixels_(inline_max_subpixels),
+      max_streams_(max_streams) {}
 
 grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>*
 ReconstructionService::Reconstruct(grpc::CallbackServerContext* context) {
-  return new ReconstructStream(this, context);
+  ReconstructStream* stream = nullptr;
+  grpc::Status refused;
+  {
+    std::lock_guard<std::mutex> lock(streams_mu_);
+    if (draining_) {
+      refused = grpc::Status(grpc::StatusCode::UNAVAILABLE, kDrainingMessage);
+    } else if (streams_.size() >= max_streams_) {
+      refused = grpc::Status(
+          grpc::StatusCode::RESOURCE_EXHAUSTED,
+          "--max-streams " + std::to_string(max_streams_) + ": that many "
+          "Reconstruct streams are open on this server; retry later or on "
+          "another replica");
+    } else {
+      stream = new ReconstructStream(this, context);
+      streams_.insert(stream);
+    }
+  }
+  if (stream != nullptr) {
+    stream->Start();
+    return stream;
+  }
+  if (refused.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED) {
+    metrics_->rejected_streams().Increment();
+  }
+  metrics_->CountRpcError(kStreamMethod, GrpcCodeName(refused.error_code()));
+  spdlog::debug("stream {} refused: {}", context->peer(),
+                refused.error_message());
+  return new RefusedStream(std::move(refused));
+}
+
+void ReconstructionService::Drain() {
+  std::vector<ReconstructStream*> streams;
+  {
+    std::lock_guard<std::mutex> lock(streams_mu_);
+    draining_ = true;
+    for (ReconstructStream* stream : streams_) {
+      if (stream->TryRef()) streams.push_back(stream);
+    }
+  }
+  for (ReconstructStream* stream : streams) stream->Drain();
 }
 
 grpc::ServerUnaryReactor* ReconstructionService::ReconstructFrame(

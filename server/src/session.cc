@@ -43,9 +43,10 @@ grpc::Status OpenSession(const v1::StreamConfig& config,
   if (!settings.ok()) return ToGrpcStatus(settings.status());
   Session s;
   s.settings = std::move(settings).value();
+  const std::size_t frame_bytes = s.settings.geometry.sample_count() * sizeof(float);
+  s.frame_request_bytes = frame_bytes + kMessageOverheadBytes;
 
   if (limits.max_message_bytes > 0) {
-    const std::size_t frame_bytes = s.settings.geometry.sample_count() * sizeof(float);
     const std::size_t result_bytes = ResultBytes(s.settings);
     const std::size_t largest = std::max(frame_bytes, result_bytes);
     if (largest + kMessageOverheadBytes > limits.max_message_bytes) {

@@ -1,9 +1,12 @@
 #include "tof/server/tof_server.h"
 
+#include <algorithm>
 #include <climits>
+#include <cstdio>
 #include <thread>
 
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/resource_quota.h>
 #include <grpcpp/health_check_service_interface.h>
 #include <grpcpp/security/server_credentials.h>
 #include <grpcpp/server_builder.h>
@@ -46,6 +49,23 @@ Status MakeCredentials(const ServerOptions& o,
   return Status::Ok();
 }
 
+// The shortest interval between a client's keepalive pings the server
+// accepts (half the clients' default 20 s).
+constexpr int kMinClientPingIntervalMs = 10'000;
+
+// A duration in seconds as a gRPC channel argument in milliseconds.
+int Milliseconds(double seconds) {
+  return static_cast<int>(std::clamp(seconds * 1000.0, 0.0,
+                                     static_cast<double>(INT_MAX)));
+}
+
+std::string Mebibytes(std::uint64_t bytes) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.0f MiB",
+                static_cast<double>(bytes) / static_cast<double>(kMebibyte));
+  return buf;
+}
+
 }  // namespace
 
 const char* ServerVersion() { return TOF_VERSION; }
@@ -78,12 +98,17 @@ Status TofServer::Start(const ServerOptions& options,
   s->pool_ = std::make_unique<WorkerPool>(options.workers);
   const std::size_t inline_max = InlineFrameSubpixels(options, s->pool_->size());
   s->io_pool_ = std::make_unique<WorkerPool>(1);
+  TOF_RETURN_IF_ERROR(ResolveAdmission(&s->options_));
+  s->max_streams_ = s->options_.max_streams;
+  s->budget_ = std::make_unique<InFlightBudget>(s->options_.max_in_flight_bytes,
+                                                s->metrics_.get());
   SessionLimits limits;
   limits.max_in_flight = options.max_in_flight;
   limits.max_message_bytes = options.max_message_bytes;
   limits.max_cadzow_pixel_iterations = options.max_cadzow_pixel_iterations;
   s->reconstruction_ = std::make_unique<ReconstructionService>(
-      s->store_.get(), s->pool_.get(), s->metrics_.get(), limits, inline_max);
+      s->store_.get(), s->pool_.get(), s->metrics_.get(), s->budget_.get(),
+      limits, inline_max, s->max_streams_);
   s->calibration_ = std::make_unique<CalibrationServiceImpl>(
       s->store_.get(), s->authorizer_.get(), s->metrics_.get(),
       s->io_pool_.get());
@@ -107,6 +132,23 @@ Status TofServer::Start(const ServerOptions& options,
       std::min<std::size_t>(options.max_message_bytes, INT_MAX));
   builder.SetMaxReceiveMessageSize(max_bytes);
   builder.SetMaxSendMessageSize(max_bytes);
+  grpc::ResourceQuota quota("tof-server");
+  quota.Resize(static_cast<std::size_t>(GrpcBufferQuotaBytes(
+      s->options_.max_in_flight_bytes, options.max_message_bytes)));
+  builder.SetResourceQuota(quota);
+  // Clients send HTTP/2 keepalive pings (tof-client: every 20 s,
+  // ClientOptions::keepalive_time_s) also on a stream that is idle between
+  // frames; gRPC's default would count pings more often than every 5 min as
+  // abuse and close the connection with GOAWAY "too_many_pings".
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS,
+                             kMinClientPingIntervalMs);
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
+  if (options.max_connection_age_s > 0) {
+    builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_AGE_MS,
+                               Milliseconds(options.max_connection_age_s));
+    builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_AGE_GRACE_MS,
+                               Milliseconds(options.grace_period_s));
+  }
   builder.RegisterService(s->reconstruction_.get());
   builder.RegisterService(s->calibration_.get());
   s->server_ = builder.BuildAndStart();
@@ -137,6 +179,21 @@ Status TofServer::Start(const ServerOptions& options,
       !options.token.empty()                  ? "need the bearer token"
       : options.allow_unauthenticated_writes ? "are open (unauthenticated)"
                                               : "are disabled (no token)");
+  spdlog::info(
+      "admission: at most {} Reconstruct streams, {} of frames in flight "
+      "(gRPC buffer quota {}){}; connections {}",
+      s->max_streams_, Mebibytes(s->options_.max_in_flight_bytes),
+      Mebibytes(GrpcBufferQuotaBytes(s->options_.max_in_flight_bytes,
+                                     options.max_message_bytes)),
+      s->options_.memory_limit_source.empty()
+          ? ""
+          : ", defaults from the memory limit " +
+                Mebibytes(s->options_.memory_limit_bytes) + " (" +
+                s->options_.memory_limit_source + ")",
+      options.max_connection_age_s > 0
+          ? "get GOAWAY after " + std::to_string(options.max_connection_age_s) +
+                " s (+-10 %)"
+          : "have no maximum age");
   spdlog::info("fast kernels: {} variant (the widest this CPU runs of "
                "generic, avx2, avx512; TOF_FAST_MP_ISA caps it)",
                kernels);
@@ -149,14 +206,15 @@ void TofServer::Shutdown(std::chrono::duration<double> grace) {
   if (shut_down_) return;
   shut_down_ = true;
   if (server_) {
-    spdlog::info("shutting down: health NOT_SERVING, {:.1f} s grace for "
-                 "running RPCs",
+    spdlog::info("shutting down: health NOT_SERVING, Reconstruct streams "
+                 "draining, {:.1f} s grace for running RPCs",
                  grace.count());
     {
       std::lock_guard<std::mutex> health_lock(health_mu_);
       draining_ = true;
     }
     UpdateHealthAndGauge();
+    reconstruction_->Drain();
     const auto deadline =
         std::chrono::system_clock::now() +
         std::chrono::duration_cast<std::chrono::system_clock::duration>(grace);

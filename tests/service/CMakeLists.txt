@@ -91,3 +91,36 @@ tof_add_test(postgres_calibration_store_test
   SOURCES postgres_calibration_store_test.cc
   LIBS tof_server
   LABELS database)
+
+tof_add_test(in_flight_budget_test
+  SOURCES in_flight_budget_test.cc
+  LIBS tof_server)
+
+tof_add_test(memory_limit_test
+  SOURCES memory_limit_test.cc
+  LIBS tof_server)
+
+tof_add_test(server_shutdown_test
+  SOURCES server_shutdown_test.cc
+  LIBS tof_server tof_test_protos)
+
+tof_add_test(server_admission_test
+  SOURCES server_admission_test.cc
+  LIBS tof_server tof_test_protos)
+
+# The real tof-server under 64 slow 1024 x 1024 streams: its RSS stays
+# within --max-in-flight-bytes plus a constant (label memory, ~30 s).
+tof_add_test(server_memory_test
+  SOURCES server_memory_test.cc
+  LIBS tof_server tof_test_protos
+  LABELS memory)
+target_compile_definitions(server_memory_test PRIVATE
+  TOF_SERVER_BINARY="$<TARGET_FILE:tof-server>")
+add_dependencies(server_memory_test tof-server)
+
+# RSS against the number of slow streams for any tof-server binary
+# (scripts/memory-test.sh).
+add_executable(slow-streams-rss slow_streams_rss_main.cc)
+target_include_directories(slow-streams-rss PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(slow-streams-rss PRIVATE tof_server tof_test_protos CLI11::CLI11
+  GTest::gtest)  # server_fixture.h's request builders check with EXPECT

@@ -1,7 +1,8 @@
 #pragma once
-// A real tof-server process for multi-replica tests: started with fork/exec
-// on a free loopback port, waited for through grpc.health.v1, signalled and
-// reaped. The binary is TOF_SERVER_BINARY (a compile definition).
+// A real tof-server process for multi-replica and memory tests: started
+// with fork/exec on a free loopback port, waited for through
+// grpc.health.v1, signalled and reaped. The binary is TOF_SERVER_BINARY (a
+// compile definition) or one given by path.
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -35,8 +36,15 @@ inline int FreeLoopbackPort() {
 
 class ServerProcess final {
  public:
-  // `args` come after --listen/--metrics-listen/--log-level/--workers.
-  explicit ServerProcess(std::vector<std::string> args) : args_(std::move(args)) {
+#ifdef TOF_SERVER_BINARY
+  // TOF_SERVER_BINARY with `args` after --listen/--metrics-listen/
+  // --log-level/--workers 1.
+  explicit ServerProcess(std::vector<std::string> args)
+      : ServerProcess(TOF_SERVER_BINARY, WithOneWorker(std::move(args))) {}
+#endif
+  // `binary` with `args` after --listen/--metrics-listen/--log-level.
+  ServerProcess(std::string binary, std::vector<std::string> args)
+      : binary_(std::move(binary)), args_(std::move(args)) {
     port_ = FreeLoopbackPort();
     Start();
   }
@@ -50,16 +58,15 @@ class ServerProcess final {
 
   // Starts it again (same port and arguments) after Kill.
   void Start() {
-    std::vector<std::string> argv = {TOF_SERVER_BINARY, "--listen", target(),
-                                     "--metrics-listen", "", "--log-level", "warn",
-                                     "--workers", "1"};
+    std::vector<std::string> argv = {binary_, "--listen", target(),
+                                     "--metrics-listen", "", "--log-level", "warn"};
     argv.insert(argv.end(), args_.begin(), args_.end());
     pid_ = ::fork();
     if (pid_ == 0) {
       std::vector<char*> c;
       for (std::string& a : argv) c.push_back(a.data());
       c.push_back(nullptr);
-      ::execv(TOF_SERVER_BINARY, c.data());
+      ::execv(binary_.c_str(), c.data());
       ::_exit(127);
     }
   }
@@ -85,6 +92,18 @@ class ServerProcess final {
            response.status() == grpc::health::v1::HealthCheckResponse::SERVING;
   }
 
+  // True while the process runs; once it has exited (e.g. crashed) it is
+  // reaped and exit_status() holds its wait status.
+  bool Running() {
+    if (pid_ <= 0) return false;
+    int status = 0;
+    if (::waitpid(pid_, &status, WNOHANG) == 0) return true;
+    exit_status_ = status;
+    pid_ = -1;
+    return false;
+  }
+  int exit_status() const { return exit_status_; }
+
   // Sends `signal`; for SIGKILL/SIGTERM also reaps the process. Returns its
   // wait status (or 0 when not reaped).
   int Kill(int signal) {
@@ -98,9 +117,16 @@ class ServerProcess final {
   }
 
  private:
+  static std::vector<std::string> WithOneWorker(std::vector<std::string> args) {
+    args.insert(args.begin(), {"--workers", "1"});
+    return args;
+  }
+
+  std::string binary_;
   std::vector<std::string> args_;
   int port_ = 0;
   pid_t pid_ = -1;
+  int exit_status_ = 0;
 };
 
 }  // namespace tof::testing

@@ -2,7 +2,8 @@
 // per-frame errors, requests that do not parse, configuration errors,
 // message size limits,
 // cancellation, deadlines, backpressure, the unary RPC (also with polishing
-// settings), health checking, reflection and graceful shutdown.
+// settings), health checking and reflection. Shutdown and admission have
+// their own files (server_shutdown_test.cc, server_admission_test.cc).
 
 #include <atomic>
 #include <cmath>
@@ -753,72 +754,6 @@ TEST_F(ServerTest, ASecondServerOnTheSamePortFailsToStart) {
   EXPECT_FALSE(s.ok());
   EXPECT_NE(s.message().find(o.listen), std::string::npos) << s.ToString();
   EXPECT_EQ(second, nullptr);
-}
-
-TEST_F(ServerTest, ShutdownLetsInFlightFramesFinish) {
-  constexpr int kFrames = 8;
-  grpc::ClientContext context;
-  std::unique_ptr<Stream> stream = stub_->Reconstruct(&context);
-  ASSERT_TRUE(stream->Write(ConfigRequest(MakeConfig(kRows, kCols))));
-  for (int i = 0; i < kFrames; ++i) {
-    ASSERT_TRUE(stream->Write(FrameRequest(MakeFrame(i, kRows, kCols))));
-  }
-  stream->WritesDone();
-  ASSERT_TRUE(WaitFor([&] { return server_->stats().frames_read > 0; }));
-  std::thread stopper([&] { server_->Shutdown(std::chrono::seconds(5)); });
-  v1::DepthResult r;
-  int n = 0;
-  while (stream->Read(&r)) ExpectTwoPathResult(r, n++);
-  EXPECT_TRUE(stream->Finish().ok());
-  stopper.join();
-  EXPECT_EQ(n, kFrames);
-  // New RPCs are refused once shut down.
-  grpc::ClientContext late;
-  late.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(2));
-  v1::ReconstructFrameRequest request;
-  v1::DepthResult ignored;
-  EXPECT_FALSE(stub_->ReconstructFrame(&late, request, &ignored).ok());
-}
-
-TEST_F(ServerTest, ShutdownOfAnIdleServerDoesNotWaitForTheGracePeriod) {
-  // Clients that only health-checked or made unary calls keep their
-  // connections open; shutdown must not wait for them.
-  auto health = grpc::health::v1::Health::NewStub(channel_);
-  grpc::ClientContext context;
-  grpc::health::v1::HealthCheckResponse response;
-  ASSERT_TRUE(health->Check(&context, {}, &response).ok());
-  v1::ReconstructFrameRequest request;
-  *request.mutable_config() = MakeConfig(kRows, kCols);
-  *request.mutable_frame() = MakeFrame(1, kRows, kCols);
-  grpc::ClientContext unary;
-  v1::DepthResult r;
-  ASSERT_TRUE(stub_->ReconstructFrame(&unary, request, &r).ok());
-  const auto start = std::chrono::steady_clock::now();
-  server_->Shutdown(std::chrono::seconds(20));
-  const double waited = std::chrono::duration<double>(
-                            std::chrono::steady_clock::now() - start)
-                            .count();
-  RecordProperty("idle_shutdown_ms", static_cast<int>(waited * 1000));
-  EXPECT_LT(waited, 10.0);
-}
-
-TEST_F(ServerTest, ShutdownCancelsStreamsThatOutliveTheGracePeriod) {
-  grpc::ClientContext context;
-  std::unique_ptr<Stream> stream = stub_->Reconstruct(&context);
-  ASSERT_TRUE(stream->Write(ConfigRequest(MakeConfig(kRows, kCols))));
-  ASSERT_TRUE(stream->Write(FrameRequest(MakeFrame(0, kRows, kCols))));
-  v1::DepthResult r;
-  ASSERT_TRUE(stream->Read(&r));
-  // The client keeps the stream open; shutdown must not wait forever.
-  const auto start = std::chrono::steady_clock::now();
-  server_->Shutdown(std::chrono::milliseconds(300));
-  const double waited = std::chrono::duration<double>(
-                            std::chrono::steady_clock::now() - start)
-                            .count();
-  EXPECT_LT(waited, 5.0);
-  while (stream->Read(&r)) {
-  }
-  EXPECT_FALSE(stream->Finish().ok());
 }
 
 }  // namespace

@@ -8,6 +8,10 @@
 //   tof_queue_wait_seconds                                    histogram
 //   tof_active_streams                                        gauge
 //   tof_frames_in_flight                                      gauge
+//   tof_in_flight_bytes (raw request bytes of those frames)   gauge
+//   tof_rejected_streams_total (refused: --max-streams open)  counter
+//   tof_admission_wait_seconds (a stream parked for
+//     --max-in-flight-bytes until its read restarted)         histogram
 //   tof_calibrations (stored calibration versions)            gauge
 //   tof_calibration_store_up (1 while writes can be made)     gauge
 //   tof_calibration_store_write_seconds (one put or delete)   histogram
@@ -65,6 +69,9 @@ class Metrics final {
   prometheus::Histogram& queue_wait_seconds() { return *queue_wait_; }
   prometheus::Gauge& active_streams() { return *active_streams_; }
   prometheus::Gauge& frames_in_flight() { return *frames_in_flight_; }
+  prometheus::Gauge& in_flight_bytes() { return *in_flight_bytes_; }
+  prometheus::Counter& rejected_streams() { return *rejected_streams_; }
+  prometheus::Histogram& admission_wait_seconds() { return *admission_wait_; }
   prometheus::Gauge& calibrations() { return *calibrations_; }
   prometheus::Gauge& calibration_store_up() { return *store_up_; }
   prometheus::Histogram& calibration_store_write_seconds() {
@@ -91,6 +98,9 @@ class Metrics final {
   prometheus::Histogram* queue_wait_ = nullptr;
   prometheus::Gauge* active_streams_ = nullptr;
   prometheus::Gauge* frames_in_flight_ = nullptr;
+  prometheus::Gauge* in_flight_bytes_ = nullptr;
+  prometheus::Counter* rejected_streams_ = nullptr;
+  prometheus::Histogram* admission_wait_ = nullptr;
   prometheus::Gauge* calibrations_ = nullptr;
   prometheus::Gauge* store_up_ = nullptr;
   prometheus::Histogram* store_write_ = nullptr;

@@ -36,6 +36,21 @@ struct ServerOptions {
   std::string tls_client_ca;  // PEM CA bundle; set -> clients must present a cert
   unsigned workers = 0;       // 0 = every core
   unsigned max_in_flight = 8;  // frames per stream read but not yet written
+  // Reconstruct streams open at once; one more is refused with
+  // RESOURCE_EXHAUSTED. 0 = DefaultMaxStreams(the memory limit).
+  unsigned max_streams = 0;
+  // Bytes of frames read but not yet answered, all streams together
+  // (in_flight_budget.h); also sizes gRPC's buffer quota
+  // (GrpcBufferQuotaBytes). 0 = DefaultMaxInFlightBytes(the memory limit).
+  std::uint64_t max_in_flight_bytes = 0;
+  // Seconds after which a connection gets GOAWAY (gRPC adds up to +-10 %
+  // jitter), its RPCs then grace_period_s to end before it is closed, so
+  // clients move to replicas added since. 0 = never.
+  double max_connection_age_s = 0;
+  // Set by ResolveAdmission when it derived a default: the memory limit and
+  // the file it came from (memory_limit.h).
+  std::uint64_t memory_limit_bytes = 0;
+  std::string memory_limit_source;
   // Frames up to this many subpixels are reconstructed on the gRPC thread
   // that read them; larger ones on the worker pool. 0 = all on the pool;
   // kInlineFrameSubpixelsAuto: InlineFrameSubpixels() decides.
@@ -58,6 +73,25 @@ struct ServerOptions {
 // threads, so frames run there can use every worker's core only when there
 // are at most two; with more, the pool's threads would sit idle.
 std::size_t InlineFrameSubpixels(const ServerOptions& options, unsigned workers);
+
+// Admission defaults for a process that may use `memory_limit_bytes`
+// (memory_limit.h). Frames in flight get a quarter of it. Streams: one per
+// 64 MiB of it, at least 4, so that with the default budget every open
+// stream has room for one 1024 x 1024 four-tap float32 frame (16 MiB).
+std::uint64_t DefaultMaxInFlightBytes(std::uint64_t memory_limit_bytes);
+unsigned DefaultMaxStreams(std::uint64_t memory_limit_bytes);
+
+// Sets max_in_flight_bytes and max_streams where they are 0 from the
+// memory limit found under `root` (DetectMemoryLimit). Errors: a default is
+// needed and no limit can be read (the message names both flags).
+Status ResolveAdmission(ServerOptions* options, const std::string& root = "/");
+
+// gRPC's own buffers (a grpc::ResourceQuota: transport reads, frames being
+// received): the frame budget plus two largest messages, so that what the
+// budget lets in, one frame past it (in_flight_budget.h rule (b)) and a
+// stream's configuration are covered without gRPC shedding streams.
+std::uint64_t GrpcBufferQuotaBytes(std::uint64_t max_in_flight_bytes,
+                                   std::size_t max_message_bytes);
 
 // What ParseServerOptions decided.
 enum class ParseOutcome {

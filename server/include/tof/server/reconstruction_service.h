@@ -10,13 +10,23 @@
 // threads): no hand-off and no wake-up per frame, which at 128 x 128 cost
 // more than a tenth of the server's CPU (docs/performance.md). Larger frames
 // go to the worker pool and are split over it. The results leave in frame
-// order, one write in flight at a time. A stream has
-// at most max_in_flight frames read but not yet answered: when it is full
-// the reactor stops reading, so HTTP/2 flow control pushes back on the
-// client (memory per stream is bounded by max_in_flight frames + results).
-// A malformed frame gets status_code/error_message in its own result and
-// the stream goes on. Client cancellation and deadlines end the stream; the
-// session is freed once the last frame referencing it has returned.
+// order, one write in flight at a time. A stream has at most max_in_flight
+// frames read but not yet answered, and before each frame read it takes
+// room in the server-wide InFlightBudget (the largest request its geometry
+// allows; in_flight_budget.h): when either is full the reactor does not
+// read, so HTTP/2 flow control pushes back on the client. A stream parked
+// for the budget starts its read as soon as room is given back (never
+// fails the frame). A malformed frame gets status_code/error_message in its
+// own result and the stream goes on. Client cancellation and deadlines end
+// the stream; the session, and the stream's bytes in the budget, are freed
+// once the last frame referencing it has returned.
+//
+// Admission: at most max_streams streams are open at once; one more ends
+// at once with RESOURCE_EXHAUSTED naming --max-streams. Drain() (server
+// shutdown) makes every stream stop reading, answer each frame it has read
+// and end with UNAVAILABLE "tof-server draining: ..." (OK when its client
+// had half-closed and every frame was read); streams opened after it get
+// that UNAVAILABLE at once.
 //
 // ReconstructFrame: the same for one frame; a malformed frame is reported
 // in the result (RPC status OK), a bad config as the RPC status.
@@ -24,8 +34,11 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <mutex>
+#include <set>
 
 #include "tof/server/calibration_store.h"
+#include "tof/server/in_flight_budget.h"
 #include "tof/server/metrics.h"
 #include "tof/server/session.h"
 #include "tof/v1/reconstruction.grpc.pb.h"
@@ -42,6 +55,8 @@ struct ReconstructionStats {
   std::atomic<std::int64_t> frames_inline{0};
 };
 
+class ReconstructStream;  // one Reconstruct stream (reconstruction_service.cc)
+
 // Both methods are registered raw (see reconstruction_service.cc): a request
 // that does not parse gets INVALID_ARGUMENT, in its place in a stream.
 class ReconstructionService final
@@ -51,11 +66,14 @@ class ReconstructionService final
  public:
   // All pointers must outlive every RPC (and every pool task) of the service.
   // inline_max_subpixels: see above; 0 sends every frame to the pool.
+  // max_streams >= 1: Reconstruct streams open at once (--max-streams).
   ReconstructionService(const CalibrationStore* store,
                         WorkerPool* pool,
                         Metrics* metrics,
+                        InFlightBudget* budget,
                         SessionLimits limits,
-                        std::size_t inline_max_subpixels);
+                        std::size_t inline_max_subpixels,
+                        unsigned max_streams);
 
   grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* Reconstruct(
       grpc::CallbackServerContext* context) override;
@@ -66,6 +84,10 @@ class ReconstructionService final
       const grpc::ByteBuffer* request_bytes,
       grpc::ByteBuffer* response_bytes) override;
 
+  // Starts draining (see above). Returns at once; idempotent; safe from any
+  // thread except a gRPC reaction of this service.
+  void Drain();
+
   const ReconstructionStats& stats() const { return stats_; }
 
  private:
@@ -73,9 +95,14 @@ class ReconstructionService final
   const CalibrationStore* store_;
   WorkerPool* pool_;
   Metrics* metrics_;
+  InFlightBudget* budget_;
   SessionLimits limits_;
   std::size_t inline_max_subpixels_;
+  unsigned max_streams_;
   ReconstructionStats stats_;
+  std::mutex streams_mu_;
+  std::set<ReconstructStream*> streams_;  // live reactors; guarded
+  bool draining_ = false;                 // guarded by streams_mu_
 };
 
 }  // namespace tof::server

@@ -35,6 +35,10 @@ struct Session {
   std::shared_ptr<const CalibrationData> calibration;  // null = none
   std::shared_ptr<const Pipeline> pipeline;
   unsigned max_in_flight = 1;
+  // The largest request a valid frame of this geometry makes (float32
+  // samples plus message framing), what a stream reserves of
+  // --max-in-flight-bytes before each read.
+  std::size_t frame_request_bytes = 0;
 };
 
 // Validates `config` (INVALID_ARGUMENT naming the field), resolves the

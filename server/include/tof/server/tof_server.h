@@ -18,6 +18,7 @@
 #include "tof/server/auth.h"
 #include "tof/server/calibration_service.h"
 #include "tof/server/calibration_store.h"
+#include "tof/server/in_flight_budget.h"
 #include "tof/server/metrics.h"
 #include "tof/server/options.h"
 #include "tof/server/reconstruction_service.h"
@@ -45,15 +46,21 @@ class TofServer final {
   int metrics_port() const { return metrics_->exposer_port(); }
   bool tls() const { return tls_; }
 
-  // Health goes NOT_SERVING, new RPCs are refused, running ones get `grace`
-  // to finish and are cancelled after it; then the worker pools drain.
-  // Idempotent; safe from any thread except a gRPC reaction.
+  // Health goes NOT_SERVING, Reconstruct streams drain (they stop reading,
+  // answer what they read and end with UNAVAILABLE "tof-server draining";
+  // reconstruction_service.h), gRPC refuses new RPCs and sends GOAWAY,
+  // running RPCs get `grace` to finish and are cancelled after it; then the
+  // worker pools drain. Idempotent; safe from any thread except a gRPC
+  // reaction.
   void Shutdown(std::chrono::duration<double> grace);
 
   Metrics& metrics() { return *metrics_; }
   CalibrationStore& store() { return *store_; }
   const ReconstructionStats& stats() const { return reconstruction_->stats(); }
   unsigned worker_count() const { return pool_->size(); }
+  const InFlightBudget& budget() const { return *budget_; }
+  // --max-streams in effect (derived from the memory limit when 0).
+  unsigned max_streams() const { return max_streams_; }
 
  private:
   TofServer() = default;
@@ -66,6 +73,8 @@ class TofServer final {
   std::unique_ptr<WriteAuthorizer> authorizer_;
   std::unique_ptr<WorkerPool> pool_;
   std::unique_ptr<WorkerPool> io_pool_;
+  std::unique_ptr<InFlightBudget> budget_;  // outlives every stream
+  unsigned max_streams_ = 0;
   std::unique_ptr<ReconstructionService> reconstruction_;
   std::unique_ptr<CalibrationServiceImpl> calibration_;
   std::unique_ptr<grpc::Server> server_;
