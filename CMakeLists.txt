@@ -12,6 +12,7 @@ endif()
 option(TOF_BUILD_SERVICE "Build the gRPC service (proto, server, client)" ON)
 option(TOF_BUILD_BENCHMARKS "Build the Google Benchmark binaries" ON)
 option(TOF_NATIVE "Tune for the build machine (-march=native)" OFF)
+include(cmake/TofSanitize.cmake)  # TOF_SANITIZE, TOF_FUZZ
 
 # Reuse compiled objects across build directories when ccache is present.
 find_program(CCACHE_PROGRAM ccache)
