@@ -168,7 +168,9 @@ if ! ((DB_ONLY)); then
     'user={{.Config.User}} entrypoint={{.Config.Entrypoint}} ports={{range $p, $_ := .Config.ExposedPorts}}{{$p}} {{end}}volumes={{range $v, $_ := .Config.Volumes}}{{$v}} {{end}}'
   "${P[@]}" image inspect "$IMAGE" --format 'healthcheck={{.Config.Healthcheck.Test}}'
   "${P[@]}" run --rm "${LIM[@]}" --entrypoint id "$IMAGE"
-  "${P[@]}" run --rm "${LIM[@]}" "$IMAGE" --help | head -n 5
+  # Whole output first: head closing the pipe early would fail podman.
+  help=$("${P[@]}" run --rm "${LIM[@]}" "$IMAGE" --help) || fail "the image's tof-server --help failed"
+  head -n 5 <<<"$help"
 
   CLIENT="$BUILD_DIR/client/tof-client"
   [[ -x "$CLIENT" ]] || CLIENT=$(find "$BUILD_DIR" -type f -name tof-client -perm -u+x 2>/dev/null | head -n1)
