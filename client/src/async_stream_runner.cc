@@ -149,6 +149,8 @@ class Driver final {
 
   // A new call for `s` (its first, or one failover opens).
   void StartCall(tof::v1::Reconstruction::StubInterface& stub, Stream& s) {
+    // A finished call lives in its context's arena: it goes first.
+    s.call.reset();
     s.context = std::make_unique<grpc::ClientContext>();
     if (deadline_ != Clock::time_point::max()) {
       SetDeadline(std::chrono::duration<double>(deadline_ - Clock::now()).count(),
