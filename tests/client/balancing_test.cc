@@ -40,10 +40,12 @@ class TwoServers : public ::testing::Test {
   void RunStreams(const ChannelOptions& options) {
     StatusOr<std::shared_ptr<grpc::Channel>> channel = MakeChannel(options);
     ASSERT_TRUE(channel.ok()) << channel.status().ToString();
-    // Connect to every address first, so round robin has both ready.
     (*channel)->WaitForConnected(std::chrono::system_clock::now() +
                                  std::chrono::seconds(5));
-    auto stub = tof::v1::Reconstruction::NewStub(*channel);
+    RunStreams(*channel);
+  }
+  void RunStreams(const std::shared_ptr<grpc::Channel>& channel) {
+    auto stub = tof::v1::Reconstruction::NewStub(channel);
     std::vector<RequestSource> sources;
     for (int s = 0; s < 8; ++s) {
       sources.push_back(RequestsFromFrames(
@@ -71,7 +73,21 @@ TEST_F(TwoServers, RoundRobinSpreadsStreamsOverEveryServer) {
   ChannelOptions options;
   options.target = ListTarget();
   EXPECT_EQ(EffectiveLbPolicy(options), "round_robin");
-  RunStreams(options);
+  StatusOr<std::shared_ptr<grpc::Channel>> channel = MakeChannel(options);
+  ASSERT_TRUE(channel.ok()) << channel.status().ToString();
+  // Round robin picks among the connections that are ready; the second
+  // address may connect a little after the first. Warm up until both
+  // have taken a stream, then count a round on that channel.
+  for (int round = 0; round < 50 && (services_[0].streams == 0 ||
+                                     services_[1].streams == 0);
+       ++round) {
+    RunStreams(*channel);
+  }
+  ASSERT_GT(services_[0].streams.load(), 0);
+  ASSERT_GT(services_[1].streams.load(), 0);
+  services_[0].streams = 0;
+  services_[1].streams = 0;
+  RunStreams(*channel);
   EXPECT_EQ(services_[0].streams + services_[1].streams, 8);
   EXPECT_GE(services_[0].streams.load(), 3);
   EXPECT_GE(services_[1].streams.load(), 3);
