@@ -6,4 +6,5 @@ if(TOF_BUILD_SERVICE)
   add_subdirectory(client)
   add_subdirectory(deploy)
   add_subdirectory(fuzz)  # fuzz targets, or their regression replays
+  add_subdirectory(soak)
 endif()
