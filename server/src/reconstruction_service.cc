@@ -60,6 +60,7 @@ class ReconstructStream final
                     grpc::CallbackServerContext* context)
       : service_(service),
         context_(context),
+        peer_(context->peer()),
         account_(service->budget_, [this] { OnBudgetGranted(); }) {
     service_->stats_.live_streams.fetch_add(1);
     service_->metrics_->active_streams().Increment();
@@ -245,7 +246,7 @@ class ReconstructStream final
     const auto& s = session_->settings;
     spdlog::debug("stream {}: {}x{} subpixels, {}, max_paths {}, calibration "
                   "\"{}\" v{}, max_in_flight {}",
-                  context_->peer(), s.geometry.rows, s.geometry.cols,
+                  peer_, s.geometry.rows, s.geometry.cols,
                   MethodName(s.pipeline.method), s.pipeline.max_paths,
                   session_->calibration ? session_->calibration->id : "",
                   session_->calibration ? session_->calibration->version : 0,
@@ -464,7 +465,7 @@ class ReconstructStream final
               a.finish->error_code() == grpc::StatusCode::CANCELLED ||
               a.finish->error_message() == kDrainingMessage;
           spdlog::log(routine ? spdlog::level::debug : spdlog::level::info,
-                      "stream {} ended: {}", context_->peer(),
+                      "stream {} ended: {}", peer_,
                       a.finish->error_message());
         }
         Finish(*a.finish);
@@ -478,7 +479,11 @@ class ReconstructStream final
   }
 
   ReconstructionService* const service_;
+  // Valid only until gRPC calls OnDone, which may come while a pool task
+  // of this stream still runs: such tasks must not touch it.
   grpc::CallbackServerContext* const context_;
+  // The client's address, read once while the call is alive (for logs).
+  const std::string peer_;
   // Set by OnCancel; the frames running poll it (Pipeline::Run).
   Cancellation cancellation_;
   // The stream's bytes in the server-wide budget.
