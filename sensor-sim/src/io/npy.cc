@@ -233,6 +233,11 @@ std::size_t NpyDtypeSize(NpyDtype dtype) {
 }
 
 std::int64_t NpyArray::element_count() const {
+  // An empty dimension makes the array empty, whatever the others are
+  // (ParseNpy bounds the product of the dimensions only when none is 0).
+  for (std::int64_t d : shape) {
+    if (d == 0) return 0;
+  }
   std::int64_t n = 1;
   for (std::int64_t d : shape) n *= d;
   return n;
@@ -299,8 +304,11 @@ StatusOr<NpyArray> ParseNpy(std::span<const std::byte> file) {
   std::size_t count = 1;
   for (std::int64_t d : array.shape) {
     const auto ud = static_cast<std::size_t>(d);
-    if (ud != 0 &&
-        count > std::numeric_limits<std::size_t>::max() / element_size / ud) {
+    // The element count must fit element_count()'s int64 and the byte
+    // count a size_t.
+    constexpr auto kMaxBytes =
+        static_cast<std::size_t>(std::numeric_limits<std::int64_t>::max());
+    if (ud != 0 && count > kMaxBytes / element_size / ud) {
       return InvalidArgument(".npy shape " + ShapeToString(array.shape) +
                              " is too large");
     }
