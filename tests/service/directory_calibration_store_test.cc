@@ -245,14 +245,20 @@ TEST(DirectoryCalibrationStore, ProcessKilledWhileWritingLeavesALoadableStore) {
         << store->load_report().problems.front();
     EXPECT_GT(store->load_report().loaded, 0);
     EXPECT_LE(store->load_report().removed_temp_files, 1);
+    // Temp files are gone, except an empty one the kill left between its
+    // creation and its lock: the store cannot tell it from a write that is
+    // starting, so it leaves it to a later scan (kUnlockedEmptyTempGrace).
     std::size_t files = 0;
+    std::string names;
     for (const auto& id_dir : fs::directory_iterator(dir.path())) {
       for (const auto& f : fs::directory_iterator(id_dir.path())) {
-        (void)f;
+        const std::string name = f.path().filename().string();
+        if (name.front() == '.' && fs::file_size(f.path()) == 0) continue;
+        names += " " + name;
         ++files;
       }
     }
-    EXPECT_EQ(files, store->version_count());  // temp files are gone
+    EXPECT_EQ(files, store->version_count()) << names;
     CalibrationStore::Entry e;
     ASSERT_TRUE(store->Get("b", 0, &e).ok());
     EXPECT_EQ(e.data->irf_gains.size(), 16);
