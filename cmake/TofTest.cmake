@@ -1,18 +1,25 @@
 include(GoogleTest)
 
-# tof_add_test(<name> SOURCES <files...> [LIBS <targets...>] [LABELS <labels...>])
+# tof_add_test(<name> SOURCES <files...> [LIBS <targets...>] [LABELS <labels...>]
+#              [SERIAL])
 # Builds one GoogleTest binary and registers each of its tests with CTest.
-# Every test gets the label "unit" unless LABELS says otherwise.
+# Every test gets the label "unit" unless LABELS says otherwise. SERIAL:
+# ctest runs its tests alone (RUN_SERIAL), for tests that measure the
+# machine (RSS, timing) and must not share it with others.
 function(tof_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "SERIAL" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   if(NOT ARG_LABELS)
     set(ARG_LABELS unit)
   endif()
+  set(serial FALSE)
+  if(ARG_SERIAL)
+    set(serial TRUE)
+  endif()
   gtest_discover_tests(${name}
     WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
-    PROPERTIES LABELS "${ARG_LABELS}"
+    PROPERTIES LABELS "${ARG_LABELS}" RUN_SERIAL ${serial}
     DISCOVERY_TIMEOUT 60)
 endfunction()

@@ -136,6 +136,12 @@ Status TofServer::Start(const ServerOptions& options,
   quota.Resize(static_cast<std::size_t>(GrpcBufferQuotaBytes(
       s->options_.max_in_flight_bytes, options.max_message_bytes)));
   builder.SetResourceQuota(quota);
+  // No BDP probing on the server's side: its HTTP/2 receive windows then
+  // follow what the streams read (so --max-in-flight-bytes holds clients
+  // back) instead of growing to the link's bandwidth-delay product, which
+  // let 64 slow 1024 x 1024 streams buffer 3 GiB in gRPC without the quota
+  // and made the quota end streams with RESOURCE_EXHAUSTED with it.
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_BDP_PROBE, 0);
   // Clients send HTTP/2 keepalive pings (tof-client: every 20 s,
   // ClientOptions::keepalive_time_s) also on a stream that is idle between
   // frames; gRPC's default would count pings more often than every 5 min as

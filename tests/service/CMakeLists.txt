@@ -113,7 +113,8 @@ tof_add_test(server_admission_test
 tof_add_test(server_memory_test
   SOURCES server_memory_test.cc
   LIBS tof_server tof_test_protos
-  LABELS memory)
+  LABELS memory
+  SERIAL)
 target_compile_definitions(server_memory_test PRIVATE
   TOF_SERVER_BINARY="$<TARGET_FILE:tof-server>")
 add_dependencies(server_memory_test tof-server)

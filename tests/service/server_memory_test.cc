@@ -27,7 +27,7 @@ constexpr int kSlowStreams = 64;
 // What the process holds besides the frames in flight: code and idle heap,
 // heap kept for reuse (up to 128 MiB, server/README.md), and per stream
 // its connection's HTTP/2 buffers and the results waiting for its slow
-// client (measured 5-8 MiB per stream at 64 streams, scripts/memory-test.sh).
+// client (measured 4-5 MiB per stream at 64 streams, scripts/memory-test.sh).
 // Without the budget 8 such streams alone took 644 MiB.
 constexpr std::int64_t kAllowance = 128 * kMiB + kSlowStreams * 8 * kMiB;
 constexpr int kSmallSide = 128;
@@ -77,8 +77,11 @@ TEST(ServerMemory, SlowStreamsStayWithinTheBudgetAndOthersAreServed) {
     EXPECT_TRUE(status.ok()) << status.error_message();
     EXPECT_EQ(answered, kSmallFrames);
     EXPECT_TRUE(server.Running());
-    EXPECT_TRUE(load.ended_early().empty())
-        << load.ended_early().size() << " slow streams ended by the server";
+    const std::vector<grpc::StatusCode> ended = load.ended_early();
+    std::string codes;
+    for (grpc::StatusCode code : ended) codes += " " + std::to_string(code);
+    EXPECT_TRUE(ended.empty())
+        << ended.size() << " slow streams ended by the server, codes" << codes;
   }
   const std::int64_t peak = sampler.peak_bytes();
   std::printf(
