@@ -18,6 +18,7 @@ set(TOF_FUZZ_TARGETS
 
 add_library(tof_fuzz_support STATIC
   delimited_messages.cc
+  fuzz_input.cc
   reconstruction_harness.cc
   synthetic_sweep.cc
 )

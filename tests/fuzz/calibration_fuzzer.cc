@@ -8,10 +8,9 @@
 // converted does not convert again after CalibrationToProto (the stored
 // form must read back), or if the two paths disagree.
 
-#include <cstdio>
-#include <cstdlib>
 #include <string>
 
+#include "fuzz_input.h"
 #include "tof/server/calibration_store.h"
 #include "tof/v1/calibration.pb.h"
 #include "tof/wire/calibration_codec.h"
@@ -19,8 +18,7 @@
 namespace {
 
 [[noreturn]] void Fail(const std::string& what) {
-  std::fprintf(stderr, "calibration_fuzzer: %s\n", what.c_str());
-  std::abort();
+  tof::fuzz::FuzzFailure("calibration_fuzzer", what);
 }
 
 }  // namespace

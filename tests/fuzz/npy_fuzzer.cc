@@ -9,18 +9,16 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <cstdio>
-#include <cstdlib>
 #include <span>
 #include <string>
 
+#include "fuzz_input.h"
 #include "tof/io/npy.h"
 
 namespace {
 
 [[noreturn]] void Fail(const std::string& what) {
-  std::fprintf(stderr, "npy_fuzzer: %s\n", what.c_str());
-  std::abort();
+  tof::fuzz::FuzzFailure("npy_fuzzer", what);
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include "fuzz_input.h"
 #include "fuzz_limits.h"
 #include "synthetic_sweep.h"
 #include "tof/frequency_plan.h"
@@ -25,8 +26,7 @@ bool Verbose() {
 }
 
 [[noreturn]] void Fail(const std::string& what) {
-  std::fprintf(stderr, "reconstruction_harness: %s\n", what.c_str());
-  std::abort();
+  tof::fuzz::FuzzFailure("reconstruction_harness", what);
 }
 
 // The SessionLimits tof_server.cc derives from a default ServerOptions.

@@ -9,48 +9,16 @@
 
 #include <unistd.h>
 
-#include <cstdio>
-#include <cstdlib>
-#include <fstream>
 #include <string>
 
+#include "fuzz_input.h"
 #include "tof/client/recording.h"
 #include "tof/wire/raw_frame_codec.h"
 #include "tof/wire/stream_config.h"
 
-namespace {
-
-// One temporary file per process, rewritten for every input; removed at
-// exit.
-class RecordingFile final {
- public:
-  RecordingFile() {
-    char path[] = "/tmp/tof-fuzz-recording-XXXXXX";
-    const int fd = mkstemp(path);
-    if (fd < 0) {
-      std::perror("mkstemp");
-      std::abort();
-    }
-    close(fd);
-    path_ = path;
-  }
-  ~RecordingFile() { std::remove(path_.c_str()); }
-  const std::string& Write(const std::uint8_t* data, std::size_t size) {
-    std::ofstream out(path_, std::ios::binary | std::ios::trunc);
-    out.write(reinterpret_cast<const char*>(data),
-              static_cast<std::streamsize>(size));
-    return path_;
-  }
-
- private:
-  std::string path_;
-};
-
-}  // namespace
-
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data,
                                       std::size_t size) {
-  static RecordingFile file;
+  static tof::fuzz::InputFile file("recording", "");
   const std::string& path = file.Write(data, size);
   tof::StatusOr<std::unique_ptr<tof::client::RecordingReader>> reader =
       tof::client::RecordingReader::Open(path);

@@ -5,50 +5,16 @@
 // (CLI11 with the JSON reader of options.cc, then every flag's check).
 // What ParseServerOptions prints (usage errors) is discarded.
 
-#include <unistd.h>
-
-#include <cstdio>
-#include <cstdlib>
-#include <fstream>
 #include <iostream>
 #include <sstream>
 #include <string>
 
+#include "fuzz_input.h"
 #include "tof/server/options.h"
-
-namespace {
-
-// One temporary file per process, rewritten for every input; removed at
-// exit.
-class ConfigFile final {
- public:
-  ConfigFile() {
-    char path[] = "/tmp/tof-fuzz-options-XXXXXX.json";
-    const int fd = mkstemps(path, 5);
-    if (fd < 0) {
-      std::perror("mkstemps");
-      std::abort();
-    }
-    close(fd);
-    path_ = path;
-  }
-  ~ConfigFile() { std::remove(path_.c_str()); }
-  const std::string& Write(const std::uint8_t* data, std::size_t size) {
-    std::ofstream out(path_, std::ios::binary | std::ios::trunc);
-    out.write(reinterpret_cast<const char*>(data),
-              static_cast<std::streamsize>(size));
-    return path_;
-  }
-
- private:
-  std::string path_;
-};
-
-}  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data,
                                       std::size_t size) {
-  static ConfigFile file;
+  static tof::fuzz::InputFile file("options", ".json");
   const std::string& path = file.Write(data, size);
   const char* argv[] = {"tof-server", "--config", path.c_str()};
   std::ostringstream discard;
