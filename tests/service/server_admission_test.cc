@@ -34,22 +34,6 @@ std::vector<std::uint64_t> Iota(int n) {
 constexpr std::uint64_t kSlowFrameSamples =
     std::uint64_t{SlowReader::kRows} * SlowReader::kCols * 4 * sizeof(float);
 
-double RpcErrors(server::Metrics& metrics, const std::string& method,
-                 const std::string& code) {
-  for (const prometheus::MetricFamily& family : metrics.registry()->Collect()) {
-    if (family.name != "tof_rpc_errors_total") continue;
-    for (const prometheus::ClientMetric& metric : family.metric) {
-      int matched = 0;
-      for (const prometheus::ClientMetric::Label& label : metric.label) {
-        matched += (label.name == "method" && label.value == method) ||
-                   (label.name == "code" && label.value == code);
-      }
-      if (matched == 2) return metric.counter.value;
-    }
-  }
-  return 0;
-}
-
 class ServerAdmissionTest : public ::testing::Test {
  protected:
   void Restart(const server::ServerOptions& options) {

@@ -128,6 +128,24 @@ inline void AddToken(grpc::ClientContext* context,
   context->AddMetadata("authorization", "Bearer " + token);
 }
 
+// tof_rpc_errors_total{method, code} as the server's registry holds it
+// (0 when that series does not exist).
+inline double RpcErrors(server::Metrics& metrics, const std::string& method,
+                        const std::string& code) {
+  for (const prometheus::MetricFamily& family : metrics.registry()->Collect()) {
+    if (family.name != "tof_rpc_errors_total") continue;
+    for (const prometheus::ClientMetric& metric : family.metric) {
+      int matched = 0;
+      for (const prometheus::ClientMetric::Label& label : metric.label) {
+        matched += (label.name == "method" && label.value == method) ||
+                   (label.name == "code" && label.value == code);
+      }
+      if (matched == 2) return metric.counter.value;
+    }
+  }
+  return 0;
+}
+
 // A truncated tag: no protobuf message parses from it.
 inline const std::string kUnparseableMessage = "\xff\xff\xff\xff";
 

@@ -448,24 +448,6 @@ TEST_F(ServerTest, CancelMidStreamFreesTheSession) {
   EXPECT_EQ(server_->metrics().frames_in_flight().Value(), 0);
 }
 
-// tof_rpc_errors_total{method, code} as the server's registry holds it.
-double RpcErrors(server::Metrics& metrics, const std::string& method,
-                 const std::string& code) {
-  for (const prometheus::MetricFamily& family :
-       metrics.registry()->Collect()) {
-    if (family.name != "tof_rpc_errors_total") continue;
-    for (const prometheus::ClientMetric& metric : family.metric) {
-      int matched = 0;
-      for (const prometheus::ClientMetric::Label& label : metric.label) {
-        matched += (label.name == "method" && label.value == method) ||
-                   (label.name == "code" && label.value == code);
-      }
-      if (matched == 2) return metric.counter.value;
-    }
-  }
-  return 0;
-}
-
 // A frame of Cadzow at 1,000 iterations (the most a config may ask for) on
 // 16,384 macro-pixels for the cancellation tests: without the cancellation
 // checks it ran to its end in about 19 s here.
