@@ -19,18 +19,24 @@
 # both; a delete through replica 2 must reach replica 1. With the database
 # stopped, both must report tof.v1.CalibrationService NOT_SERVING while the
 # server as a whole stays SERVING and streams still reconstruct with the
-# cached calibration; once it is back, both must be SERVING again. Both stop
-# cleanly on SIGTERM. --db-only checks the database image alone (no tof-server
+# cached calibration; once it is back, both must be SERVING again. Then the
+# Deployment of deploy/k8s runs under `podman kube play` (its two replicas,
+# rendered by deploy/podman_kube.py, on the same database): both pods must be
+# SERVING as uid 10001 with a read-only root and the 1Gi limit, stream with a
+# calibration written through replica 1, share tof-loadgen's round-robin
+# streams, and exit 0 on SIGTERM. Every container stops cleanly on SIGTERM. --db-only checks the database image alone (no tof-server
 # image is built).
 #
 # Not part of ctest: it needs root, podman and a few minutes (the tof-server
 # image build is the long part). Run as root:
 #   deploy/smoke.sh [--build-dir build] [--frames 20] [--keep-image] [--worktree]
-#                   [--store dir|postgres|both] [--db-only]
+#                   [--store dir|postgres|both] [--db-only] [--reuse-images]
 # The images are built from the committed tree (git archive HEAD), or with
-# --worktree from the working tree as it is. The host build (for tof-client)
-# comes from --build-dir (default ./build); without one, the image's own
-# tof-client is used.
+# --worktree from the working tree as it is; --reuse-images skips the builds
+# of images that exist already (and keeps them), for iterating on this
+# script. The host build (for tof-client and tof-loadgen) comes from
+# --build-dir (default ./build); without one, the image's own tof-client is
+# used.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -40,6 +46,7 @@ KEEP_IMAGE=0
 WORKTREE=0
 STORE=both
 DB_ONLY=0
+REUSE_IMAGES=0
 while (($#)); do
   case "$1" in
     --build-dir) BUILD_DIR=$2; shift 2 ;;
@@ -48,7 +55,8 @@ while (($#)); do
     --worktree) WORKTREE=1; shift ;;
     --store) STORE=$2; shift 2 ;;
     --db-only) DB_ONLY=1; STORE=postgres; shift ;;
-    -h|--help) sed -n '2,33p' "$0"; exit 0 ;;
+    --reuse-images) REUSE_IMAGES=1; KEEP_IMAGE=1; shift ;;
+    -h|--help) sed -n '2,39p' "$0"; exit 0 ;;
     *) echo "smoke: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
@@ -85,10 +93,12 @@ EOF
 }
 
 # -------------------------------------------------------------- tools ----
-if ! command -v podman >/dev/null || ! command -v runc >/dev/null || ! command -v debootstrap >/dev/null; then
-  step "installing podman, runc, debootstrap"
-  [[ $(id -u) -eq 0 ]] || fail "run as root (apt-get install podman runc debootstrap)"
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq podman runc debootstrap
+# catatonit: the pause process of the pods `podman kube play` creates.
+if ! command -v podman >/dev/null || ! command -v runc >/dev/null ||
+  ! command -v debootstrap >/dev/null || ! command -v catatonit >/dev/null; then
+  step "installing podman, runc, debootstrap, catatonit"
+  [[ $(id -u) -eq 0 ]] || fail "run as root (apt-get install podman runc debootstrap catatonit)"
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq podman runc debootstrap catatonit
 fi
 step "tools"
 "${P[@]}" --version
@@ -96,9 +106,14 @@ runc --version | head -n1
 
 # ------------------------------------------------------------ cleanup ----
 CONTEXT=""
+KUBE_DIR=""
 cleanup() {
   local rc=$?
   [[ -n "$CONTEXT" ]] && rm -rf "$CONTEXT"
+  if [[ -n "$KUBE_DIR" ]]; then
+    "${P[@]}" kube play --down "$KUBE_DIR/deployment.yaml" >/dev/null 2>&1 || true
+    rm -rf "$KUBE_DIR"
+  fi
   local c
   for c in "$NAME" "$R1" "$R2" "$PG_NAME"; do
     "${P[@]}" rm -f -v -t 0 "$c" >/dev/null 2>&1 || true
@@ -151,6 +166,10 @@ fi
 
 # build_image IMAGE DOCKERFILE LOG
 build_image() {
+  if ((REUSE_IMAGES)) && "${P[@]}" image exists "$1"; then
+    step "reusing the existing image $1 (--reuse-images)"
+    return 0
+  fi
   step "podman build -f $2 (BASE=$BASE_IMAGE)"
   local t0=$SECONDS
   # --format docker keeps HEALTHCHECK and STOPSIGNAL (the OCI format has no field for them).
@@ -437,6 +456,114 @@ if [[ "$STORE" == postgres || "$STORE" == both ]]; then
   done
   echo "$LIST"
   unset TOF_TOKEN
+
+  # -------------------------------------- the Kubernetes Deployment ----
+  # deploy/k8s/deployment.yaml itself (2 replicas), played by podman with the
+  # changes deploy/podman_kube.py prints; each pod has its own IP on podman's
+  # kube network and reaches the database at that network's gateway.
+  step "podman kube play deploy/k8s/deployment.yaml (its 2 replicas, the same database)"
+  KUBE_NET=podman-default-kube-network
+  "${P[@]}" network exists "$KUBE_NET" || "${P[@]}" network create "$KUBE_NET" >/dev/null
+  GATEWAY=$("${P[@]}" network inspect "$KUBE_NET" --format '{{range .Subnets}}{{.Gateway}}{{end}}')
+  KUBE_DIR=$(mktemp -d /tmp/tof-smoke-kube.XXXXXX)
+  # The Secrets of deploy/k8s/secrets.example.yaml: one directory per Secret,
+  # one file per key, owned by the pods' uid with the manifest's mode 0440.
+  mkdir -p "$KUBE_DIR/secrets/tof-calibration-store" "$KUBE_DIR/secrets/tof-server-token"
+  printf 'postgresql://tof:%s@%s:%s/tof?sslmode=disable&connect_timeout=3' "$PGPW" "$GATEWAY" \
+    "$PG_PORT" > "$KUBE_DIR/secrets/tof-calibration-store/dsn"
+  printf '%s' "$TOKEN" > "$KUBE_DIR/secrets/tof-server-token/token"
+  chown -R 10001:10001 "$KUBE_DIR/secrets"
+  find "$KUBE_DIR/secrets" -type f -exec chmod 0440 {} +
+  # kube play has no --ulimit: the sandbox's limits come from a containers.conf.
+  printf '[containers]\ndefault_ulimits = ["nproc=1000:1000", "nofile=1024:1024"]\n' \
+    > "$KUBE_DIR/containers.conf"
+  python3 deploy/podman_kube.py --image "$IMAGE" --secrets-dir "$KUBE_DIR/secrets" \
+    > "$KUBE_DIR/deployment.yaml" || fail "deploy/podman_kube.py failed"
+  CONTAINERS_CONF=$KUBE_DIR/containers.conf "${P[@]}" kube play "$KUBE_DIR/deployment.yaml" \
+    > "$KUBE_DIR/play.log" 2>&1 || { cat "$KUBE_DIR/play.log"; fail "podman kube play failed"; }
+  KUBE_PODS=()
+  KUBE_TARGETS=()
+  for i in 0 1; do
+    c=tof-server-pod-$i-tof-server
+    ip=$("${P[@]}" inspect "$c" --format '{{range .NetworkSettings.Networks}}{{.IPAddress}}{{end}}')
+    [[ -n "$ip" ]] || fail "$c: no IP on $KUBE_NET"
+    KUBE_PODS+=("$c")
+    KUBE_TARGETS+=("$ip:50051")
+    echo "$c: $ip (args: $("${P[@]}" inspect "$c" --format '{{join .Args " "}}'))"
+  done
+  for i in 0 1; do
+    c=${KUBE_PODS[$i]}
+    wait_serving "$c" "${KUBE_TARGETS[$i]}"
+    wait_serving "$c" "${KUBE_TARGETS[$i]}" tof.v1.CalibrationService
+    [[ $("${P[@]}" exec "$c" id -u) == 10001 ]] || fail "$c does not run as uid 10001 (runAsUser)"
+    if "${P[@]}" exec "$c" touch /smoke-write 2>/dev/null; then
+      fail "$c: the root filesystem is writable (readOnlyRootFilesystem)"
+    fi
+    mem=$("${P[@]}" inspect "$c" --format '{{.HostConfig.Memory}}')
+    [[ "$mem" == 1073741824 ]] || fail "$c: memory limit $mem bytes, the manifest says 1Gi"
+  done
+  echo "both pods SERVING, uid 10001, read-only root filesystem, memory limit 1Gi"
+
+  step "calibration built through replica 1 (host), used by streams through each pod"
+  export TOF_TOKEN=$TOKEN
+  client calib build --target "$T1" --id smoke-kube || fail "calib build through replica 1 failed"
+  for i in 0 1; do
+    for n in $(seq 1 50); do
+      client calib list --target "${KUBE_TARGETS[$i]}" | grep -q '^calibration id=smoke-kube ' && break
+      ((n < 50)) || fail "${KUBE_PODS[$i]} does not list smoke-kube after 5 s"
+      sleep 0.1
+    done
+  done
+  unset TOF_TOKEN
+  kube_ok_frames() {
+    awk '/^tof_frames_total\{.*status="ok"/ {s += $NF} END {print s + 0}' \
+      <<<"$(curl -fsS --max-time 5 "http://${1%:*}:9464/metrics")"
+  }
+  for t in "${KUBE_TARGETS[@]}"; do
+    client stream --target "$t" --scene two-bounce --frames "$FRAMES" --save none \
+      --refine sc --calibration-id smoke-kube || fail "stream through pod $t failed"
+    ok=$(kube_ok_frames "$t")
+    [[ "$ok" == "$FRAMES" ]] || fail "tof_frames_total{status=ok} = $ok on pod $t, expected $FRAMES"
+  done
+  echo "tof_frames_total{status=\"ok\"} = $FRAMES on each pod"
+  LOADGEN=$(dirname "${CLIENT:-}")/tof-loadgen
+  if [[ -x "$LOADGEN" ]]; then
+    step "tof-loadgen, 4 streams round robin over both pods"
+    # Round robin picks among the connections that are up when a stream
+    # starts, so a cold channel may put the first round on one pod; each
+    # round (a new channel) must be answered in full, and within 10 rounds
+    # both pods must have taken streams.
+    for round in $(seq 1 10); do
+      before=$(($(kube_ok_frames "${KUBE_TARGETS[0]}") + $(kube_ok_frames "${KUBE_TARGETS[1]}")))
+      "$LOADGEN" --target "ipv4:${KUBE_TARGETS[0]},${KUBE_TARGETS[1]}" --allow-remote-test-host \
+        --streams 4 --frames "$FRAMES" --progress never > "$KUBE_DIR/loadgen.txt" ||
+        { cat "$KUBE_DIR/loadgen.txt"; fail "tof-loadgen over both pods failed"; }
+      after=$(($(kube_ok_frames "${KUBE_TARGETS[0]}") + $(kube_ok_frames "${KUBE_TARGETS[1]}")))
+      ((after - before == 4 * FRAMES)) ||
+        fail "the pods answered $((after - before)) frames, the loadgen sent $((4 * FRAMES))"
+      ok0=$(kube_ok_frames "${KUBE_TARGETS[0]}")
+      ok1=$(kube_ok_frames "${KUBE_TARGETS[1]}")
+      echo "round $round: $(grep -E '^frames ' "$KUBE_DIR/loadgen.txt");" \
+        "loadgen frames so far: pod 0 $((ok0 - FRAMES)), pod 1 $((ok1 - FRAMES))"
+      ((ok0 > FRAMES && ok1 > FRAMES)) && break
+      ((round < 10)) || fail "10 rounds of round robin sent no stream to one of the pods"
+    done
+  else
+    echo "no host tof-loadgen under $BUILD_DIR: round robin over the pods not exercised"
+  fi
+
+  step "stop the pods (SIGTERM, terminationGracePeriodSeconds)"
+  t0=$SECONDS
+  "${P[@]}" pod stop -t 40 tof-server-pod-0 tof-server-pod-1 >/dev/null
+  for c in "${KUBE_PODS[@]}"; do
+    code=$("${P[@]}" inspect -f '{{.State.ExitCode}}' "$c")
+    [[ "$code" == 0 ]] || { "${P[@]}" logs "$c" 2>&1 | tail -n 10; fail "$c: exit code $code after SIGTERM"; }
+  done
+  echo "both pods stopped in $((SECONDS - t0)) s, exit code 0"
+  "${P[@]}" kube play --down "$KUBE_DIR/deployment.yaml" >/dev/null
+  echo "not played by podman 4.3: $(
+    find deploy/k8s -name '*.yaml' ! -name kustomization.yaml -exec grep -h '^kind:' {} + | sort -u |
+      grep -v -x 'kind: Deployment' | sed 's/kind: //' | tr '\n' ' ')"
 
   step "stop (SIGTERM to the replicas, then SIGINT to the database)"
   stop_clean "$R1"

@@ -802,6 +802,49 @@ def check_store_from_secret(c, where, ctr, mounts, vols, secrets):
     return source if ok else None
 
 
+def check_podman_rendering(c, deploy_dir):
+    """deploy/podman_kube.py (what deploy/smoke.sh plays) changes only what it says."""
+    import tempfile
+    sys.path.insert(0, deploy_dir)
+    sys.dont_write_bytecode = True  # no __pycache__ in deploy/
+    import podman_kube
+    path = os.path.join(deploy_dir, "k8s", "deployment.yaml")
+    with open(path) as f:
+        original = yaml.safe_load(f)
+    with tempfile.TemporaryDirectory() as secrets:
+        for name in ("tof-calibration-store", "tof-server-token"):
+            os.mkdir(os.path.join(secrets, name))
+        try:
+            with open(path) as f:
+                rendered = podman_kube.render(yaml.safe_load(f), "localhost/tof-server:smoke",
+                                              secrets)
+        except SystemExit as e:
+            c.check(False, "podman_kube.py renders the Deployment with the documented Secrets",
+                    str(e))
+            return
+        pod = rendered["spec"]["template"]["spec"]
+        c.check(rendered["spec"]["replicas"] == original["spec"]["replicas"],
+                "podman_kube.py keeps the replica count")
+        c.check(all(ct["image"] == "localhost/tof-server:smoke" and "ports" not in ct
+                    for ct in pod["containers"]),
+                "podman_kube.py sets the local image and drops the ports")
+        vols = {v["name"]: v for v in pod["volumes"]}
+        c.check(not any("secret" in v for v in vols.values()),
+                "podman_kube.py leaves no secret volume")
+        c.check(vols.get("token", {}).get("hostPath", {}).get("path")
+                == os.path.join(secrets, "tof-server-token"),
+                "podman_kube.py mounts the token Secret's directory")
+        c.check("emptyDir" in vols.get("tls", {}),
+                "podman_kube.py mounts an absent optional Secret as an empty directory")
+        strip = lambda d: {k: v for k, v in d.items() if k not in ("containers", "volumes")}
+        c.check(strip(pod) == strip(original["spec"]["template"]["spec"])
+                and [{k: v for k, v in ct.items() if k not in ("image", "ports")}
+                     for ct in pod["containers"]]
+                == [{k: v for k, v in ct.items() if k not in ("image", "ports")}
+                    for ct in original["spec"]["template"]["spec"]["containers"]],
+                "podman_kube.py leaves every other pod and container field as written")
+
+
 def check_k8s(c, deploy_dir, parsed, pg_image):
     c.section("Kubernetes manifests")
     k8s = {rel: docs for rel, docs in parsed.items() if rel.startswith("k8s" + os.sep)}
@@ -1313,6 +1356,7 @@ def main():
         lines += check_compose(c, d, parsed, a.require_tools, schema=not a.skip_compose_schema) or []
         check_prometheus(c, d, a.require_tools)
         lines += check_k8s(c, d, parsed, pg_image) or []
+        check_podman_rendering(c, d)
         check_no_passwords(c, lines)
     panel_exprs = check_dashboard(c, parsed)
     rule_exprs = alert_exprs(parsed)
