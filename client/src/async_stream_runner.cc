@@ -243,6 +243,7 @@ class Driver final {
           break;
         }
         {
+          if (!s.ledger.server_noted()) s.ledger.NoteServer(s.context->peer());
           const StreamLedger::Answer answer = s.ledger.Received(s.result, now);
           if (answer.deliver && s.sink != nullptr && *s.sink) {
             (*s.sink)(answer.index, s.result, answer.latency_s);

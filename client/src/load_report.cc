@@ -29,6 +29,7 @@ LoadReport AggregateLoad(const LoadRunInfo& info,
     for (const auto& [name, count] : s.errors_by_status) {
       out.errors_by_status[name] += count;
     }
+    for (const std::string& server : s.servers) ++out.calls_by_server[server];
     if (!s.final_status.ok()) {
       ++out.failed_streams;
       out.stream_errors.push_back(GrpcStatusToString(s.final_status));
@@ -86,6 +87,9 @@ std::string LoadReportToJson(const LoadReport& r) {
   nlohmann::ordered_json errors = nlohmann::ordered_json::object();
   for (const auto& [name, count] : r.errors_by_status) errors[name] = count;
   j["errors_by_status"] = errors;
+  nlohmann::ordered_json servers = nlohmann::ordered_json::object();
+  for (const auto& [peer, calls] : r.calls_by_server) servers[peer] = calls;
+  j["calls_by_server"] = servers;
   j["stream_errors"] = r.stream_errors;
   j["loadgen_cpu"] = {{"cpu_s", r.cpu_s},
                       {"ms_per_frame", r.cpu_ms_per_frame}};
@@ -131,6 +135,13 @@ std::string LoadReportToText(const LoadReport& r) {
     out += "\n";
   }
   for (const std::string& e : r.stream_errors) out += "stream error: " + e + "\n";
+  if (!r.calls_by_server.empty()) {
+    out += "servers";
+    for (const auto& [peer, calls] : r.calls_by_server) {
+      out += " " + peer + "=" + std::to_string(calls);
+    }
+    out += "\n";
+  }
   if (r.out_of_order > 0) {
     out += "out_of_order=" + std::to_string(r.out_of_order) + "\n";
   }

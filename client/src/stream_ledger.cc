@@ -79,6 +79,7 @@ std::vector<StreamLedger::Request> StreamLedger::Reconnect() {
   ++report_.reconnects;
   report_.frames_resent += out.size();
   since_reconnect_ = 0;
+  server_noted_ = false;
   return out;
 }
 

@@ -58,6 +58,13 @@ class StreamLedger final {
   std::uint32_t calibration_version() const { return calibration_version_; }
   // Results received since the last Reconnect (backoff resets on progress).
   std::uint64_t received_since_reconnect() const { return since_reconnect_; }
+  // The server (gRPC peer) of the current call, once per call: call it with
+  // the peer when a result arrives and server_noted() is false.
+  bool server_noted() const { return server_noted_; }
+  void NoteServer(std::string peer) {
+    report_.servers.push_back(std::move(peer));
+    server_noted_ = true;
+  }
 
   // The report so far.
   const StreamRunReport& report() const { return report_; }
@@ -85,6 +92,7 @@ class StreamLedger final {
   std::uint32_t calibration_version_ = 0;
   bool saw_result_ = false;
   std::uint64_t since_reconnect_ = 0;
+  bool server_noted_ = false;
 };
 
 // The config of the stream failover opens: `config` with calibration_version

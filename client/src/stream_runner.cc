@@ -130,6 +130,7 @@ grpc::Status RunOneStream(tof::v1::Reconstruction::StubInterface& stub,
     StreamLedger::Answer answer;
     {
       std::lock_guard lock(run.mutex);
+      if (!run.ledger.server_noted()) run.ledger.NoteServer(context.peer());
       answer = run.ledger.Received(result, Clock::now());
     }
     run.window_open.notify_one();

@@ -6,6 +6,7 @@
 
 #include <charconv>
 #include <cstring>
+#include <set>
 #include <vector>
 
 namespace tof::client {
@@ -200,6 +201,30 @@ Status CheckLoadTestHost(const std::string& host, bool allow_remote_test_host) {
 }
 
 }  // namespace
+
+StatusOr<std::size_t> CountServerAddresses(std::string_view target) {
+  StatusOr<std::vector<HostPort>> addresses = ParseTargetAddresses(target);
+  if (!addresses.ok()) return addresses.status();
+  std::set<std::string> distinct;
+  for (const HostPort& a : *addresses) {
+    addrinfo hints{};
+    hints.ai_family = AF_UNSPEC;
+    hints.ai_socktype = SOCK_STREAM;
+    addrinfo* results = nullptr;
+    const int rc = getaddrinfo(a.host.c_str(), nullptr, &hints, &results);
+    if (rc != 0) {
+      return FailedPrecondition("cannot resolve host '" + a.host +
+                                "': " + gai_strerror(rc));
+    }
+    for (addrinfo* it = results; it != nullptr; it = it->ai_next) {
+      if (it->ai_family == AF_INET || it->ai_family == AF_INET6) {
+        distinct.insert(FormatAddress(it->ai_addr) + ":" + std::to_string(a.port));
+      }
+    }
+    freeaddrinfo(results);
+  }
+  return distinct.size();
+}
 
 Status CheckLoadTestTarget(std::string_view target,
                            bool allow_remote_test_host) {

@@ -21,17 +21,23 @@
 #include "cli_common.h"
 #include "sim_flags.h"
 #include "tof/client/async_stream_runner.h"
+#include "tof/client/health.h"
 #include "tof/client/load_options.h"
 #include "tof/client/load_report.h"
 #include "tof/client/progress.h"
 #include "tof/client/simulated_camera.h"
 #include "tof/client/stream_options.h"
+#include "tof/client/target_policy.h"
 #include "tof/wire/resident_message_buffers.h"
 
 namespace tof::client::cli {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// How long the servers of a round-robin target have to answer before the
+// streams start anyway, s.
+constexpr double kServerWaitS = 5.0;
 
 // User + system CPU time of this process (every thread) so far, s.
 double ProcessCpuSeconds() {
@@ -74,6 +80,9 @@ int Run(LoadgenFlags& f) {
   }
   auto channel = ConnectOrPrint(f.connection);
   if (!channel) return kExitBadInput;
+  // Connect while the frames render: round robin spreads streams only over
+  // the servers whose connections are up when each stream starts.
+  channel->GetState(/*try_to_connect=*/true);
   std::ofstream frame_log;
   if (!f.frame_log.empty()) {
     frame_log.open(f.frame_log, std::ios::trunc);
@@ -98,6 +107,23 @@ int Run(LoadgenFlags& f) {
       if (!rendered.ok()) {
         PrintError(rendered);
         return kExitFailure;
+      }
+    }
+  }
+  // Round robin over several servers: each of them answers before the
+  // clock starts (WaitForServers says why), so the streams spread over all.
+  if (EffectiveLbPolicy(f.connection.channel) == "round_robin") {
+    StatusOr<std::size_t> expected =
+        CountServerAddresses(f.connection.channel.target);
+    if (expected.ok() && *expected > 1) {
+      const std::vector<std::string> up =
+          WaitForServers(channel, *expected, kServerWaitS);
+      if (up.size() < *expected) {
+        PrintError("warning: " + std::to_string(up.size()) + " of " +
+                   std::to_string(*expected) + " servers of " +
+                   f.connection.channel.target + " answered within " +
+                   std::to_string(static_cast<int>(kServerWaitS)) +
+                   " s; streams go to those that are up");
       }
     }
   }

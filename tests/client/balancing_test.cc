@@ -1,6 +1,7 @@
 // Client-side load balancing (channel.h): a multi-address target spreads
-// streams over every server round robin, each stream staying on one;
-// pick_first keeps them all on one.
+// streams over every server round robin, each stream staying on one, once
+// WaitForServers (health.h) has seen every server answer; pick_first keeps
+// them all on one.
 
 #include "tof/client/channel.h"
 
@@ -12,6 +13,7 @@
 
 #include "client/fake_reconstruction.h"
 #include "tof/client/async_stream_runner.h"
+#include "tof/client/health.h"
 
 namespace tof::client {
 namespace {
@@ -19,6 +21,7 @@ namespace {
 class TwoServers : public ::testing::Test {
  protected:
   void SetUp() override {
+    grpc::EnableDefaultHealthCheckService(true);  // WaitForServers asks it
     for (int i = 0; i < 2; ++i) {
       grpc::ServerBuilder builder;
       builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(),
@@ -44,7 +47,7 @@ class TwoServers : public ::testing::Test {
                                  std::chrono::seconds(5));
     RunStreams(*channel);
   }
-  void RunStreams(const std::shared_ptr<grpc::Channel>& channel) {
+  std::vector<StreamRunReport> RunStreams(const std::shared_ptr<grpc::Channel>& channel) {
     auto stub = tof::v1::Reconstruction::NewStub(channel);
     std::vector<RequestSource> sources;
     for (int s = 0; s < 8; ++s) {
@@ -62,6 +65,10 @@ class TwoServers : public ::testing::Test {
       EXPECT_EQ(r.ok, 20u);
       EXPECT_EQ(r.out_of_order, 0u);
     }
+    return reports;
+  }
+  std::string Peer(int i) const {
+    return "ipv4:127.0.0.1:" + std::to_string(ports_[i]);
   }
 
   FakeReconstruction services_[2];
@@ -75,22 +82,36 @@ TEST_F(TwoServers, RoundRobinSpreadsStreamsOverEveryServer) {
   EXPECT_EQ(EffectiveLbPolicy(options), "round_robin");
   StatusOr<std::shared_ptr<grpc::Channel>> channel = MakeChannel(options);
   ASSERT_TRUE(channel.ok()) << channel.status().ToString();
-  // Round robin picks among the connections that are ready; the second
-  // address may connect a little after the first. Warm up until both
-  // have taken a stream, then count a round on that channel.
-  for (int round = 0; round < 50 && (services_[0].streams == 0 ||
-                                     services_[1].streams == 0);
-       ++round) {
-    RunStreams(*channel);
-  }
-  ASSERT_GT(services_[0].streams.load(), 0);
-  ASSERT_GT(services_[1].streams.load(), 0);
-  services_[0].streams = 0;
-  services_[1].streams = 0;
-  RunStreams(*channel);
+  // The first round on a new channel: without the wait, streams opened
+  // before the second connection is up would all go to the first server.
+  const std::vector<std::string> up = WaitForServers(*channel, 2, 10.0);
+  ASSERT_EQ(up.size(), 2u);
+  EXPECT_NE(up[0], up[1]);
+  const std::vector<StreamRunReport> reports = RunStreams(*channel);
   EXPECT_EQ(services_[0].streams + services_[1].streams, 8);
   EXPECT_GE(services_[0].streams.load(), 3);
   EXPECT_GE(services_[1].streams.load(), 3);
+  // Each report names the server that answered it.
+  int on_first = 0;
+  for (const StreamRunReport& r : reports) {
+    ASSERT_EQ(r.servers.size(), 1u);
+    EXPECT_TRUE(r.servers[0] == Peer(0) || r.servers[0] == Peer(1)) << r.servers[0];
+    on_first += r.servers[0] == Peer(0);
+  }
+  EXPECT_EQ(on_first, services_[0].streams.load());
+}
+
+TEST_F(TwoServers, WaitForServersReturnsThoseUpWhenOneNeverAnswers) {
+  ChannelOptions options;
+  options.target = ListTarget() + ",127.0.0.1:1";  // nothing listens on port 1
+  StatusOr<std::shared_ptr<grpc::Channel>> channel = MakeChannel(options);
+  ASSERT_TRUE(channel.ok()) << channel.status().ToString();
+  const auto start = std::chrono::steady_clock::now();
+  const std::vector<std::string> up = WaitForServers(*channel, 3, 1.0);
+  const double waited_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_EQ(up.size(), 2u);
+  EXPECT_GE(waited_s, 0.9);  // it waited for the third until the timeout
 }
 
 TEST_F(TwoServers, PickFirstKeepsEveryStreamOnOneServer) {

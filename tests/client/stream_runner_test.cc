@@ -117,6 +117,18 @@ TEST_P(StreamRunnerTest, StreamFailureCountsLostFrames) {
   EXPECT_DOUBLE_EQ(load.macro_pixels_per_s, 10240.0);
   EXPECT_DOUBLE_EQ(load.cpu_s, 0.5);
   EXPECT_DOUBLE_EQ(load.cpu_ms_per_frame, 25.0);  // 0.5 s over 20 results
+  ASSERT_EQ(r.servers.size(), 1u);
+
+  // Calls per server over the streams, in the text and JSON reports.
+  StreamRunReport moved;
+  moved.servers = {"ipv4:10.0.0.2:50051", r.servers[0]};
+  const LoadReport two = AggregateLoad(info, {r, moved}, {}, 1.0, 0.0);
+  ASSERT_EQ(two.calls_by_server.size(), 2u);
+  EXPECT_EQ(two.calls_by_server.at(r.servers[0]), 2u);
+  EXPECT_EQ(two.calls_by_server.at("ipv4:10.0.0.2:50051"), 1u);
+  EXPECT_NE(LoadReportToText(two).find("servers ipv4:10.0.0.2:50051=1 "), std::string::npos)
+      << LoadReportToText(two);
+  EXPECT_NE(LoadReportToJson(two).find("\"ipv4:10.0.0.2:50051\": 1"), std::string::npos);
 }
 
 // A server that goes away twice mid-stream with frames unanswered: the
@@ -147,6 +159,10 @@ TEST_P(StreamRunnerTest, FailoverResendsUnansweredFramesAndDeliversEachOnce) {
   EXPECT_EQ(r.received, 40u);
   EXPECT_EQ(r.frames_lost, 0u);
   EXPECT_EQ(r.reconnects, 2u);
+  // One server per call that answered (here the same one, three times).
+  ASSERT_EQ(r.servers.size(), 3u);
+  EXPECT_EQ(r.servers[0].rfind("ipv4:127.0.0.1:", 0), 0u) << r.servers[0];
+  EXPECT_EQ(r.servers[2], r.servers[0]);
   // The three frames each dropped stream read but did not answer, and any
   // the window let out that it never read.
   EXPECT_GE(r.frames_resent, 6u);

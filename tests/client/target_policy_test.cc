@@ -117,6 +117,20 @@ TEST(ParseTargetAddressesTest, ListsAndSingleTargets) {
   EXPECT_FALSE(ParseTargetAddresses("ipv4:127.0.0.1:5001,").ok());
 }
 
+TEST(CountServerAddressesTest, ListsCountTheirDistinctAddresses) {
+  EXPECT_EQ(*CountServerAddresses("127.0.0.1:5001"), 1u);
+  EXPECT_EQ(*CountServerAddresses("ipv4:127.0.0.1:5001,127.0.0.2:5001,127.0.0.1:5002"), 3u);
+  EXPECT_EQ(*CountServerAddresses("ipv4:127.0.0.1:5001,127.0.0.1:5001"), 1u);
+  EXPECT_EQ(*CountServerAddresses("ipv6:[::1]:5001,[::1]:5002"), 2u);
+  StatusOr<std::size_t> name = CountServerAddresses("dns:///localhost:5001");
+  ASSERT_TRUE(name.ok()) << name.status().ToString();
+  EXPECT_GE(*name, 1u);
+  EXPECT_FALSE(CountServerAddresses("ipv4:127.0.0.1").ok());
+  Status unknown = CountServerAddresses("dns:///no-such-host.invalid:1").status();
+  EXPECT_NE(unknown.message().find("no-such-host.invalid"), std::string::npos)
+      << unknown.message();
+}
+
 TEST(CheckLoadTestTargetTest, EveryAddressOfAListIsChecked) {
   EXPECT_TRUE(CheckLoadTestTarget("ipv4:127.0.0.1:5001,127.0.0.1:5002", false).ok());
   Status refused = CheckLoadTestTarget("ipv4:127.0.0.1:5001,8.8.8.8:5002", true);

@@ -60,6 +60,9 @@ struct LoadReport {
   std::uint64_t calibration_mismatches = 0;
   int failed_streams = 0;
   std::map<std::string, std::uint64_t> errors_by_status;
+  // Calls answered per server (gRPC peer): how the streams spread over the
+  // replicas (a stream moved by failover counts once per server).
+  std::map<std::string, std::uint64_t> calls_by_server;
   double frames_per_s = 0;
   double macro_pixels_per_s = 0;
   LatencySummary latency;

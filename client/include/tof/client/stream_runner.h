@@ -10,6 +10,7 @@
 #include <functional>
 #include <map>
 #include <string>
+#include <vector>
 
 #include <grpcpp/grpcpp.h>
 
@@ -88,6 +89,10 @@ struct StreamRunReport {
   std::uint64_t duplicates = 0;  // results for frames already answered (dropped)
   // Results naming another calibration version than the stream's first.
   std::uint64_t calibration_mismatches = 0;
+  // The server (gRPC peer, e.g. "ipv4:127.0.0.1:50051") that answered each
+  // call of the stream, in order: one entry, more after failovers, none if
+  // no result arrived.
+  std::vector<std::string> servers;
   grpc::Status final_status;
   Status source_status;  // the FrameSource's error, if it failed
   double elapsed_s = 0;  // first send to last result

@@ -14,6 +14,7 @@
 //         2001:db8::/32 (RFC 3849 documentation)
 // Always accepted: 127.0.0.0/8, ::1, and "localhost".
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <string_view>
@@ -36,6 +37,11 @@ StatusOr<HostPort> ParseHostPort(std::string_view target);
 // (DNS may still yield several), the comma-separated list of
 // "ipv4:a:p,b:p" and "ipv6:[a]:p,[b]:p". Errors name the address at fault.
 StatusOr<std::vector<HostPort>> ParseTargetAddresses(std::string_view target);
+
+// How many servers `target` names: the addresses of a list, or every
+// address its host resolves to (numeric literals need no DNS). Errors: a
+// malformed target, a host that does not resolve.
+StatusOr<std::size_t> CountServerAddresses(std::string_view target);
 
 enum class AddressClass { kLoopback, kPrivateOrTest, kPublic };
 
