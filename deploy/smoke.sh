@@ -529,24 +529,18 @@ if [[ "$STORE" == postgres || "$STORE" == both ]]; then
   LOADGEN=$(dirname "${CLIENT:-}")/tof-loadgen
   if [[ -x "$LOADGEN" ]]; then
     step "tof-loadgen, 4 streams round robin over both pods"
-    # Round robin picks among the connections that are up when a stream
-    # starts, so a cold channel may put the first round on one pod; each
-    # round (a new channel) must be answered in full, and within 10 rounds
-    # both pods must have taken streams.
-    for round in $(seq 1 10); do
-      before=$(($(kube_ok_frames "${KUBE_TARGETS[0]}") + $(kube_ok_frames "${KUBE_TARGETS[1]}")))
-      "$LOADGEN" --target "ipv4:${KUBE_TARGETS[0]},${KUBE_TARGETS[1]}" --allow-remote-test-host \
-        --streams 4 --frames "$FRAMES" --progress never > "$KUBE_DIR/loadgen.txt" ||
-        { cat "$KUBE_DIR/loadgen.txt"; fail "tof-loadgen over both pods failed"; }
-      after=$(($(kube_ok_frames "${KUBE_TARGETS[0]}") + $(kube_ok_frames "${KUBE_TARGETS[1]}")))
-      ((after - before == 4 * FRAMES)) ||
-        fail "the pods answered $((after - before)) frames, the loadgen sent $((4 * FRAMES))"
-      ok0=$(kube_ok_frames "${KUBE_TARGETS[0]}")
-      ok1=$(kube_ok_frames "${KUBE_TARGETS[1]}")
-      echo "round $round: $(grep -E '^frames ' "$KUBE_DIR/loadgen.txt");" \
-        "loadgen frames so far: pod 0 $((ok0 - FRAMES)), pod 1 $((ok1 - FRAMES))"
-      ((ok0 > FRAMES && ok1 > FRAMES)) && break
-      ((round < 10)) || fail "10 rounds of round robin sent no stream to one of the pods"
+    before=$(($(kube_ok_frames "${KUBE_TARGETS[0]}") + $(kube_ok_frames "${KUBE_TARGETS[1]}")))
+    "$LOADGEN" --target "ipv4:${KUBE_TARGETS[0]},${KUBE_TARGETS[1]}" --allow-remote-test-host \
+      --streams 4 --frames "$FRAMES" --progress never > "$KUBE_DIR/loadgen.txt" ||
+      { cat "$KUBE_DIR/loadgen.txt"; fail "tof-loadgen over both pods failed"; }
+    grep -E '^(frames|servers|loadgen frames_lost)' "$KUBE_DIR/loadgen.txt"
+    after=$(($(kube_ok_frames "${KUBE_TARGETS[0]}") + $(kube_ok_frames "${KUBE_TARGETS[1]}")))
+    ((after - before == 4 * FRAMES)) ||
+      fail "the pods answered $((after - before)) frames, the loadgen sent $((4 * FRAMES))"
+    for t in "${KUBE_TARGETS[@]}"; do
+      ok=$(kube_ok_frames "$t")
+      echo "pod $t: $((ok - FRAMES)) of the loadgen's $((4 * FRAMES)) frames"
+      ((ok > FRAMES)) || fail "round robin sent no stream to pod $t"
     done
   else
     echo "no host tof-loadgen under $BUILD_DIR: round robin over the pods not exercised"
