@@ -163,6 +163,29 @@ TEST(DirectoryCalibrationStore, DeletedVersionNumbersAreNotReusedAfterARestart) 
   EXPECT_EQ(e.proto->version(), 3u);
 }
 
+TEST(DirectoryCalibrationStore, ADeleteInterruptedAfterItsTombstoneCompletesOnLoad) {
+  TempDir dir;
+  {
+    auto store = OpenStore(dir.path());
+    ASSERT_TRUE(store->Put(MakeCalibration("x", 0.1), nullptr).ok());
+    ASSERT_TRUE(store->Put(MakeCalibration("x", 0.2), nullptr).ok());
+  }
+  // What a process killed between Delete's durable tombstone and its unlink
+  // leaves: both files of version 1.
+  const fs::path id_dir = fs::path(dir.path()) / "x";
+  ASSERT_TRUE(fs::exists(id_dir / "v1.pb"));
+  std::ofstream(id_dir / "v1.deleted").close();
+  auto store = OpenStore(dir.path());
+  EXPECT_EQ(store->load_report().loaded, 1);
+  std::vector<v1::CalibrationSummary> list;
+  ASSERT_TRUE(store->List("x", &list).ok());
+  ASSERT_EQ(list.size(), 1u);
+  EXPECT_EQ(list[0].version(), 2u);
+  CalibrationStore::Entry e;
+  EXPECT_EQ(store->Get("x", 1, &e).error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_FALSE(fs::exists(id_dir / "v1.pb")) << "the delete was not finished";
+}
+
 TEST(DirectoryCalibrationStore, ReloadsEverythingAfterRestart) {
   TempDir dir;
   {
