@@ -53,18 +53,7 @@ selected=("${TARGETS[@]}")
 
 # clang and libFuzzer's runtime (libclang-rt-14-dev) on top of what
 # scripts/setup.sh installs.
-missing=()
-for p in clang-14 libclang-rt-14-dev; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if ((${#missing[@]})); then
-  echo "fuzz.sh: installing ${missing[*]}"
-  SUDO=""
-  [[ $(id -u) -ne 0 ]] && SUDO="sudo"
-  export DEBIAN_FRONTEND=noninteractive
-  $SUDO apt-get update -qq || true
-  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
-fi
+scripts/install-packages.sh fuzz.sh clang-14 libclang-rt-14-dev
 
 BUILD_DIR=${TOF_BUILD_DIR:-build-fuzz}
 if [[ ! -f "$BUILD_DIR/CMakeCache.txt" ]]; then

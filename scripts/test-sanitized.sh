@@ -54,12 +54,7 @@ esac
 # The project's packages come from scripts/setup.sh (scripts/test.sh runs it
 # first); clang and its sanitizer/libFuzzer runtimes are installed here.
 if [[ "$compiler" == clang ]]; then
-  for p in clang-14 libclang-rt-14-dev; do
-    if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
-      SUDO=""; [[ $(id -u) -ne 0 ]] && SUDO="sudo"
-      DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "$p"
-    fi
-  done
+  scripts/install-packages.sh test-sanitized.sh clang-14 libclang-rt-14-dev
 fi
 
 BUILD_DIR=${TOF_BUILD_DIR:-build-$stage}
