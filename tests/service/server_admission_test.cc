@@ -34,16 +34,8 @@ std::vector<std::uint64_t> Iota(int n) {
 constexpr std::uint64_t kSlowFrameSamples =
     std::uint64_t{SlowReader::kRows} * SlowReader::kCols * 4 * sizeof(float);
 
-class ServerAdmissionTest : public ::testing::Test {
+class ServerAdmissionTest : public InProcessServerTest {
  protected:
-  void Restart(const server::ServerOptions& options) {
-    server_.reset();
-    server_ = StartServer(options);
-    ASSERT_NE(server_, nullptr);
-    channel_ = Connect(server_->port());
-    stub_ = v1::Reconstruction::NewStub(channel_);
-  }
-
   // Streams `frames` small frames on a new stream and reads every result;
   // returns the stream's status (results are checked for order and OK).
   grpc::Status StreamSmallFrames(int frames) {
@@ -71,11 +63,6 @@ class ServerAdmissionTest : public ::testing::Test {
     }
     return status;
   }
-
-  TempDir dir_;
-  std::unique_ptr<server::TofServer> server_;
-  std::shared_ptr<grpc::Channel> channel_;
-  std::unique_ptr<v1::Reconstruction::Stub> stub_;
 };
 
 TEST_F(ServerAdmissionTest, OneStreamMoreThanMaxStreamsIsRefusedNamingTheFlag) {

@@ -56,6 +56,27 @@ inline std::shared_ptr<grpc::Channel> Connect(int port,
                                    grpc::InsecureChannelCredentials(), args);
 }
 
+// A TofServer in this process, with a channel and a Reconstruction stub to
+// it. Restart replaces the server (and the connection) with one started
+// from `options`; the derived test's SetUp decides the first options.
+class InProcessServerTest : public ::testing::Test {
+ protected:
+  void Restart(const server::ServerOptions& options) {
+    server_.reset();
+    options_ = options;
+    server_ = StartServer(options);
+    ASSERT_NE(server_, nullptr);
+    channel_ = Connect(server_->port());
+    stub_ = v1::Reconstruction::NewStub(channel_);
+  }
+
+  TempDir dir_;
+  server::ServerOptions options_;
+  std::unique_ptr<server::TofServer> server_;
+  std::shared_ptr<grpc::Channel> channel_;
+  std::unique_ptr<v1::Reconstruction::Stub> stub_;
+};
+
 // rows x cols subpixels, default plan and tile, FOUR_TAP.
 inline v1::StreamConfig MakeConfig(int rows,
                                    int cols,

@@ -34,17 +34,9 @@ std::vector<std::uint64_t> Iota(std::int64_t n) {
   return ids;
 }
 
-class ServerShutdownTest : public ::testing::Test {
+class ServerShutdownTest : public InProcessServerTest {
  protected:
   void SetUp() override { Restart(TestOptions(dir_)); }
-
-  void Restart(const server::ServerOptions& options) {
-    server_.reset();
-    server_ = StartServer(options);
-    ASSERT_NE(server_, nullptr);
-    channel_ = Connect(server_->port());
-    stub_ = v1::Reconstruction::NewStub(channel_);
-  }
 
   // Opens a stream on channel_ and has one frame answered on it.
   std::unique_ptr<Stream> OpenServedStream(grpc::ClientContext* context) {
@@ -56,11 +48,6 @@ class ServerShutdownTest : public ::testing::Test {
     EXPECT_EQ(r.status_code(), 0) << r.error_message();
     return stream;
   }
-
-  TempDir dir_;
-  std::unique_ptr<server::TofServer> server_;
-  std::shared_ptr<grpc::Channel> channel_;
-  std::unique_ptr<v1::Reconstruction::Stub> stub_;
 };
 
 // The case: frames in flight when SIGTERM comes. The stream stops

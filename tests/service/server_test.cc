@@ -32,18 +32,9 @@ constexpr double kDepthToleranceM = 1e-3;
 
 using Stream = grpc::ClientReaderWriter<v1::ReconstructRequest, v1::DepthResult>;
 
-class ServerTest : public ::testing::Test {
+class ServerTest : public InProcessServerTest {
  protected:
   void SetUp() override { Restart(TestOptions(dir_)); }
-
-  void Restart(const server::ServerOptions& options) {
-    server_.reset();
-    options_ = options;
-    server_ = StartServer(options);
-    ASSERT_NE(server_, nullptr);
-    channel_ = Connect(server_->port());
-    stub_ = v1::Reconstruction::NewStub(channel_);
-  }
 
   // Checks a successful result of MakeFrame(id, kRows, kCols, two paths).
   static void ExpectTwoPathResult(const v1::DepthResult& r, std::uint64_t id) {
@@ -107,12 +98,6 @@ class ServerTest : public ::testing::Test {
     EXPECT_EQ(server_->metrics().frames_in_flight().Value(), 0);
     EXPECT_EQ(server_->metrics().active_streams().Value(), 0);
   }
-
-  TempDir dir_;
-  server::ServerOptions options_;
-  std::unique_ptr<server::TofServer> server_;
-  std::shared_ptr<grpc::Channel> channel_;
-  std::unique_ptr<v1::Reconstruction::Stub> stub_;
 };
 
 // Small frames are reconstructed on the gRPC thread that read them.
