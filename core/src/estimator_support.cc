@@ -1,5 +1,6 @@
 #include "estimator_support.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -33,6 +34,12 @@ Status CheckEstimateInput(std::string_view estimator,
     }
   }
   return Status::Ok();
+}
+
+int ChoosePencilParameter(int requested, int n, int p) {
+  const int upper = n - (p + 1) / 2;
+  const int l = requested > 0 ? requested : n / 2;
+  return std::clamp(l, std::min(p, upper), upper);
 }
 
 double WrapDelay(double delay_s, double period_s) {

@@ -18,6 +18,11 @@ Status CheckEstimateInput(std::string_view estimator,
                           int max_paths,
                           int max_supported_paths);
 
+// Matrix pencil parameter L for P paths and N samples: N / 2 unless
+// `requested` > 0, clamped so that L >= P and 2 (N - L) >= P (the stacked
+// forward-backward Hankel has 2 (N - L) rows and L + 1 columns).
+int ChoosePencilParameter(int requested, int n, int p);
+
 // Wraps a delay into [0, period).
 double WrapDelay(double delay_s, double period_s);
 

@@ -38,14 +38,6 @@ using internal::FastMpBatch;
 using internal::FastMpShape;
 using internal::kFastMpLanes;
 
-// Same rule as the reference (matrix_pencil.cc): L = N / 2 unless given,
-// clamped so that L >= P and 2 (N - L) >= P.
-int ChoosePencilParameter(int requested, int n, int p) {
-  const int upper = n - (p + 1) / 2;
-  const int l = requested > 0 ? requested : n / 2;
-  return std::clamp(l, std::min(p, upper), upper);
-}
-
 class FastMatrixPencil final : public FastMatrixPencilEstimator {
  public:
   FastMatrixPencil(FrequencyPlan plan,
@@ -420,7 +412,7 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
       return false;
     }
     const int pencil =
-        ChoosePencilParameter(options_.pencil_parameter, n, max_paths);
+        internal::ChoosePencilParameter(options_.pencil_parameter, n, max_paths);
     // Needs noise dimensions beside the signal subspace, and 2 (N-L) >= P.
     if (pencil + 1 <= max_paths || 2 * (n - pencil) < max_paths) return false;
     shape->coefficients = n;

@@ -43,6 +43,7 @@
 #include <cstring>
 
 #include "fast_polish_kernel.h"
+#include "polish_schedule.h"
 
 namespace tof::internal {
 namespace TOF_FAST_POLISH_NAMESPACE {
@@ -63,10 +64,11 @@ constexpr int kMaxN = kFastPolishMaxCoefficients;
 typedef double Vec __attribute__((vector_size(W * sizeof(double))));
 typedef long long Mask __attribute__((vector_size(W * sizeof(long long))));
 
-// Same constants as path_polish.cc.
-constexpr double kMinGramReciprocalCondition = 1e-12;
-constexpr double kDampingFactor = 10.0;
-constexpr double kMaxDamping = 1e12;
+// The reference's schedule (polish_schedule.h).
+using internal::kDampingFactor;
+using internal::kDampingFloor;
+using internal::kMaxDamping;
+using internal::kMinGramReciprocalCondition;
 constexpr double kInf = __builtin_inf();
 // Phases k_1 d beyond this (|d| > ~6e6 m) leave the two-term Cody-Waite
 // reduction's exact range: the lane goes to the reference.
@@ -502,7 +504,7 @@ __attribute__((noinline)) void Descend(const Context<kN>& ctx,
     const Mask accept = active & (trial.cost < best->cost);
     Select<P>(accept, trial, best);
     const Vec rejected_damping =
-        damping == Splat(0.0) ? Splat(1e-12) : damping * kDampingFactor;
+        damping == Splat(0.0) ? Splat(kDampingFloor) : damping * kDampingFactor;
     damping = accept ? damping / kDampingFactor
                      : (active ? rejected_damping : damping);
     iterations = accept ? iterations + 1.0 : iterations;

@@ -17,14 +17,6 @@ namespace {
 
 int MaxPencilPaths(int n) { return std::max(1, (2 * n) / 3); }
 
-// Pencil parameter L for P paths and N samples: the stacked Hankel has
-// 2 (N - L) rows and L + 1 columns; it needs L >= P and 2 (N - L) >= P.
-int ChoosePencilParameter(int requested, int n, int p) {
-  const int upper = n - (p + 1) / 2;
-  const int l = requested > 0 ? requested : n / 2;
-  return std::clamp(l, std::min(p, upper), upper);
-}
-
 PhasorMatrix ForwardBackwardHankel(const Eigen::Ref<const PhasorVector>& x,
                                    int pencil) {
   const int n = static_cast<int>(x.size());
@@ -70,7 +62,7 @@ class MatrixPencilEstimator final : public Estimator {
       return Status::Ok();
     }
     const int pencil =
-        ChoosePencilParameter(options_.pencil_parameter, n, max_paths);
+        internal::ChoosePencilParameter(options_.pencil_parameter, n, max_paths);
     const PhasorMatrix y = ForwardBackwardHankel(x, pencil);
     Eigen::JacobiSVD<PhasorMatrix> svd(y, Eigen::ComputeThinV);
     const Eigen::VectorXd& sv = svd.singularValues();

@@ -9,6 +9,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
+#include "polish_schedule.h"
 #include "tof/units.h"
 
 namespace tof {
@@ -16,13 +17,10 @@ namespace {
 
 // Largest stacked row count (2N) served by the stack-allocated kernels.
 constexpr int kMaxFixedRows = 64;
-// A Gram matrix A^T A with reciprocal condition below this means the paths'
-// columns are (numerically) dependent: the depths are not separable.
-constexpr double kMinGramReciprocalCondition = 1e-12;
-// Damping grows by this factor after a rejected step and shrinks after an
-// accepted one (Levenberg-Marquardt).
-constexpr double kDampingFactor = 10.0;
-constexpr double kMaxDamping = 1e12;
+using internal::kDampingFactor;
+using internal::kDampingFloor;
+using internal::kMaxDamping;
+using internal::kMinGramReciprocalCondition;
 
 // Variable-projection kernel for P paths (PT, or Eigen::Dynamic) with MT
 // linear amplitude parameters (P for real, 2P for complex amplitudes).
@@ -256,7 +254,7 @@ double LevenbergMarquardt(const PolishOptions& options,
       } else if (converged) {
         break;
       } else {
-        damping = damping == 0.0 ? 1e-12 : damping * kDampingFactor;
+        damping = damping == 0.0 ? kDampingFloor : damping * kDampingFactor;
       }
     }
     if (!accepted) break;  // no descent direction left: at a minimum
