@@ -25,7 +25,12 @@ target_include_directories(tof_sim PUBLIC
 target_link_libraries(tof_sim PUBLIC tof_core tof_io)
 
 # tof-sim: command-line front end.
-add_executable(tof-sim tools/tof_sim_main.cc)
+add_executable(tof-sim
+  tools/cli_common.cc
+  tools/cmd_render.cc
+  tools/cmd_sweep.cc
+  tools/tof_sim_main.cc
+)
 target_link_libraries(tof-sim PRIVATE tof_sim tof_io CLI11::CLI11)
 
 if(TOF_BUILD_BENCHMARKS)
