@@ -75,7 +75,7 @@ Definitions used throughout:
   the residual's periodogram peak holds more than half the residual's
   energy (PolishOptions::restart_coherence, default 0.5: peak power >
   0.5 N ||r||^2). The gate skips restarts that would only fit noise and
-  made batched polishing 2.4x faster at P = 3 (docs/performance.md); its price
+  made batched polishing 2.4x faster at P = 3 (docs/performance-log.md); its price
   is accuracy at low SNR, where the residual of a misplaced path is not
   coherent enough to open it: with restart_coherence = 0 (always restart)
   the 16-frequency, two-path rows below read 1.91 / 1.39 / 1.13 / 1.07 x
@@ -84,8 +84,8 @@ Definitions used throughout:
   its depth's standard error estimated from the residual
   (PolishOptions::depth_tolerance_sigma), and a restart's descent is
   abandoned when after 2 (3) steps its cost is still above 100x (5x) that
-  of the fit it tries to improve (docs/performance.md, "How polishing is
-  batched"). Against the tables generated before them (873bd1e, whose
+  of the fit it tries to improve (docs/design/kernels.md, "The batch
+  polisher"). Against the tables generated before them (873bd1e, whose
   polishing 7372812 still had), the efficiency, SNR and multipath tables
   are the same to the third decimal; in the frequency table the polished error moved by at most 1.3 % (N = 2,
   one path, 0 dB: 674.8 -> 683.2 mm), and the polished two-path
