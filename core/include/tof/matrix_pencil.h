@@ -8,7 +8,7 @@
 // one. This is how the conjugate symmetry X_{-l} = conj(X_l) of a real
 // response enters without needing the DC coefficient X_0 (which the
 // differential read-out cancels). The pencil parameter L (window) defaults
-// to the value that maximises the stacked matrix's rank headroom.
+// to N / 2 (MatrixPencilOptions::pencil_parameter).
 // Steps: SVD of the stacked Hankel -> rank-P right subspace -> eigenvalues
 // of the shift-invariance pencil -> depths; amplitudes by least squares on
 // the Vandermonde matrix of the plan's actual harmonics.
@@ -21,7 +21,9 @@ namespace tof {
 
 struct MatrixPencilOptions {
   // Pencil parameter L: Hankel has N - L rows (x2 stacked) and L + 1
-  // columns. 0 = automatic (floor(2N/3) clamped to [P, N-1]).
+  // columns. 0 = automatic: floor(N / 2) (8 for N = 16). The value used,
+  // given or automatic, is clamped to [P, N - ceil(P / 2)] (to the upper
+  // end when that is below P), so that L >= P and 2 (N - L) >= P.
   int pencil_parameter = 0;
   // Estimate the path count per pixel instead of always returning max_paths
   // (see path_count.h for the rule).
