@@ -45,10 +45,11 @@ inline constexpr int kPolishRestartGridPerFrequency = 4;
 // accepted Levenberg-Marquardt steps, its cost is still above
 // kPolishRestartAbandonRatio[i] times the cost of the fit the restart tries
 // to improve: it is settling into a basin worse than the current one.
-// Measured on every restart descent of `tof-accuracy efficiency`, `snr` and
-// `multipath` (18,066): each of the 840 that lowered the cost by more than
-// 1 % was below 83x after two steps and below 5x after three, and 77 % of
-// all restart descents are above one of the two bounds.
+// The bounds are loose for the restarts that matter: on every restart
+// descent of `tof-accuracy efficiency`, `snr` and `multipath`, each one that
+// lowered the cost by more than 1 % stayed below both, while most of the
+// others exceed one of them and are cut short (docs/performance-log.md has
+// the counts).
 inline constexpr int kPolishRestartProbes = 2;
 inline constexpr int kPolishRestartProbeSteps[kPolishRestartProbes] = {2, 3};
 inline constexpr double kPolishRestartAbandonRatio[kPolishRestartProbes] = {
