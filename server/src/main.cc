@@ -13,7 +13,9 @@
 #include "tof/wire/resident_message_buffers.h"
 
 int main(int argc, char** argv) {
-  // ~16 ms of server CPU per 1024^2 frame without it (docs/performance.md).
+  // Without it glibc hands each frame's multi-MiB request and response
+  // buffers back to the kernel on free and the next frame faults every page
+  // in again inside memcpy (docs/performance-log.md has the cost).
   tof::wire::KeepMessageBuffersResident();
   using tof::server::ParseOutcome;
   tof::server::ParsedOptions parsed =

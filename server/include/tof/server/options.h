@@ -17,7 +17,8 @@ inline constexpr std::size_t kMebibyte = 1024 * 1024;
 inline constexpr std::int64_t kInlineFrameSubpixelsAuto = -1;
 inline constexpr std::size_t kDefaultInlineFrameSubpixels = 256 * 256;
 // A 1024 x 1024 sensor's 65,536 macro-pixels at Cadzow's default 15
-// iterations (about 10 s of one core here).
+// iterations, so the default admits such a frame whole (seconds of one
+// core; BM_Cadzow in docs/performance.md).
 inline constexpr std::uint64_t kDefaultMaxCadzowPixelIterations = 65536 * 15;
 
 struct ServerOptions {
@@ -56,10 +57,10 @@ struct ServerOptions {
   // kInlineFrameSubpixelsAuto: InlineFrameSubpixels() decides.
   std::int64_t inline_frame_subpixels = kInlineFrameSubpixelsAuto;
   std::size_t max_message_bytes = 64 * kMebibyte;
-  // Cadzow denoising's work per frame, macro-pixels x iterations (each an SVD
-  // per macro-pixel, about 10 us at P = 3 here): a stream asking for more is
-  // refused at configuration time. Reconstruction needs no token, so this
-  // bounds what one request can cost. 0 = unlimited.
+  // Cadzow denoising's work per frame, macro-pixels x iterations (each an
+  // SVD per macro-pixel): a stream asking for more is refused at
+  // configuration time. Reconstruction needs no token, so this bounds what
+  // one request can cost. 0 = unlimited.
   std::uint64_t max_cadzow_pixel_iterations = kDefaultMaxCadzowPixelIterations;
   double grace_period_s = 10.0;
   std::string log_level = "info";   // trace|debug|info|warn|error

@@ -7,8 +7,8 @@
 // inline_max_subpixels subpixels is reconstructed in one piece on the gRPC
 // thread whose read delivered it, after that thread has started the
 // stream's next read (so consecutive frames of one stream run on different
-// threads): no hand-off and no wake-up per frame, which at 128 x 128 cost
-// more than a tenth of the server's CPU (docs/performance.md). Larger frames
+// threads): no hand-off and no wake-up per frame, which on small frames
+// are a large share of the server's CPU (docs/performance-log.md). Larger frames
 // go to the worker pool and are split over it. The results leave in frame
 // order, one write in flight at a time. A stream has at most max_in_flight
 // frames read but not yet answered, and before each frame read it takes
