@@ -280,7 +280,10 @@ int Run(LoadgenFlags& f) {
 }  // namespace tof::client::cli
 
 int main(int argc, char** argv) {
-  // Load generator CPU per 128^2 frame 0.12-0.14 -> 0.10-0.12 ms.
+  // Freed request buffers stay resident, as in tof-server: otherwise each
+  // frame's buffer goes back to the kernel and is faulted in again for the
+  // next one, CPU the load generator takes from the server it shares the
+  // cores with (docs/performance-log.md).
   tof::wire::KeepMessageBuffersResident();
   using namespace tof::client;
   using namespace tof::client::cli;
