@@ -17,6 +17,8 @@ add_library(tof_core STATIC
   src/calibration.cc
   src/depth_maps.cc
   src/worker_pool.cc
+  src/make_estimator.cc
+  src/refinement_chain.cc
   src/pipeline.cc
 )
 target_include_directories(tof_core PUBLIC

@@ -1,6 +1,9 @@
 #pragma once
 // The frame pipeline: decode -> refinements (in the configured order) ->
-// estimator, over every macro-pixel of a frame, on a worker pool.
+// estimator -> polishing, over every macro-pixel of a frame, block by block
+// on a worker pool. The one place a refinement is applied: the estimator
+// comes from MakeEstimator (make_estimator.h), the refinements from
+// RefinementChain (refinement_chain.h), both built once in Create.
 
 #include <functional>
 #include <memory>
@@ -8,36 +11,22 @@
 #include <vector>
 
 #include "tof/calibration.h"
-#include "tof/cadzow.h"
 #include "tof/cancellation.h"
 #include "tof/decode.h"
 #include "tof/depth_maps.h"
 #include "tof/estimator.h"
 #include "tof/idft_estimator.h"
+#include "tof/make_estimator.h"
 #include "tof/matrix_pencil.h"
 #include "tof/mosaic_tile.h"
 #include "tof/path_polish.h"
+#include "tof/pixel_paths.h"
 #include "tof/raw_frame.h"
+#include "tof/refinement_chain.h"
 #include "tof/status.h"
 #include "tof/worker_pool.h"
 
 namespace tof {
-
-enum class Refinement {
-  kIrf,                    // divide by the calibration's IRF gains
-  kSelfCompensation,       // multiply by the calibration's C (eq. 19)
-  kPdfSelfCompensation,    // multiply by the calibration's PDF C (eq. 21)
-  kCadzow,                 // Algorithm 1, rank = max_paths
-  // After estimation: nonlinear least-squares polishing of the estimated
-  // paths against the refined coefficients (path_polish.h, real amplitudes:
-  // use it on IRF-calibrated or self-compensated data). Must be last.
-  kPolish,
-};
-// "irf", "sc", "pdf-sc", "cadzow", "polish"
-std::string_view RefinementName(Refinement r);
-StatusOr<Refinement> ParseRefinement(std::string_view name);
-// True for the refinements that read calibration data (IRF, SC, PDF-SC).
-bool RefinementNeedsCalibration(Refinement r);
 
 struct PipelineConfig {
   FrequencyPlan plan = FrequencyPlan::Default();
@@ -49,28 +38,41 @@ struct PipelineConfig {
   MatrixPencilOptions matrix_pencil;
   int cadzow_iterations = 15;
   PolishOptions polish;  // used when refinements end with kPolish
+  // Matrix pencil: the batch kernels (the service's) or the per-pixel
+  // reference (EstimatorOptions::batch_kernels).
+  bool batch_kernels = true;
 };
 
-// Wall time spent per stage for one frame, seconds.
+// Wall time spent per stage for one frame, seconds. Stages run
+// interleaved, block by block; each gets the share of the wall time that its
+// CPU time had.
 struct StageTimings {
   double decode_s = 0;
-  double refine_s = 0;
-  double estimate_s = 0;
+  double refine_s = 0;    // the refinements on the coefficients
+  double estimate_s = 0;  // the estimator, polishing included
+  double polish_s = 0;    // the part of estimate_s spent polishing
 };
 
 class Pipeline final {
  public:
-  // Validates the configuration against the calibration: the tile covers the
-  // plan, max_paths within what the method supports, every refinement has
-  // the calibration data it needs (FAILED_PRECONDITION naming it), the
-  // calibration's plan equals the config's. `calibration` may be null when no
-  // refinement needs it.
+  // The rules that need no calibration, for whoever builds a config (the
+  // wire checks a client's with it): the method runs on the plan, max_paths
+  // is within what it supports (and kMaxPaths), and the refinements obey
+  // RefinementChain::Check. INVALID_ARGUMENT starting with the field, named
+  // as in PipelineConfig (and tof.v1.StreamConfig): "method: ...",
+  // "max_paths: ...", "refinements[2]: ...", "polish: ...".
+  static Status Check(const PipelineConfig& config);
+
+  // Check, then against the calibration: the tile covers the plan, every
+  // refinement has the calibration data it needs (FAILED_PRECONDITION
+  // naming it), the calibration's plan equals the config's. `calibration`
+  // may be null when no refinement needs it.
   static StatusOr<std::unique_ptr<Pipeline>> Create(
       PipelineConfig config,
       std::shared_ptr<const CalibrationData> calibration);
 
   const PipelineConfig& config() const { return config_; }
-  const CalibrationData* calibration() const { return calibration_.get(); }
+  const CalibrationData* calibration() const { return chain_.calibration(); }
 
   // Runs the whole pipeline on one raw frame. `pool` may be null (runs on the
   // calling thread). Errors name what is wrong with the frame; `out` is
@@ -83,9 +85,16 @@ class Pipeline final {
              StageTimings* timings = nullptr,
              const Cancellation* cancellation = nullptr) const;
   // Same from an already decoded cube (refinements + estimation).
-  Status RunOnCube(PhasorCube cube,
+  Status RunOnCube(const PhasorCube& cube,
                    WorkerPool* pool,
                    DepthMaps* out,
+                   StageTimings* timings = nullptr,
+                   const Cancellation* cancellation = nullptr) const;
+  // Same, with each pixel's paths in double precision (cube column order),
+  // as the accuracy harness needs them.
+  Status RunOnCube(const PhasorCube& cube,
+                   WorkerPool* pool,
+                   std::vector<PixelPaths>* out,
                    StageTimings* timings = nullptr,
                    const Cancellation* cancellation = nullptr) const;
 
@@ -93,28 +102,32 @@ class Pipeline final {
   // Fills `block` (N x block.cols()) with macro-pixels first, first + 1, ...
   using BlockSource =
       std::function<Status(int first, Eigen::Ref<PhasorMatrix> block)>;
+  // Receives pixel i's paths; called from the pool's threads, once per
+  // pixel.
+  using PathSink = std::function<void(int pixel, const PixelPaths& paths)>;
 
   Pipeline(PipelineConfig config,
-           std::shared_ptr<const CalibrationData> calibration,
-           std::unique_ptr<Estimator> estimator,
-           FrameDecoder decoder);
-  // With the batch estimator: loading (decode), refinements and estimation
-  // fused block by block on the pool, for a rows x cols macro-pixel frame.
-  Status RunFused(int rows,
-                  int cols,
-                  const BlockSource& source,
-                  WorkerPool* pool,
-                  DepthMaps* out,
-                  StageTimings* timings,
-                  const Cancellation* cancellation) const;
+           FrameDecoder decoder,
+           MethodEstimator estimator,
+           RefinementChain chain);
+  // Loading (decode or copy), refinements, estimation and polishing, fused
+  // block by block on the pool, for `pixels` macro-pixels.
+  Status RunBlocks(int pixels,
+                   const BlockSource& source,
+                   WorkerPool* pool,
+                   const PathSink& sink,
+                   StageTimings* timings,
+                   const Cancellation* cancellation) const;
+  Status RunCubeBlocks(const PhasorCube& cube,
+                       WorkerPool* pool,
+                       const PathSink& sink,
+                       StageTimings* timings,
+                       const Cancellation* cancellation) const;
 
   PipelineConfig config_;
   FrameDecoder decoder_;
-  std::shared_ptr<const CalibrationData> calibration_;
-  std::unique_ptr<Estimator> estimator_;
-  // The linear refinements (IRF, SC, PDF-SC) as one N x N matrix, applied
-  // by the batch kernel; empty when there is nothing to fold.
-  PhasorMatrix folded_linear_chain_;
+  MethodEstimator estimator_;
+  RefinementChain chain_;
 };
 
 }  // namespace tof
