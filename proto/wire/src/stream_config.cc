@@ -1,15 +1,12 @@
 #include "tof/wire/stream_config.h"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <memory>
 #include <set>
 
-#include "tof/baseline_estimator.h"
-#include "tof/cadzow.h"
-#include "tof/idft_estimator.h"
-#include "tof/matrix_pencil.h"
 #include "tof/path_count.h"
 #include "tof/path_polish.h"
 #include "tof/units.h"
@@ -44,35 +41,6 @@ Status Field(std::string_view field, const std::string& what) {
   return InvalidArgument(std::string(field) + ": " + what);
 }
 
-// Largest path count the configured method supports, or the error that
-// building its estimator gave (named after config.method).
-StatusOr<int> MaxSupportedPaths(const PipelineConfig& config,
-                                std::string_view method_field) {
-  StatusOr<std::unique_ptr<Estimator>> estimator =
-      InvalidArgument("unreachable");
-  switch (config.method) {
-    case Method::kBaseline:
-      estimator = MakeBaselineEstimator(config.plan);
-      break;
-    case Method::kIdft: {
-      // The path limit does not depend on the grid; a coarse grid keeps
-      // this check cheap (the pipeline builds the real one).
-      IdftOptions coarse = config.idft;
-      coarse.lambda = 1.0;
-      estimator = MakeIdftEstimator(config.plan, coarse);
-      break;
-    }
-    case Method::kMatrixPencil:
-      estimator = MakeMatrixPencilEstimator(config.plan, config.matrix_pencil);
-      break;
-  }
-  if (!estimator.ok()) {
-    return Field(method_field, std::string(MethodName(config.method)) +
-                                   " cannot run on this frequency plan: " +
-                                   estimator.status().message());
-  }
-  return (*estimator)->max_supported_paths();
-}
 
 // Polishing options: the library defaults, each replaced by the field of
 // `in` that is present. A present field must be within the wire's cap, and
@@ -365,20 +333,10 @@ StatusOr<StreamSettings> StreamSettingsFromProto(const v1::StreamConfig& config,
   }
   p.matrix_pencil.path_count_threshold = threshold;
 
-  StatusOr<int> max_supported = MaxSupportedPaths(p, Join(field, "method"));
-  if (!max_supported.ok()) return max_supported.status();
-  const int max_paths_limit = std::min(*max_supported, kMaxPaths);
-  if (config.max_paths() < 1 ||
-      config.max_paths() > static_cast<std::uint32_t>(max_paths_limit)) {
-    return Field(Join(field, "max_paths"),
-                 std::to_string(config.max_paths()) + " is not in [1, " +
-                     std::to_string(max_paths_limit) + "] for " +
-                     std::string(MethodName(p.method)) + " with " +
-                     std::to_string(p.plan.size()) + " frequencies");
-  }
-  p.max_paths = static_cast<int>(config.max_paths());
-
-  // Refinements, in order, each at most once.
+  // Refinements, in order. The rules on them, on max_paths and on the
+  // method are the pipeline's (Pipeline::Check, below); the wire only
+  // bounds what a client may ask for.
+  p.max_paths = static_cast<int>(std::min<std::uint32_t>(config.max_paths(), INT_MAX));
   if (config.cadzow_iterations() > static_cast<std::uint32_t>(kMaxCadzowIterations)) {
     return Field(Join(field, "cadzow_iterations"),
                  std::to_string(config.cadzow_iterations()) + " is not in [1, " +
@@ -387,31 +345,19 @@ StatusOr<StreamSettings> StreamSettingsFromProto(const v1::StreamConfig& config,
   p.cadzow_iterations = config.cadzow_iterations() == 0
                             ? kDefaultCadzowIterations
                             : static_cast<int>(config.cadzow_iterations());
-  std::set<Refinement> seen;
   for (int i = 0; i < config.refinements_size(); ++i) {
     const std::string name = Join(field, "refinements[" + std::to_string(i) + "]");
     StatusOr<Refinement> r = RefinementFromProto(config.refinements(i), name);
     if (!r.ok()) return r.status();
-    if (!seen.insert(*r).second) {
-      return Field(name, std::string(RefinementName(*r)) + " is listed twice");
-    }
-    if (*r == Refinement::kCadzow) {
-      CadzowOptions cadzow;
-      cadzow.iterations = p.cadzow_iterations;
-      cadzow.rank = p.max_paths;
-      Status ok = ValidateCadzow(p.plan, cadzow);
-      if (!ok.ok()) return Field(name, "cadzow: " + ok.message());
-    }
-    if (*r == Refinement::kPolish && i + 1 != config.refinements_size()) {
-      return Field(name, "polish works on the estimated paths and must be last");
-    }
     p.refinements.push_back(*r);
   }
+  const bool polishes = std::find(p.refinements.begin(), p.refinements.end(),
+                                Refinement::kPolish) != p.refinements.end();
 
   // Polishing options: only with the polish refinement, whose speed and
   // accuracy they set.
   const std::string polish = Join(field, "polish");
-  if (seen.count(Refinement::kPolish) != 0) {
+  if (polishes) {
     StatusOr<PolishOptions> options =
         PolishOptionsFromProto(config.polish(), polish);
     if (!options.ok()) return options.status();
@@ -422,6 +368,10 @@ StatusOr<StreamSettings> StreamSettingsFromProto(const v1::StreamConfig& config,
                      " does not include polish (the settings would "
                      "have no effect)");
   }
+
+  // The pipeline's own rules, its errors named after this config's fields.
+  const Status checked = Pipeline::Check(p);
+  if (!checked.ok()) return InvalidArgument(Join(field, checked.message()));
 
   // Calibration reference.
   s.calibration_id = config.calibration_id();
