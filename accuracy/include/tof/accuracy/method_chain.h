@@ -1,8 +1,7 @@
 #pragma once
 // A depth-retrieval configuration under test: refinements on the cube, an
-// estimator, and optionally the polishing stage - the harness's own copy of
-// the pipeline's stages, so that each stage can be timed and the polished
-// result compared with the unpolished one on the same data.
+// estimator, and optionally the polishing stage, run through the service's
+// own Pipeline (pipeline.h) with each stage timed.
 
 #include <string>
 #include <vector>
@@ -37,9 +36,10 @@ struct MethodRun {
   double polish_s = 0.0;          // polishing
 };
 
-// Runs `spec` on (a copy of) `cube` for up to max_paths paths per pixel,
-// single-threaded (for reproducible timings). `calibration` must hold the
-// fields the refinements use, sized for `plan` (the cube's plan).
+// Runs `spec` on `cube` for up to max_paths paths per pixel (fewer when the
+// method supports fewer), single-threaded (for reproducible timings).
+// `calibration` must hold the fields the refinements use, made for `plan`
+// (the cube's plan); errors name the spec's label and the pipeline's rule.
 StatusOr<MethodRun> RunMethod(const MethodSpec& spec,
                               const FrequencyPlan& plan,
                               const CalibrationData& calibration,
