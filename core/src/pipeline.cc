@@ -136,60 +136,10 @@ Pipeline::Pipeline(PipelineConfig config,
       estimator_(std::move(estimator)),
       chain_(std::move(chain)) {}
 
-Status Pipeline::Run(const RawFrameView& frame,
-                     WorkerPool* pool,
-                     DepthMaps* out,
-                     StageTimings* timings,
-                     const Cancellation* cancellation) const {
-  // Decoded block by block, on every core, into the estimator's input.
-  TOF_RETURN_IF_ERROR(decoder_.CheckFrame(frame));
-  const int rows = frame.rows / decoder_.tile_height();
-  const int cols = frame.cols / decoder_.tile_width();
-  DepthMaps maps;
-  maps.Resize(rows, cols, config_.max_paths);
-  TOF_RETURN_IF_ERROR(RunBlocks(
-      rows * cols,
-      [&](int first, Eigen::Ref<PhasorMatrix> block) {
-        return decoder_.DecodeRange(frame, first, block);
-      },
-      pool, [&](int i, const PixelPaths& paths) { StorePaths(i, paths, &maps); },
-      timings, cancellation));
-  *out = std::move(maps);
-  return Status::Ok();
-}
-
-Status Pipeline::RunOnCube(const PhasorCube& cube,
-                           WorkerPool* pool,
-                           DepthMaps* out,
-                           StageTimings* timings,
-                           const Cancellation* cancellation) const {
-  DepthMaps maps;
-  maps.Resize(cube.rows, cube.cols, config_.max_paths);
-  TOF_RETURN_IF_ERROR(RunCubeBlocks(
-      cube, pool,
-      [&](int i, const PixelPaths& paths) { StorePaths(i, paths, &maps); },
-      timings, cancellation));
-  *out = std::move(maps);
-  return Status::Ok();
-}
-
-Status Pipeline::RunOnCube(const PhasorCube& cube,
-                           WorkerPool* pool,
-                           std::vector<PixelPaths>* out,
-                           StageTimings* timings,
-                           const Cancellation* cancellation) const {
-  std::vector<PixelPaths> paths(static_cast<std::size_t>(cube.pixel_count()));
-  TOF_RETURN_IF_ERROR(RunCubeBlocks(
-      cube, pool,
-      [&](int i, const PixelPaths& p) { paths[static_cast<std::size_t>(i)] = p; },
-      timings, cancellation));
-  *out = std::move(paths);
-  return Status::Ok();
-}
-
+template <typename Sink>
 Status Pipeline::RunCubeBlocks(const PhasorCube& cube,
                                WorkerPool* pool,
-                               const PathSink& sink,
+                               const Sink& sink,
                                StageTimings* timings,
                                const Cancellation* cancellation) const {
   if (cube.frequency_count() != config_.plan.size()) {
@@ -207,10 +157,11 @@ Status Pipeline::RunCubeBlocks(const PhasorCube& cube,
       pool, sink, timings, cancellation);
 }
 
+template <typename Sink>
 Status Pipeline::RunBlocks(int pixels,
                            const BlockSource& source,
                            WorkerPool* pool,
-                           const PathSink& sink,
+                           const Sink& sink,
                            StageTimings* timings,
                            const Cancellation* cancellation) const {
   const auto start = Clock::now();
@@ -292,6 +243,57 @@ Status Pipeline::RunBlocks(int pixels,
     timings->estimate_s = wall - timings->decode_s - timings->refine_s;
     timings->polish_s = scale * static_cast<double>(polish_ns);
   }
+  return Status::Ok();
+}
+
+Status Pipeline::Run(const RawFrameView& frame,
+                     WorkerPool* pool,
+                     DepthMaps* out,
+                     StageTimings* timings,
+                     const Cancellation* cancellation) const {
+  // Decoded block by block, on every core, into the estimator's input.
+  TOF_RETURN_IF_ERROR(decoder_.CheckFrame(frame));
+  const int rows = frame.rows / decoder_.tile_height();
+  const int cols = frame.cols / decoder_.tile_width();
+  DepthMaps maps;
+  maps.Resize(rows, cols, config_.max_paths);
+  TOF_RETURN_IF_ERROR(RunBlocks(
+      rows * cols,
+      [&](int first, Eigen::Ref<PhasorMatrix> block) {
+        return decoder_.DecodeRange(frame, first, block);
+      },
+      pool, [&](int i, const PixelPaths& paths) { StorePaths(i, paths, &maps); },
+      timings, cancellation));
+  *out = std::move(maps);
+  return Status::Ok();
+}
+
+Status Pipeline::RunOnCube(const PhasorCube& cube,
+                           WorkerPool* pool,
+                           DepthMaps* out,
+                           StageTimings* timings,
+                           const Cancellation* cancellation) const {
+  DepthMaps maps;
+  maps.Resize(cube.rows, cube.cols, config_.max_paths);
+  TOF_RETURN_IF_ERROR(RunCubeBlocks(
+      cube, pool,
+      [&](int i, const PixelPaths& paths) { StorePaths(i, paths, &maps); },
+      timings, cancellation));
+  *out = std::move(maps);
+  return Status::Ok();
+}
+
+Status Pipeline::RunOnCube(const PhasorCube& cube,
+                           WorkerPool* pool,
+                           std::vector<PixelPaths>* out,
+                           StageTimings* timings,
+                           const Cancellation* cancellation) const {
+  std::vector<PixelPaths> paths(static_cast<std::size_t>(cube.pixel_count()));
+  TOF_RETURN_IF_ERROR(RunCubeBlocks(
+      cube, pool,
+      [&](int i, const PixelPaths& p) { paths[static_cast<std::size_t>(i)] = p; },
+      timings, cancellation));
+  *out = std::move(paths);
   return Status::Ok();
 }
 

@@ -102,25 +102,26 @@ class Pipeline final {
   // Fills `block` (N x block.cols()) with macro-pixels first, first + 1, ...
   using BlockSource =
       std::function<Status(int first, Eigen::Ref<PhasorMatrix> block)>;
-  // Receives pixel i's paths; called from the pool's threads, once per
-  // pixel.
-  using PathSink = std::function<void(int pixel, const PixelPaths& paths)>;
 
   Pipeline(PipelineConfig config,
            FrameDecoder decoder,
            MethodEstimator estimator,
            RefinementChain chain);
   // Loading (decode or copy), refinements, estimation and polishing, fused
-  // block by block on the pool, for `pixels` macro-pixels.
+  // block by block on the pool, for `pixels` macro-pixels. sink(i, paths)
+  // receives pixel i's paths, from the pool's threads, once per pixel (a
+  // template, so that storing a pixel costs no indirect call).
+  template <typename Sink>
   Status RunBlocks(int pixels,
                    const BlockSource& source,
                    WorkerPool* pool,
-                   const PathSink& sink,
+                   const Sink& sink,
                    StageTimings* timings,
                    const Cancellation* cancellation) const;
+  template <typename Sink>
   Status RunCubeBlocks(const PhasorCube& cube,
                        WorkerPool* pool,
-                       const PathSink& sink,
+                       const Sink& sink,
                        StageTimings* timings,
                        const Cancellation* cancellation) const;
 
