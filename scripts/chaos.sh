@@ -7,8 +7,9 @@
 #   replica 3  SIGSTOP for 3 s, then SIGCONT
 # Asserts that every frame was answered exactly once, in order per stream, OK,
 # under the calibration version the run built, with no frame lost; prints
-# frames sent / answered / resent / lost, each fault's recovery time (the
-# longest a stream went without a result across it) and the p99 latency of
+# frames sent / answered / resent / lost, each fault's recovery time (per
+# stream, the longest it went without a result across the fault; p50, p99
+# and max over the streams) and the p99 latency of
 # the results in the 5 s after each fault against the steady state before
 # the first one.
 #
@@ -172,17 +173,25 @@ print(f"chaos frames sent={sent} answered={answered} resent={fo['frames_resent']
       f"lost={report['frames_lost']} reconnects={fo['reconnects']} "
       f"duplicates_dropped={fo['duplicates_dropped']}")
 print(f"chaos steady state before the faults: p99 latency {1e3 * p99(steady):.1f} ms")
+def p50(values):
+    values = sorted(values)
+    return values[len(values) // 2] if values else float("nan")
+
 for name, t in faults:
-    # The longest wait for a result, over streams, across the fault.
-    worst = 0.0
+    # Each stream's recovery: its longest wait for a result across the
+    # fault (from the fault, or from its last result before it).
+    stalls = []
     for rs in by_stream.values():
         times = [float(r["received_s"]) for r in rs]
+        worst = 0.0
         for a, b in zip(times, times[1:]):
             if b >= t and a <= t + 5.0:
                 worst = max(worst, b - max(a, t))
+        stalls.append(worst)
     during = [float(r["latency_s"]) for r in rows if t <= float(r["received_s"]) < t + 5.0]
-    print(f"chaos fault={name} at {t:.1f} s: recovery (longest stall of a stream) "
-          f"{worst:.2f} s, p99 latency in the 5 s after {1e3 * p99(during):.1f} ms")
+    print(f"chaos fault={name} at {t:.1f} s: recovery over the {len(stalls)} streams "
+          f"p50 {p50(stalls):.2f} s, p99 {p99(stalls):.2f} s, max {max(stalls):.2f} s; "
+          f"p99 latency in the 5 s after {1e3 * p99(during):.1f} ms")
 after = [float(r["latency_s"]) for r in rows if float(r["received_s"]) >= faults[-1][1] + 5.0]
 print(f"chaos after the last fault: p99 latency {1e3 * p99(after):.1f} ms ({len(after)} results)")
 for p in problems:
