@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstring>
+#include <random>
 #include <set>
 #include <thread>
 
@@ -644,6 +645,71 @@ TEST_F(ServerTest, PolishSettingsReachTheStream) {
   ExpectTwoPathResult(r, 7);
   ASSERT_EQ(r.refinements_size(), 1);
   EXPECT_EQ(r.refinements(0), v1::REFINEMENT_POLISH);
+}
+
+// On noisy frames polishing moves the depths; the service's answer must be
+// the pipeline's with the stream's polish settings, not the bare pencil's.
+TEST_F(ServerTest, PolishThroughTheServiceRefitsNoisyFrames) {
+  constexpr int rows = 32, cols = 32;
+  std::vector<float> samples = SyntheticSamples(
+      rows, cols, SampleLayout::kFourTap, [](int r, int c) {
+        return std::vector<ScenePath>{{3.0 + 0.1 * r + 0.05 * c, 400},
+                                      {11.0, 200}};
+      });
+  std::mt19937_64 rng(20261225);
+  std::normal_distribution<float> noise(0.0f, 4.0f);
+  for (float& v : samples) v += noise(rng);
+  v1::StreamConfig config = MakeConfig(rows, cols);
+  config.add_refinements(v1::REFINEMENT_POLISH);
+  config.mutable_polish()->set_max_iterations(12);
+
+  const auto reconstruct = [&](const v1::StreamConfig& c) {
+    v1::ReconstructFrameRequest request;
+    *request.mutable_config() = c;
+    EXPECT_TRUE(wire::RawFrameToProto({rows, cols, SampleLayout::kFourTap, samples},
+                                      3, 4, request.mutable_frame())
+                    .ok());
+    grpc::ClientContext context;
+    v1::DepthResult r;
+    const grpc::Status status = stub_->ReconstructFrame(&context, request, &r);
+    EXPECT_TRUE(status.ok()) << status.error_message();
+    EXPECT_EQ(r.status_code(), 0) << r.error_message();
+    StatusOr<DepthMaps> maps = wire::DepthMapsFromProto(r);
+    EXPECT_TRUE(maps.ok()) << maps.status().ToString();
+    return maps.ok() ? *maps : DepthMaps{};
+  };
+  const DepthMaps polished = reconstruct(config);
+  v1::StreamConfig bare = config;
+  bare.clear_refinements();
+  bare.clear_polish();
+  const DepthMaps unpolished = reconstruct(bare);
+
+  // The same frame through a local pipeline with the same settings.
+  StatusOr<wire::StreamSettings> settings = wire::StreamSettingsFromProto(config);
+  ASSERT_TRUE(settings.ok()) << settings.status().ToString();
+  EXPECT_EQ(settings->pipeline.polish.max_iterations, 12);
+  StatusOr<std::unique_ptr<Pipeline>> local =
+      Pipeline::Create(settings->pipeline, nullptr);
+  ASSERT_TRUE(local.ok()) << local.status().ToString();
+  DepthMaps expected;
+  ASSERT_TRUE((*local)
+                  ->Run({rows, cols, SampleLayout::kFourTap, samples}, nullptr,
+                        &expected)
+                  .ok());
+
+  ASSERT_EQ(polished.depth_m.size(), expected.depth_m.size());
+  ASSERT_EQ(polished.depth_m.size(), unpolished.depth_m.size());
+  int moved = 0;
+  for (std::size_t i = 0; i < polished.depth_m.size(); ++i) {
+    if (std::isnan(expected.depth_m[i])) {
+      EXPECT_TRUE(std::isnan(polished.depth_m[i])) << "entry " << i;
+      continue;
+    }
+    EXPECT_FLOAT_EQ(polished.depth_m[i], expected.depth_m[i]) << "entry " << i;
+    if (std::abs(polished.depth_m[i] - unpolished.depth_m[i]) > 1e-5f) ++moved;
+  }
+  // Polishing refits (nearly) every path of every noisy pixel.
+  EXPECT_GT(moved, static_cast<int>(polished.depth_m.size()) / 2);
 }
 
 TEST_F(ServerTest, OtherMethodsAndLayouts) {
