@@ -17,7 +17,7 @@ cd "$(dirname "$0")/.."
 if [[ ${TOF_DEMO_SKIP_SETUP:-0} != 1 ]]; then
   # The service is what this demo runs: on even where the build directory
   # was configured without it.
-  scripts/setup.sh -DTOF_BUILD_SERVICE=ON
+  TOF_BUILD_TARGETS="tof-server tof-client" scripts/setup.sh -DTOF_BUILD_SERVICE=ON
 fi
 BUILD_DIR=${TOF_BUILD_DIR:-build}
 OUT_DIR=${TOF_DEMO_OUT:-out}

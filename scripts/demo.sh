@@ -8,7 +8,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 if [[ ${1:-} == --core ]]; then
   shift
-  scripts/setup.sh
+  TOF_BUILD_TARGETS=tof-demo scripts/setup.sh
   exec "${TOF_BUILD_DIR:-build}"/core/tof-demo "$@"
 fi
 exec scripts/demo-service.sh "$@"

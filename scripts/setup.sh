@@ -2,6 +2,9 @@
 # Installs the Debian packages the project needs (only those missing), then
 # configures and builds it in ./build. Idempotent: a second run only rebuilds
 # what changed. Usage: scripts/setup.sh [extra cmake -D options...]
+# Environment: TOF_BUILD_DIR (default build); TOF_BUILD_TARGETS, a
+# space-separated list of targets to build instead of everything (the demos
+# build only what they run).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -28,4 +31,9 @@ scripts/install-packages.sh setup "${PACKAGES[@]}"
 
 BUILD_DIR=${TOF_BUILD_DIR:-build}
 cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
-cmake --build "$BUILD_DIR" -j"$(nproc)"
+read -r -a targets <<<"${TOF_BUILD_TARGETS:-}"
+if ((${#targets[@]})); then
+  cmake --build "$BUILD_DIR" -j"$(nproc)" --target "${targets[@]}"
+else
+  cmake --build "$BUILD_DIR" -j"$(nproc)"
+fi
