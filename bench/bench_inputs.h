@@ -42,8 +42,8 @@ inline PhasorMatrix NoisyPhasors(const FrequencyPlan& plan,
     for (double d : depths) {
       const double a = amplitude(rng);
       for (int l = 0; l < plan.size(); ++l) {
-        x(l, p) += a * std::polar(1.0, -plan.angular_frequency(l) *
-                                           DepthToDelay(d));
+        x(l, p) +=
+            a * std::polar(1.0, -plan.angular_frequency(l) * DepthToDelay(d));
       }
     }
     for (int l = 0; l < plan.size(); ++l) {

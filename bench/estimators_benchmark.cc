@@ -214,7 +214,7 @@ void BM_Polish(benchmark::State& state) {
   RunPolish<P, N>(state, true, 4096);
 }
 
-#define TOF_BENCH_SIZES(bm)   \
+#define TOF_BENCH_SIZES(bm)      \
   BENCHMARK_TEMPLATE(bm, 1, 4);  \
   BENCHMARK_TEMPLATE(bm, 2, 4);  \
   BENCHMARK_TEMPLATE(bm, 1, 8);  \

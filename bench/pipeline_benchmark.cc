@@ -23,14 +23,13 @@
 
 #include <benchmark/benchmark.h>
 
+#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <memory>
 #include <utility>
 #include <vector>
-
-#include <Eigen/QR>
 
 #include "bench_inputs.h"
 #include "tof/cadzow.h"
@@ -123,9 +122,10 @@ void BM_DecodeCodes(benchmark::State& state) {
     codes[i] = static_cast<std::uint16_t>(
         std::clamp(std::lround(frame.samples[i]) + 2048L, 0L, 65535L));
   }
-  RunDecode(state,
-            {frame.subpixels, frame.subpixels, SampleLayout::kFourTap, {}, codes},
-            frame.macro);
+  RunDecode(
+      state,
+      {frame.subpixels, frame.subpixels, SampleLayout::kFourTap, {}, codes},
+      frame.macro);
 }
 BENCHMARK(BM_DecodeCodes)->Arg(128)->Arg(1024)->Unit(benchmark::kMillisecond);
 
@@ -145,7 +145,10 @@ void BM_SelfCompensation(benchmark::State& state) {
   state.counters["frames_per_second"] =
       benchmark::Counter(state.iterations(), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_SelfCompensation)->Arg(128)->Arg(1024)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SelfCompensation)
+    ->Arg(128)
+    ->Arg(1024)
+    ->Unit(benchmark::kMillisecond);
 
 template <int P>
 void BM_Cadzow(benchmark::State& state) {
@@ -196,8 +199,8 @@ void BM_PipelineRun(benchmark::State& state) {
   const unsigned threads = static_cast<unsigned>(state.range(1));
   const int paths = static_cast<int>(state.range(2));
   const Frame frame = MakeFrame(subpixels, paths);
-  auto pipeline = MakeCompensatedPipeline(NearIdentityCalibration(), paths,
-                                          MatrixPencilOptions{}, false);
+  auto pipeline = MakeCompensatedPipeline(
+      NearIdentityCalibration(), paths, MatrixPencilOptions{}, false);
   if (!pipeline.ok()) {
     state.SkipWithError(pipeline.status().ToString().c_str());
     return;
@@ -253,8 +256,8 @@ StatusOr<sim::SensorModel> SimulatedSensor(int subpixels) {
   if (!correlation.ok()) return correlation.status();
   sim::NoiseConfig noise;
   noise.seed = 1;
-  return sim::SensorModel::Create(sensor_config, std::move(*correlation),
-                                  noise);
+  return sim::SensorModel::Create(
+      sensor_config, std::move(*correlation), noise);
 }
 
 // One noisy frame of a built-in sensor-sim scene (as tof-loadgen sends).

@@ -79,7 +79,8 @@ StatusOr<std::vector<EfficiencyRow>> RunEfficiencyTrials(
         case_rows[k].path = k;
       }
       for (int t = 0; t < options.trials; ++t) {
-        const std::vector<double> depths = DrawDepths(options.geometry, p, &rng);
+        const std::vector<double> depths =
+            DrawDepths(options.geometry, p, &rng);
         StatusOr<IdealTrial> trial =
             RunIdealTrial(*plan, **pencil, depths, amps, *sigma2, &rng);
         if (!trial.ok()) return trial.status();
@@ -120,11 +121,12 @@ StatusOr<ExperimentResult> RunEfficiency(const EfficiencyOptions& options) {
       std::to_string(options.frequencies) +
       ", f0 = 4 MHz, real amplitudes (1, 1/4, 1/16), complex white Gaussian "
       "noise; SNR = a_max^2 / sigma^2 per coefficient (crlb.h). First depth "
-      "uniform in [" + Fmt(g.first_min_m, 1) + ", " + Fmt(g.first_max_m, 1) +
+      "uniform in [" +
+      Fmt(g.first_min_m, 1) + ", " + Fmt(g.first_max_m, 1) +
       ") m, each further path " + Fmt(g.min_separation_m, 1) + "-" +
       Fmt(g.max_separation_m, 1) + " m beyond the previous; " +
-      std::to_string(options.trials) +
-      " trials per case, seed " + std::to_string(options.seed) +
+      std::to_string(options.trials) + " trials per case, seed " +
+      std::to_string(options.seed) +
       ". CRLB = sqrt(mean over trials of the bound's variance) for real "
       "amplitudes; 'x CRLB' = RMSE / CRLB. 'polish' is variable "
       "projection / damped Newton with real amplitudes started from the pencil "
@@ -132,15 +134,23 @@ StatusOr<ExperimentResult> RunEfficiency(const EfficiencyOptions& options) {
   Table table;
   table.name = "efficiency";
   table.title = "Depth RMSE (mm) and ratio to the CRLB";
-  table.columns = {"paths", "SNR dB", "path", "CRLB mm", "pencil mm",
-                   "pencil x CRLB", "polish mm", "polish x CRLB",
+  table.columns = {"paths",
+                   "SNR dB",
+                   "path",
+                   "CRLB mm",
+                   "pencil mm",
+                   "pencil x CRLB",
+                   "polish mm",
+                   "polish x CRLB",
                    "polish (complex a) x CRLB"};
   double worst_polish = 0.0;
   double min_pencil = 1e9;
   double max_pencil = 0.0;
   for (const EfficiencyRow& r : *rows) {
-    table.AddRow({std::to_string(r.paths), Fmt(r.snr_db, 0),
-                  std::to_string(r.path + 1), Fmt(1e3 * r.pencil.crlb(), 3),
+    table.AddRow({std::to_string(r.paths),
+                  Fmt(r.snr_db, 0),
+                  std::to_string(r.path + 1),
+                  Fmt(1e3 * r.pencil.crlb(), 3),
                   Fmt(1e3 * r.pencil.rmse(), 3),
                   Fmt(r.pencil.ratio_to_crlb(), 2),
                   Fmt(1e3 * r.polished.rmse(), 3),
@@ -155,7 +165,8 @@ StatusOr<ExperimentResult> RunEfficiency(const EfficiencyOptions& options) {
       "The plain forward-backward pencil sits at " + Fmt(min_pencil, 2) + "-" +
       Fmt(max_pencil, 2) +
       "x the bound; polishing with real amplitudes brings every path to at "
-      "most " + Fmt(worst_polish, 2) +
+      "most " +
+      Fmt(worst_polish, 2) +
       "x (asserted <= 1.1x in tests/accuracy/crlb_efficiency_test.cc). "
       "Polishing with complex amplitudes stays near the pencil: the gain "
       "comes from using the real-amplitude model (the absolute phase of every "

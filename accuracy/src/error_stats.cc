@@ -38,7 +38,8 @@ std::vector<double> MatchPaths(const PixelPaths& estimate,
     double err = 0.0;
     for (int i = 0; i < estimate.count; ++i) {
       if (used[i]) continue;
-      const double e = WrappedDepthError(estimate.depth_m[i], truth_m[k], range_m);
+      const double e =
+          WrappedDepthError(estimate.depth_m[i], truth_m[k], range_m);
       if (arg < 0 || std::abs(e) < std::abs(err)) {
         arg = i;
         err = e;
@@ -73,8 +74,8 @@ void ErrorStats::Merge(const ErrorStats& other) {
   max_abs_ = std::max(max_abs_, other.max_abs_);
   bound_sq_ += other.bound_sq_;
   bounds_ += other.bounds_;
-  abs_errors_.insert(abs_errors_.end(), other.abs_errors_.begin(),
-                     other.abs_errors_.end());
+  abs_errors_.insert(
+      abs_errors_.end(), other.abs_errors_.begin(), other.abs_errors_.end());
 }
 
 double ErrorStats::miss_fraction() const {
@@ -106,7 +107,8 @@ double ErrorStats::ratio_to_crlb() const { return rmse() / crlb(); }
 
 double ErrorStats::FractionWithin(double limit_m) const {
   if (abs_errors_.empty()) return std::numeric_limits<double>::quiet_NaN();
-  const auto within = std::count_if(abs_errors_.begin(), abs_errors_.end(),
+  const auto within = std::count_if(abs_errors_.begin(),
+                                    abs_errors_.end(),
                                     [&](float e) { return e <= limit_m; });
   return static_cast<double>(within) / abs_errors_.size();
 }
@@ -125,9 +127,9 @@ std::vector<double> PercentileGroupMae(std::vector<double> abs_errors,
       out.push_back(std::numeric_limits<double>::quiet_NaN());
       continue;
     }
-    out.push_back(std::accumulate(abs_errors.begin() + lo,
-                                  abs_errors.begin() + hi, 0.0) /
-                  static_cast<double>(hi - lo));
+    out.push_back(
+        std::accumulate(abs_errors.begin() + lo, abs_errors.begin() + hi, 0.0) /
+        static_cast<double>(hi - lo));
   }
   return out;
 }

@@ -59,8 +59,8 @@ StatusOr<MethodRun> RunMethod(const MethodSpec& spec,
   StatusOr<std::unique_ptr<Pipeline>> pipeline = Pipeline::Create(
       std::move(config), std::make_shared<const CalibrationData>(calibration));
   if (!pipeline.ok()) {
-    return InvalidArgument("method '" + spec.label + "': " +
-                           pipeline.status().message());
+    return InvalidArgument("method '" + spec.label +
+                           "': " + pipeline.status().message());
   }
 
   if (spec.batched && input.pixel_count() > 0) {
@@ -68,7 +68,8 @@ StatusOr<MethodRun> RunMethod(const MethodSpec& spec,
     // one-time costs (kernel selection, first touch of its buffers).
     std::vector<PixelPaths> scratch;
     TOF_RETURN_IF_ERROR((*pipeline)->RunOnCube(
-        FirstPixels(input, std::min(input.pixel_count(), 8)), nullptr,
+        FirstPixels(input, std::min(input.pixel_count(), 8)),
+        nullptr,
         &scratch));
   }
   // Single-threaded (no pool), for reproducible timings.

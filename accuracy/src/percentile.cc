@@ -22,8 +22,10 @@ StatusOr<ExperimentResult> RunPercentile(const SimBench& bench,
     scene_options.macro_cols = options.macro_cols;
     scene = sim::MakeBuiltinScene("corner", scene_options);
   } else {
-    scene = sim::LoadTransientScene(options.transient_npy, options.bin_width_s,
-                                    0.0, options.transient_scale);
+    scene = sim::LoadTransientScene(options.transient_npy,
+                                    options.bin_width_s,
+                                    0.0,
+                                    options.transient_scale);
   }
   if (!scene.ok()) return scene.status();
   const sim::GroundTruth truth = scene->MakeGroundTruth();
@@ -34,18 +36,28 @@ StatusOr<ExperimentResult> RunPercentile(const SimBench& bench,
   const double lambda = options.idft_lambda;
   const std::vector<MethodSpec> methods = {
       {"Matrix Pencil", Method::kMatrixPencil, {R::kIrf}, false, 0},
-      {"Matrix Pencil (SC+Cadzow)", Method::kMatrixPencil,
-       {R::kSelfCompensation, R::kCadzow}, false, 0},
+      {"Matrix Pencil (SC+Cadzow)",
+       Method::kMatrixPencil,
+       {R::kSelfCompensation, R::kCadzow},
+       false,
+       0},
       {"IDFT", Method::kIdft, {R::kIrf}, false, lambda},
-      {"IDFT (SC+Cadzow)", Method::kIdft, {R::kSelfCompensation, R::kCadzow},
-       false, lambda},
-      {"Matrix Pencil (SC+polish)", Method::kMatrixPencil,
-       {R::kSelfCompensation}, true, 0},
+      {"IDFT (SC+Cadzow)",
+       Method::kIdft,
+       {R::kSelfCompensation, R::kCadzow},
+       false,
+       lambda},
+      {"Matrix Pencil (SC+polish)",
+       Method::kMatrixPencil,
+       {R::kSelfCompensation},
+       true,
+       0},
       {"Baseline", Method::kBaseline, {R::kIrf}, false, 0},
   };
-  const std::vector<std::vector<double>> paper = {
-      {9.92, 40.94, 54.03, 75.98}, {7.87, 37.90, 50.99, 70.14},
-      {11.76, 33.35, 47.63, 79.17}, {9.72, 31.22, 45.97, 76.90}};
+  const std::vector<std::vector<double>> paper = {{9.92, 40.94, 54.03, 75.98},
+                                                  {7.87, 37.90, 50.99, 70.14},
+                                                  {11.76, 33.35, 47.63, 79.17},
+                                                  {9.72, 31.22, 45.97, 76.90}};
   const std::vector<double> edges = {0, 75, 85, 95, 99};
   const double range = bench.plan().unambiguous_range_m();
 
@@ -58,8 +70,8 @@ StatusOr<ExperimentResult> RunPercentile(const SimBench& bench,
   for (std::size_t m = 0; m < methods.size(); ++m) {
     const int max_paths =
         methods[m].method == Method::kBaseline ? 1 : options.max_paths;
-    auto run = RunMethod(methods[m], bench.plan(), *bench.calibration(), *cube,
-                         max_paths);
+    auto run = RunMethod(
+        methods[m], bench.plan(), *bench.calibration(), *cube, max_paths);
     if (!run.ok()) return run.status();
     std::vector<double> abs_errors;
     for (int i = 0; i < cube->pixel_count(); ++i) {
@@ -92,12 +104,14 @@ StatusOr<ExperimentResult> RunPercentile(const SimBench& bench,
   result.name = "percentile";
   result.heading = "Table V metric: percentile MAE under diffuse MPI";
   result.intro =
-      "Scene '" + scene->name() + "' (" + std::to_string(scene->rows()) + " x " +
-      std::to_string(scene->cols()) +
+      "Scene '" + scene->name() + "' (" + std::to_string(scene->rows()) +
+      " x " + std::to_string(scene->cols()) +
       " macro-pixels) rendered by the simulated sensor (harmonic distortion, "
-      "noise), one frame (seed " + std::to_string(options.seed) +
+      "noise), one frame (seed " +
+      std::to_string(options.seed) +
       "). Truth: the first-return depth of each pixel; pixels with truth "
-      "beyond " + Fmt(options.max_depth_m, 1) + " m are masked, as in [44]. " +
+      "beyond " +
+      Fmt(options.max_depth_m, 1) + " m are masked, as in [44]. " +
       std::to_string(evaluated) + " pixels evaluated. Each estimator fits " +
       std::to_string(options.max_paths) +
       " paths and reports the strongest; IDFT lambda = " + Fmt(lambda, 0) +

@@ -21,16 +21,15 @@ double Recovered(const std::vector<ErrorStats>& paths, double limit) {
   // FractionWithin is over found samples; rescale to all trials. The first
   // path is required too, through the smaller of the two fractions.
   const double f2 = second.FractionWithin(limit) * second.count() / total;
-  const double f1 =
-      first.FractionWithin(limit) * first.count() / (first.count() + first.misses());
+  const double f1 = first.FractionWithin(limit) * first.count() /
+                    (first.count() + first.misses());
   return std::min(f1, f2);
 }
 
 }  // namespace
 
 StatusOr<ExperimentResult> RunResolvability(
-    const SimBench& bench,
-    const ResolvabilityOptions& options) {
+    const SimBench& bench, const ResolvabilityOptions& options) {
   if (options.ratio_positions < 1 || options.separations_m.empty() ||
       options.ratios.empty()) {
     return InvalidArgument("resolvability: empty sweep");
@@ -66,13 +65,15 @@ StatusOr<ExperimentResult> RunResolvability(
   // Sweep from the widest separation down; the smallest separation of an
   // unbroken run of successes is the resolution limit.
   std::vector<std::vector<std::string>> sep_rows;
-  for (int i = static_cast<int>(options.separations_m.size()) - 1; i >= 0; --i) {
+  for (int i = static_cast<int>(options.separations_m.size()) - 1; i >= 0;
+       --i) {
     const double s = options.separations_m[i];
     std::vector<std::vector<sim::ScenePath>> pixels(
         kCopiesPerSeparation,
-        std::vector<sim::ScenePath>{{d1, 1.0}, {d1 + s, options.separation_ratio}});
-    auto eval = internal::Evaluate(bench, specs, pixels, options.frames,
-                                   options.seed + i);
+        std::vector<sim::ScenePath>{{d1, 1.0},
+                                    {d1 + s, options.separation_ratio}});
+    auto eval = internal::Evaluate(
+        bench, specs, pixels, options.frames, options.seed + i);
     if (!eval.ok()) return eval.status();
     std::vector<std::string> row{Fmt(s, 2)};
     for (std::size_t m = 0; m < methods.size(); ++m) {
@@ -103,12 +104,12 @@ StatusOr<ExperimentResult> RunResolvability(
   for (std::size_t i = 0; i < options.ratios.size(); ++i) {
     const double a2 = options.ratios[i];
     std::vector<std::vector<sim::ScenePath>> pixels;
-    for (double d : internal::Spaced(d1 + 2.0, range - 2.5,
-                                     options.ratio_positions)) {
+    for (double d :
+         internal::Spaced(d1 + 2.0, range - 2.5, options.ratio_positions)) {
       pixels.push_back({{d1, 1.0}, {d, a2}});
     }
-    auto eval = internal::Evaluate(bench, specs, pixels, options.frames,
-                                   options.seed + 100 + i);
+    auto eval = internal::Evaluate(
+        bench, specs, pixels, options.frames, options.seed + 100 + i);
     if (!eval.ok()) return eval.status();
     std::vector<std::string> row{FmtRatio(a2)};
     for (std::size_t m = 0; m < methods.size(); ++m) {
@@ -128,10 +129,10 @@ StatusOr<ExperimentResult> RunResolvability(
   summary.name = "fig10_summary";
   summary.title = "Resolvability limits (recovered: >= " +
                   Fmt(100 * options.required_fraction, 0) +
-                  " % of trials with both paths within " +
-                  Fmt(100 * limit, 0) + " cm)";
-  summary.columns = {"method", "smallest separation m", "smallest a2/a1",
-                     "paper"};
+                  " % of trials with both paths within " + Fmt(100 * limit, 0) +
+                  " cm)";
+  summary.columns = {
+      "method", "smallest separation m", "smallest a2/a1", "paper"};
   for (std::size_t m = 0; m < methods.size(); ++m) {
     std::string paper = "-";
     if (methods[m].label == "MP") {
@@ -139,9 +140,11 @@ StatusOr<ExperimentResult> RunResolvability(
     } else if (methods[m].label == "IDFT") {
       paper = "2nd only from 3.5 to 17 m, with gaps";
     }
-    summary.AddRow({methods[m].label, Fmt(smallest_sep[m], 2),
-                    std::isnan(smallest_ratio[m]) ? "-"
-                                                  : Fmt(100 * smallest_ratio[m], 0) + " %",
+    summary.AddRow({methods[m].label,
+                    Fmt(smallest_sep[m], 2),
+                    std::isnan(smallest_ratio[m])
+                        ? "-"
+                        : Fmt(100 * smallest_ratio[m], 0) + " %",
                     paper});
   }
 

@@ -21,12 +21,14 @@ constexpr int kSweepMacroPixels = 4;
 
 StatusOr<SimBench> SimBench::Create(const SimBenchOptions& options) {
   if (options.sweep_steps < 16 || options.sweep_frames < 1) {
-    return InvalidArgument("sim bench: sweep_steps must be >= 16 and "
-                           "sweep_frames >= 1");
+    return InvalidArgument(
+        "sim bench: sweep_steps must be >= 16 and "
+        "sweep_frames >= 1");
   }
   if (!(options.pdf_shape > 0 && options.pdf_scale_m > 0 &&
         options.pdf_max_depth_m > 0)) {
-    return InvalidArgument("sim bench: PDF shape, scale and support must be > 0");
+    return InvalidArgument(
+        "sim bench: PDF shape, scale and support must be > 0");
   }
   const FrequencyPlan plan = FrequencyPlan::Default();
   const double pulse = sim::kDefaultPulseWidthS;
@@ -76,8 +78,8 @@ StatusOr<SimBench> SimBench::Create(const SimBenchOptions& options) {
     pdf[k] = std::pow(d, options.pdf_shape - 1.0) *
              std::exp(-d / options.pdf_scale_m);
   }
-  auto pdf_c = BuildPdfSelfCompensation(plan, sweep->measured, sweep->delays_s,
-                                        pdf);
+  auto pdf_c =
+      BuildPdfSelfCompensation(plan, sweep->measured, sweep->delays_s, pdf);
   if (!pdf_c.ok()) return pdf_c.status();
   calibration->pdf_compensation = std::move(*pdf_c);
   for (int k = 0; k < eta; ++k) {
@@ -133,7 +135,8 @@ double SimBench::NoiseVariance(const PhasorCube& a, const PhasorCube& b) const {
       sum += std::norm(a.data(l, i) - b.data(l, i)) / std::norm(g(l));
     }
   }
-  return 0.5 * sum / (static_cast<double>(a.pixel_count()) * a.frequency_count());
+  return 0.5 * sum /
+         (static_cast<double>(a.pixel_count()) * a.frequency_count());
 }
 
 }  // namespace tof::accuracy

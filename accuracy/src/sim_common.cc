@@ -46,8 +46,8 @@ StatusOr<EvalResult> Evaluate(
         amp.push_back(p.amplitude);
       }
       auto bound = DepthCramerRaoBound(*plan, d, amp, result.noise_variance);
-      bounds[s][i] = bound.ok() ? *bound
-                                : std::vector<double>(d.size(), std::nan(""));
+      bounds[s][i] =
+          bound.ok() ? *bound : std::vector<double>(d.size(), std::nan(""));
     }
     std::size_t max_truth = 0;
     for (const auto& p : pixels) max_truth = std::max(max_truth, p.size());

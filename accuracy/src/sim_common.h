@@ -25,9 +25,9 @@ struct EvalSpec {
 struct EvalResult {
   // stats[spec][path] over all pixels and frames (paths in depth order).
   std::vector<std::vector<ErrorStats>> stats;
-  std::vector<double> estimate_s;  // per spec: estimator + polish time
-  std::vector<double> refine_s;    // per spec
-  double noise_variance = 0.0;     // per coefficient, amplitude units
+  std::vector<double> estimate_s;   // per spec: estimator + polish time
+  std::vector<double> refine_s;     // per spec
+  double noise_variance = 0.0;      // per coefficient, amplitude units
   long long pixel_evaluations = 0;  // per spec
 };
 
@@ -35,11 +35,12 @@ struct EvalResult {
 // runs every spec on each. The CRLB of each pixel's paths (real amplitudes,
 // the bench's measured noise variance, the spec's frequencies) is added to
 // the stats. Frame indices are seed * 1000 + f.
-StatusOr<EvalResult> Evaluate(const SimBench& bench,
-                              const std::vector<EvalSpec>& specs,
-                              const std::vector<std::vector<sim::ScenePath>>& pixels,
-                              int frames,
-                              std::uint64_t seed);
+StatusOr<EvalResult> Evaluate(
+    const SimBench& bench,
+    const std::vector<EvalSpec>& specs,
+    const std::vector<std::vector<sim::ScenePath>>& pixels,
+    int frames,
+    std::uint64_t seed);
 
 // n depths equally spaced over [lo, hi) (hi excluded).
 std::vector<double> Spaced(double lo, double hi, int n);

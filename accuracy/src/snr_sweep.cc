@@ -33,7 +33,8 @@ StatusOr<std::vector<SnrPoint>> RunSnrSweepTrials(
         point.frequencies = n;
         point.paths = p;
         point.snr_db = snr;
-        point.supported = p <= (*pencil)->max_supported_paths() && 2 * p <= 2 * n;
+        point.supported =
+            p <= (*pencil)->max_supported_paths() && 2 * p <= 2 * n;
         if (!point.supported) {
           points.push_back(point);
           continue;
@@ -76,32 +77,50 @@ StatusOr<ExperimentResult> RunSnrSweep(const SnrSweepOptions& options) {
       "Ideal model (clean sinusoids, as the paper's Fig. 13), complex white "
       "Gaussian noise, SNR = a1^2 / sigma^2 per coefficient (crlb.h). One "
       "path: depth uniform over the range; two paths: a2 = " +
-      FmtRatio(options.second_amplitude) +
-      " a1, first depth uniform in [" + Fmt(options.geometry.first_min_m, 1) +
-      ", " + Fmt(options.geometry.first_max_m, 1) + ") m, separation " +
+      FmtRatio(options.second_amplitude) + " a1, first depth uniform in [" +
+      Fmt(options.geometry.first_min_m, 1) + ", " +
+      Fmt(options.geometry.first_max_m, 1) + ") m, separation " +
       Fmt(options.geometry.min_separation_m, 1) + "-" +
       Fmt(options.geometry.max_separation_m, 1) +
       " m; first path's RMSE shown, as in the paper. Harmonics l = 1..N of "
-      "4 MHz. " + std::to_string(options.trials) + " trials per point, seed " +
+      "4 MHz. " +
+      std::to_string(options.trials) + " trials per point, seed " +
       std::to_string(options.seed) +
       ". '-': the pencil cannot fit two paths from N = 2 coefficients "
       "(P <= floor(2N/3)). Plot: `accuracy-snr.png`.";
   Table table;
   table.name = "fig13_snr";
   table.title = "First-path depth RMSE (cm) versus SNR";
-  table.columns = {"N", "paths", "SNR dB", "pencil cm", "pencil std-err cm",
-                   "polish cm", "CRLB cm", "pencil x CRLB", "polish x CRLB"};
+  table.columns = {"N",
+                   "paths",
+                   "SNR dB",
+                   "pencil cm",
+                   "pencil std-err cm",
+                   "polish cm",
+                   "CRLB cm",
+                   "pencil x CRLB",
+                   "polish x CRLB"};
   for (const SnrPoint& pt : *points) {
     if (!pt.supported) {
-      table.AddRow({std::to_string(pt.frequencies), std::to_string(pt.paths),
-                    Fmt(pt.snr_db, 0), "-", "-", "-", "-", "-", "-"});
+      table.AddRow({std::to_string(pt.frequencies),
+                    std::to_string(pt.paths),
+                    Fmt(pt.snr_db, 0),
+                    "-",
+                    "-",
+                    "-",
+                    "-",
+                    "-",
+                    "-"});
       continue;
     }
     // Standard error of the RMSE estimate (delta method on the MSE).
     const double se = pt.pencil.rmse() / std::sqrt(2.0 * pt.pencil.count());
-    table.AddRow({std::to_string(pt.frequencies), std::to_string(pt.paths),
-                  Fmt(pt.snr_db, 0), Fmt(100 * pt.pencil.rmse(), 3),
-                  Fmt(100 * se, 3), Fmt(100 * pt.polished.rmse(), 3),
+    table.AddRow({std::to_string(pt.frequencies),
+                  std::to_string(pt.paths),
+                  Fmt(pt.snr_db, 0),
+                  Fmt(100 * pt.pencil.rmse(), 3),
+                  Fmt(100 * se, 3),
+                  Fmt(100 * pt.polished.rmse(), 3),
                   Fmt(100 * pt.pencil.crlb(), 3),
                   Fmt(pt.pencil.ratio_to_crlb(), 2),
                   Fmt(pt.polished.ratio_to_crlb(), 2)});

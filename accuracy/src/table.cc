@@ -57,7 +57,8 @@ std::string Table::ToMarkdown() const {
     out += " |";
   }
   out += "\n|";
-  for (std::size_t i = 0; i < columns.size(); ++i) out += i == 0 ? " --- |" : " ---: |";
+  for (std::size_t i = 0; i < columns.size(); ++i)
+    out += i == 0 ? " --- |" : " ---: |";
   out += "\n";
   for (const auto& row : rows) {
     out += "|";

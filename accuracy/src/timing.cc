@@ -23,18 +23,28 @@ StatusOr<ExperimentResult> RunTiming(const SimBench& bench,
   specs.push_back(
       {{"MP+polish", Method::kMatrixPencil, {R::kIrf}, true, 0}, 16, 1});
   // What the service runs: the same estimators in the batch kernels.
-  specs.push_back({{"MP batched", Method::kMatrixPencil, {R::kIrf}, false, 0,
+  specs.push_back({{"MP batched",
+                    Method::kMatrixPencil,
+                    {R::kIrf},
+                    false,
+                    0,
                     /*batched=*/true},
-                   16, 1});
-  specs.push_back({{"MP+polish batched", Method::kMatrixPencil, {R::kIrf},
-                    true, 0, /*batched=*/true},
-                   16, 1});
+                   16,
+                   1});
+  specs.push_back({{"MP+polish batched",
+                    Method::kMatrixPencil,
+                    {R::kIrf},
+                    true,
+                    0,
+                    /*batched=*/true},
+                   16,
+                   1});
 
   Table table;
   table.name = "fig12_timing";
   table.title = "MAE (cm) and compute time per pixel (us), single thread";
-  table.columns = {"paths", "method", "lambda", "time us", "MAE 1st cm",
-                   "MAE 2nd cm"};
+  table.columns = {
+      "paths", "method", "lambda", "time us", "MAE 1st cm", "MAE 2nd cm"};
   for (int paths : {1, 2}) {
     std::vector<std::vector<sim::ScenePath>> pixels;
     if (paths == 1) {
@@ -48,16 +58,18 @@ StatusOr<ExperimentResult> RunTiming(const SimBench& bench,
     }
     std::vector<internal::EvalSpec> case_specs = specs;
     for (auto& s : case_specs) s.max_paths = paths;
-    auto eval = internal::Evaluate(bench, case_specs, pixels, options.frames,
-                                   options.seed + paths);
+    auto eval = internal::Evaluate(
+        bench, case_specs, pixels, options.frames, options.seed + paths);
     if (!eval.ok()) return eval.status();
     for (std::size_t s = 0; s < case_specs.size(); ++s) {
       const auto& m = case_specs[s].method;
-      const double us =
-          1e6 * eval->estimate_s[s] / static_cast<double>(eval->pixel_evaluations);
-      table.AddRow({std::to_string(paths), m.label,
+      const double us = 1e6 * eval->estimate_s[s] /
+                        static_cast<double>(eval->pixel_evaluations);
+      table.AddRow({std::to_string(paths),
+                    m.label,
                     m.method == Method::kIdft ? Fmt(m.idft_lambda, 0) : "-",
-                    Fmt(us, 2), Fmt(100 * eval->stats[s][0].mae()),
+                    Fmt(us, 2),
+                    Fmt(100 * eval->stats[s][0].mae()),
                     paths == 2 ? Fmt(100 * eval->stats[s][1].mae()) : "-"});
     }
   }
@@ -67,7 +79,8 @@ StatusOr<ExperimentResult> RunTiming(const SimBench& bench,
   result.heading = "Fig. 12: MAE versus compute time";
   result.intro =
       "Simulated sensor with harmonic distortion and noise, IRF calibrated, "
-      "16 frequencies. One path: " + std::to_string(options.positions) +
+      "16 frequencies. One path: " +
+      std::to_string(options.positions) +
       " targets over the range; two paths: 1 m (a = 1) and a second (1/4) "
       "over [3, 35) m. MP and MP+polish are the reference implementations, "
       "pixel by pixel (the paper's algorithms as written); 'batched' are the "

@@ -2,14 +2,13 @@
 // Figs. 10, 12, 13) and the Cramer-Rao comparison, writing CSV files and a
 // markdown fragment per experiment into --out-dir.
 
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
 
 #include "tof/accuracy/experiment.h"
 #include "tof/accuracy/ideal_experiments.h"
@@ -26,8 +25,8 @@ struct Settings {
   std::string out_dir = "accuracy-out";
   bool quick = false;
   std::optional<std::uint64_t> seed;
-  int trials = 0;   // 0 = the experiment's default
-  int frames = 0;   // 0 = the experiment's default
+  int trials = 0;  // 0 = the experiment's default
+  int frames = 0;  // 0 = the experiment's default
   std::string transient;
   double bin_width_ps = 33.33;
   double transient_scale = 1.0;
@@ -135,9 +134,13 @@ class Runner {
     return Emit(tof::accuracy::RunPercentile(**bench, o));
   }
   Status All() {
-    for (auto step : {&Runner::Efficiency, &Runner::Snr, &Runner::Frequencies,
-                      &Runner::Multipath, &Runner::Resolvability,
-                      &Runner::Timing, &Runner::Percentile}) {
+    for (auto step : {&Runner::Efficiency,
+                      &Runner::Snr,
+                      &Runner::Frequencies,
+                      &Runner::Multipath,
+                      &Runner::Resolvability,
+                      &Runner::Timing,
+                      &Runner::Percentile}) {
       TOF_RETURN_IF_ERROR((this->*step)());
     }
     return Status::Ok();
@@ -158,17 +161,20 @@ int main(int argc, char** argv) {
       "CSV per table into --out-dir, and prints the fragment."};
   app.require_subcommand(1);
   Settings s;
-  app.add_option("--out-dir", s.out_dir, "Directory for CSV and markdown output")
+  app.add_option(
+         "--out-dir", s.out_dir, "Directory for CSV and markdown output")
       ->capture_default_str();
-  app.add_flag("--quick", s.quick,
-               "Fewer trials (the variants the accuracy tests use)");
+  app.add_flag(
+      "--quick", s.quick, "Fewer trials (the variants the accuracy tests use)");
   std::uint64_t seed = 0;
-  auto* seed_opt = app.add_option("--seed", seed,
-                                  "Random seed (default: each experiment's own)");
-  app.add_option("--trials", s.trials,
+  auto* seed_opt = app.add_option(
+      "--seed", seed, "Random seed (default: each experiment's own)");
+  app.add_option("--trials",
+                 s.trials,
                  "Monte Carlo trials per case (ideal-model experiments)")
       ->check(CLI::PositiveNumber);
-  app.add_option("--frames", s.frames,
+  app.add_option("--frames",
+                 s.frames,
                  "Noise realisations per geometry (simulator experiments)")
       ->check(CLI::PositiveNumber);
 
@@ -183,26 +189,33 @@ int main(int argc, char** argv) {
                      "Fig. 10: smallest separation and amplitude ratio");
   app.add_subcommand("timing", "Fig. 12: MAE versus compute time");
   auto* percentile = app.add_subcommand(
-      "percentile", "Table V: percentile MAE on the corner scene or a .npy cube");
+      "percentile",
+      "Table V: percentile MAE on the corner scene or a .npy cube");
   percentile
-      ->add_option("--transient", s.transient,
+      ->add_option("--transient",
+                   s.transient,
                    "Transient cube .npy (rows, cols, bins); default: the "
                    "built-in corner scene")
       ->check(CLI::ExistingFile);
-  percentile->add_option("--bin-width-ps", s.bin_width_ps,
-                         "Transient bin width, ps")
+  percentile
+      ->add_option("--bin-width-ps", s.bin_width_ps, "Transient bin width, ps")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  percentile->add_option("--scale", s.transient_scale,
-                         "Multiplier on the transient values")
+  percentile
+      ->add_option(
+          "--scale", s.transient_scale, "Multiplier on the transient values")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  percentile->add_option("--max-paths", s.max_paths,
-                         "Paths fitted per pixel (the strongest is reported)")
+  percentile
+      ->add_option("--max-paths",
+                   s.max_paths,
+                   "Paths fitted per pixel (the strongest is reported)")
       ->capture_default_str()
       ->check(CLI::Range(1, 8));
-  percentile->add_option("--max-depth", s.max_depth_m,
-                         "Mask pixels whose true depth exceeds this, m")
+  percentile
+      ->add_option("--max-depth",
+                   s.max_depth_m,
+                   "Mask pixels whose true depth exceeds this, m")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   app.add_subcommand("all", "Every experiment above, in order");
@@ -212,8 +225,10 @@ int main(int argc, char** argv) {
   std::error_code ec;
   std::filesystem::create_directories(s.out_dir, ec);
   if (ec) {
-    std::fprintf(stderr, "tof-accuracy: cannot create --out-dir '%s': %s\n",
-                 s.out_dir.c_str(), ec.message().c_str());
+    std::fprintf(stderr,
+                 "tof-accuracy: cannot create --out-dir '%s': %s\n",
+                 s.out_dir.c_str(),
+                 ec.message().c_str());
     return 2;
   }
   // The command as documented: program name without its directory, and
@@ -244,7 +259,9 @@ int main(int argc, char** argv) {
     if (n != name) continue;
     const Status status = fn();
     if (!status.ok()) {
-      std::fprintf(stderr, "tof-accuracy %s: %s\n", name.c_str(),
+      std::fprintf(stderr,
+                   "tof-accuracy %s: %s\n",
+                   name.c_str(),
                    status.ToString().c_str());
       return 1;
     }

@@ -1,16 +1,16 @@
 #include "tof/client/async_stream_runner.h"
 
-#include <algorithm>
-#include <deque>
-#include <atomic>
-#include <chrono>
-#include <memory>
-#include <random>
-#include <utility>
-
 #include <grpc/support/time.h>
 #include <grpcpp/alarm.h>
 #include <grpcpp/grpcpp.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <deque>
+#include <memory>
+#include <random>
+#include <utility>
 
 #include "stream_ledger.h"
 #include "tof/client/channel.h"
@@ -20,9 +20,8 @@ namespace {
 
 using internal::StreamLedger;
 using Clock = StreamLedger::Clock;
-using Call =
-    grpc::ClientAsyncReaderWriterInterface<tof::v1::ReconstructRequest,
-                                           tof::v1::DepthResult>;
+using Call = grpc::ClientAsyncReaderWriterInterface<tof::v1::ReconstructRequest,
+                                                    tof::v1::DepthResult>;
 
 // How often the stop flag is polled while streams wait.
 constexpr std::chrono::milliseconds kStopPollPeriod{25};
@@ -70,7 +69,7 @@ struct Stream {
   StreamLedger ledger;
   tof::v1::ReconstructRequest config_request;  // the current call's first write
   std::deque<StreamLedger::Request> resend;    // written after the config
-  tof::v1::DepthResult result;  // the outstanding Read's buffer
+  tof::v1::DepthResult result;                 // the outstanding Read's buffer
   grpc::Alarm pace;
   grpc::Alarm backoff;
   grpc::Status status;  // filled by Finish
@@ -108,15 +107,15 @@ class Driver final {
   Driver(const tof::v1::StreamConfig& config, const StreamRunOptions& options)
       : config_(config), options_(options), rng_(std::random_device{}()) {
     if (options.deadline_s > 0) {
-      deadline_ = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                     std::chrono::duration<double>(options.deadline_s));
+      deadline_ =
+          Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                             std::chrono::duration<double>(options.deadline_s));
     }
   }
 
-  std::vector<StreamRunReport> Run(
-      tof::v1::Reconstruction::StubInterface& stub,
-      std::span<const RequestSource> sources,
-      std::span<const ResultSink> sinks) {
+  std::vector<StreamRunReport> Run(tof::v1::Reconstruction::StubInterface& stub,
+                                   std::span<const RequestSource> sources,
+                                   std::span<const ResultSink> sinks) {
     stub_ = &stub;
     for (std::size_t i = 0; i < sources.size(); ++i) {
       auto& s = *streams_.emplace_back(std::make_unique<Stream>());
@@ -153,8 +152,9 @@ class Driver final {
     s.call.reset();
     s.context = std::make_unique<grpc::ClientContext>();
     if (deadline_ != Clock::time_point::max()) {
-      SetDeadline(std::chrono::duration<double>(deadline_ - Clock::now()).count(),
-                  s.context.get());
+      SetDeadline(
+          std::chrono::duration<double>(deadline_ - Clock::now()).count(),
+          s.context.get());
     }
     s.call = stub.PrepareAsyncReconstruct(s.context.get(), &cq_);
     s.started = false;
@@ -175,15 +175,17 @@ class Driver final {
     if (!status.ok() && IsFailoverStatus(status) &&
         s.ledger.report().reconnects < options_.failover.max_reconnects &&
         Clock::now() < deadline_) {
-      s.attempts_without_progress =
-          s.ledger.received_since_reconnect() > 0 ? 1 : s.attempts_without_progress + 1;
+      s.attempts_without_progress = s.ledger.received_since_reconnect() > 0
+                                        ? 1
+                                        : s.attempts_without_progress + 1;
       const double wait_s = FailoverBackoffSeconds(
           options_.failover, s.attempts_without_progress, jitter_(rng_));
       s.backoff_pending = true;
-      s.backoff.Set(&cq_,
-                    MonotonicDeadlineIn(std::chrono::duration_cast<Clock::duration>(
-                        std::chrono::duration<double>(wait_s))),
-                    &s.backoff_tag);
+      s.backoff.Set(
+          &cq_,
+          MonotonicDeadlineIn(std::chrono::duration_cast<Clock::duration>(
+              std::chrono::duration<double>(wait_s))),
+          &s.backoff_tag);
       return;
     }
     s.done = true;
@@ -192,7 +194,8 @@ class Driver final {
   }
 
   void Reconnect(Stream& s) {
-    *s.config_request.mutable_config() = internal::FailoverConfig(config_, s.ledger);
+    *s.config_request.mutable_config() =
+        internal::FailoverConfig(config_, s.ledger);
     const std::vector<StreamLedger::Request> unanswered = s.ledger.Reconnect();
     s.resend.assign(unanswered.begin(), unanswered.end());
     StartCall(*stub_, s);
@@ -353,7 +356,8 @@ class Driver final {
         options_.failover.max_reconnects > 0
             ? std::make_shared<const tof::v1::ReconstructRequest>(*s.ready)
             : nullptr;
-    s.ledger.Sent(s.next_index, s.ready->frame().frame_id(), Clock::now(), kept);
+    s.ledger.Sent(
+        s.next_index, s.ready->frame().frame_id(), Clock::now(), kept);
     ++s.next_index;
     s.write_pending = true;
     s.call->Write(kept ? *kept : *s.ready, &s.written_tag);
@@ -380,8 +384,8 @@ class Driver final {
 
 RequestSource RequestsFromFrames(FrameSource frames) {
   // Each copy of the source owns its request.
-  return [frames = std::move(frames), request = tof::v1::ReconstructRequest()](
-             std::uint64_t index) mutable
+  return [frames = std::move(frames),
+          request = tof::v1::ReconstructRequest()](std::uint64_t index) mutable
          -> StatusOr<const tof::v1::ReconstructRequest*> {
     StatusOr<bool> more = frames(index, request.mutable_frame());
     if (!more.ok()) return more.status();

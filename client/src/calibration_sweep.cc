@@ -99,11 +99,10 @@ StatusOr<PhasorVector> IrfGainsFromSweep(const FrequencyPlan& plan,
   if (measured.rows() != plan.size() ||
       measured.cols() != static_cast<Eigen::Index>(delays_s.size()) ||
       delays_s.empty()) {
-    return InvalidArgument("sweep: measured is " +
-                           std::to_string(measured.rows()) + " x " +
-                           std::to_string(measured.cols()) + ", expected " +
-                           std::to_string(plan.size()) + " x " +
-                           std::to_string(delays_s.size()));
+    return InvalidArgument(
+        "sweep: measured is " + std::to_string(measured.rows()) + " x " +
+        std::to_string(measured.cols()) + ", expected " +
+        std::to_string(plan.size()) + " x " + std::to_string(delays_s.size()));
   }
   if (!(target_amplitude > 0) || !std::isfinite(target_amplitude)) {
     return InvalidArgument("sweep: target amplitude must be positive");
@@ -219,9 +218,8 @@ StatusOr<tof::v1::BuildFromSweepRequest> MakeBuildFromSweepRequest(
 
   tof::v1::BuildFromSweepRequest request;
   request.set_id(options.id);
-  request.set_sensor_id(options.sensor_id.empty()
-                            ? options.simulation.sensor_id
-                            : options.sensor_id);
+  request.set_sensor_id(options.sensor_id.empty() ? options.simulation.sensor_id
+                                                  : options.sensor_id);
   wire::FrequencyPlanToProto(plan, request.mutable_frequency_plan());
   TOF_RETURN_IF_ERROR(wire::PackFloat64(
       sweep.delays_s, {sweep.delays_s.size()}, request.mutable_delays_s()));
@@ -233,8 +231,10 @@ StatusOr<tof::v1::BuildFromSweepRequest> MakeBuildFromSweepRequest(
           SimulatedCamera::Create(options.simulation);
       if (!camera.ok()) return camera.status();
       StatusOr<std::vector<double>> pdf =
-          DepthPdfOnDelays(camera->truth(), sweep.delays_s,
-                           sensor->config().period_s(), plan.size());
+          DepthPdfOnDelays(camera->truth(),
+                           sweep.delays_s,
+                           sensor->config().period_s(),
+                           plan.size());
       if (!pdf.ok()) return pdf.status();
       sweep.depth_pdf = std::move(*pdf);
     }
@@ -256,7 +256,8 @@ StatusOr<tof::v1::BuildFromSweepRequest> MakeBuildFromSweepRequest(
       options.sweep_dir.empty() ? "tof-client simulated sweep"
                                 : "tof-client sweep from " + options.sweep_dir;
   if (options.sweep_dir.empty()) {
-    (*request.mutable_metadata())["correlation"] = options.simulation.correlation;
+    (*request.mutable_metadata())["correlation"] =
+        options.simulation.correlation;
     (*request.mutable_metadata())["noise"] = options.simulation.noise;
   }
   return request;

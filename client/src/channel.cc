@@ -1,15 +1,14 @@
 #include "tof/client/channel.h"
 
-#include "tof/wire/enums.h"
-
-#include "tof/client/target_policy.h"
-
 #include <cerrno>
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <sstream>
+
+#include "tof/client/target_policy.h"
+#include "tof/wire/enums.h"
 
 namespace tof::client {
 namespace {
@@ -52,14 +51,16 @@ StatusOr<std::shared_ptr<grpc::Channel>> MakeChannel(
     const ChannelOptions& options) {
   if (options.target.empty()) return InvalidArgument("--target is empty");
   if (!options.target.starts_with("unix:")) {
-    StatusOr<std::vector<HostPort>> parsed = ParseTargetAddresses(options.target);
+    StatusOr<std::vector<HostPort>> parsed =
+        ParseTargetAddresses(options.target);
     if (!parsed.ok()) {
       return InvalidArgument("--target: " + parsed.status().message());
     }
   }
   const std::string lb = EffectiveLbPolicy(options);
   if (lb != "round_robin" && lb != "pick_first") {
-    return InvalidArgument("--lb: '" + lb + "' is not round_robin or pick_first");
+    return InvalidArgument("--lb: '" + lb +
+                           "' is not round_robin or pick_first");
   }
   if (options.keepalive_time_s < 0 || options.keepalive_timeout_s < 0) {
     return InvalidArgument("--keepalive-s: must not be negative");
@@ -89,8 +90,8 @@ StatusOr<std::shared_ptr<grpc::Channel>> MakeChannel(
         "--tls-cert/--tls-key need --tls-ca (the CA that signed the server)");
   }
   if (!tls) {
-    return grpc::CreateCustomChannel(options.target,
-                                     grpc::InsecureChannelCredentials(), args);
+    return grpc::CreateCustomChannel(
+        options.target, grpc::InsecureChannelCredentials(), args);
   }
   grpc::SslCredentialsOptions ssl;
   StatusOr<std::string> ca = ReadFileToString(options.tls_ca_file);
@@ -107,8 +108,8 @@ StatusOr<std::shared_ptr<grpc::Channel>> MakeChannel(
   if (!options.tls_server_name.empty()) {
     args.SetSslTargetNameOverride(options.tls_server_name);
   }
-  return grpc::CreateCustomChannel(options.target, grpc::SslCredentials(ssl),
-                                   args);
+  return grpc::CreateCustomChannel(
+      options.target, grpc::SslCredentials(ssl), args);
 }
 
 StatusOr<std::string> LoadBearerToken(const std::string& token_file) {

@@ -40,10 +40,9 @@ Status WriteDepthOutputs(const std::string& dir,
   }
   TOF_RETURN_IF_ERROR(ValidateDepthPlanes(depth, prefix + "depth_m"));
   if (!amplitude.empty() && amplitude.size() != depth.depth_m.size()) {
-    return InvalidArgument(prefix + "amplitude: " +
-                           std::to_string(amplitude.size()) +
-                           " values, depth has " +
-                           std::to_string(depth.depth_m.size()));
+    return InvalidArgument(
+        prefix + "amplitude: " + std::to_string(amplitude.size()) +
+        " values, depth has " + std::to_string(depth.depth_m.size()));
   }
   const std::vector<std::int64_t> shape = {depth.paths, depth.rows, depth.cols};
   const std::string base = dir + "/" + prefix;
@@ -72,8 +71,11 @@ Status WriteDepthOutputs(const std::string& dir,
       }
     }
     const std::string path = base + "path" + std::to_string(k + 1) + ".png";
-    TOF_RETURN_IF_ERROR(io::WriteColormappedPng(path, out_rows, out_cols,
-                                                scaled, range.min_m,
+    TOF_RETURN_IF_ERROR(io::WriteColormappedPng(path,
+                                                out_rows,
+                                                out_cols,
+                                                scaled,
+                                                range.min_m,
                                                 range.max_m,
                                                 io::Colormap::kTurbo));
     note(path);

@@ -24,14 +24,16 @@ HealthCheckOutcome CheckHealth(const std::shared_ptr<grpc::Channel>& channel,
     out.serving_status =
         grpc::health::v1::HealthCheckResponse::ServingStatus_Name(
             response.status());
-    out.serving = response.status() ==
-                  grpc::health::v1::HealthCheckResponse::SERVING;
+    out.serving =
+        response.status() == grpc::health::v1::HealthCheckResponse::SERVING;
   }
   return out;
 }
 
-std::vector<std::string> WaitForServers(const std::shared_ptr<grpc::Channel>& channel,
-                                        std::size_t expected, double timeout_s) {
+std::vector<std::string> WaitForServers(
+    const std::shared_ptr<grpc::Channel>& channel,
+    std::size_t expected,
+    double timeout_s) {
   using Clock = std::chrono::steady_clock;
   const Clock::time_point end =
       Clock::now() + std::chrono::duration_cast<Clock::duration>(
@@ -40,15 +42,19 @@ std::vector<std::string> WaitForServers(const std::shared_ptr<grpc::Channel>& ch
   std::vector<std::string> servers;
   while (servers.size() < expected && Clock::now() < end) {
     grpc::ClientContext context;
-    SetDeadline(std::clamp(std::chrono::duration<double>(end - Clock::now()).count(), 1e-3, 0.5),
-                &context);
+    SetDeadline(
+        std::clamp(std::chrono::duration<double>(end - Clock::now()).count(),
+                   1e-3,
+                   0.5),
+        &context);
     grpc::health::v1::HealthCheckResponse response;
-    const grpc::Status status =
-        stub->Check(&context, grpc::health::v1::HealthCheckRequest(), &response);
+    const grpc::Status status = stub->Check(
+        &context, grpc::health::v1::HealthCheckRequest(), &response);
     const bool serving =
-        status.ok() && response.status() == grpc::health::v1::HealthCheckResponse::SERVING;
-    if (serving &&
-        std::find(servers.begin(), servers.end(), context.peer()) == servers.end()) {
+        status.ok() &&
+        response.status() == grpc::health::v1::HealthCheckResponse::SERVING;
+    if (serving && std::find(servers.begin(), servers.end(), context.peer()) ==
+                       servers.end()) {
       servers.push_back(context.peer());
       continue;  // round robin's next pick may be a server not seen yet
     }

@@ -12,7 +12,8 @@ Status ValidateLoadOptions(const LoadOptions& o) {
                            " is not in [1, " + std::to_string(kMaxLoadStreams) +
                            "]");
   }
-  if (!std::isfinite(o.rate_hz) || o.rate_hz < 0 || o.rate_hz > kMaxLoadRateHz) {
+  if (!std::isfinite(o.rate_hz) || o.rate_hz < 0 ||
+      o.rate_hz > kMaxLoadRateHz) {
     return InvalidArgument("--rate-hz must be in [0, " +
                            std::to_string(static_cast<int>(kMaxLoadRateHz)) +
                            "] (0 = unthrottled)");
@@ -25,12 +26,12 @@ Status ValidateLoadOptions(const LoadOptions& o) {
   if (o.frames_per_stream > kMaxLoadFrames ||
       o.frames_per_stream * static_cast<std::uint64_t>(o.streams) >
           kMaxLoadFrames) {
-    return InvalidArgument(
-        "--frames x --streams exceeds " + std::to_string(kMaxLoadFrames) +
-        " frames in total");
+    return InvalidArgument("--frames x --streams exceeds " +
+                           std::to_string(kMaxLoadFrames) + " frames in total");
   }
   if (o.frames_per_stream == 0 && o.rate_hz > 0 &&
-      o.rate_hz * o.duration_s * o.streams > static_cast<double>(kMaxLoadFrames)) {
+      o.rate_hz * o.duration_s * o.streams >
+          static_cast<double>(kMaxLoadFrames)) {
     return InvalidArgument("--rate-hz x --duration-s x --streams exceeds " +
                            std::to_string(kMaxLoadFrames) + " frames in total");
   }

@@ -1,7 +1,6 @@
 #include "tof/client/load_report.h"
 
 #include <cstdio>
-
 #include <nlohmann/json.hpp>
 
 #include "tof/client/channel.h"
@@ -35,7 +34,8 @@ LoadReport AggregateLoad(const LoadRunInfo& info,
       out.stream_errors.push_back(GrpcStatusToString(s.final_status));
     }
     if (!s.source_status.ok()) {
-      out.stream_errors.push_back("frame source: " + s.source_status.ToString());
+      out.stream_errors.push_back("frame source: " +
+                                  s.source_status.ToString());
     }
   }
   out.lost = out.sent >= out.received ? out.sent - out.received : 0;
@@ -91,39 +91,51 @@ std::string LoadReportToJson(const LoadReport& r) {
   for (const auto& [peer, calls] : r.calls_by_server) servers[peer] = calls;
   j["calls_by_server"] = servers;
   j["stream_errors"] = r.stream_errors;
-  j["loadgen_cpu"] = {{"cpu_s", r.cpu_s},
-                      {"ms_per_frame", r.cpu_ms_per_frame}};
+  j["loadgen_cpu"] = {{"cpu_s", r.cpu_s}, {"ms_per_frame", r.cpu_ms_per_frame}};
   return j.dump(2) + "\n";
 }
 
 std::string LoadReportToText(const LoadReport& r) {
   std::string out;
   char line[512];
-  std::snprintf(line, sizeof(line),
+  std::snprintf(line,
+                sizeof(line),
                 "loadgen target=%s streams=%d rate_hz=%g frame=%dx%d "
                 "(%lld macro-pixels) scene=%s method=%s refine=%s\n",
-                r.info.target.c_str(), r.info.streams, r.info.rate_hz,
-                r.info.rows, r.info.cols,
+                r.info.target.c_str(),
+                r.info.streams,
+                r.info.rate_hz,
+                r.info.rows,
+                r.info.cols,
                 static_cast<long long>(r.info.macro_pixels_per_frame),
-                r.info.scene.c_str(), r.info.method.c_str(),
+                r.info.scene.c_str(),
+                r.info.method.c_str(),
                 r.info.refine.empty() ? "none" : r.info.refine.c_str());
   out += line;
-  std::snprintf(line, sizeof(line),
+  std::snprintf(line,
+                sizeof(line),
                 "frames sent=%llu received=%llu ok=%llu in %.3f s\n",
                 static_cast<unsigned long long>(r.sent),
                 static_cast<unsigned long long>(r.received),
-                static_cast<unsigned long long>(r.ok), r.wall_s);
+                static_cast<unsigned long long>(r.ok),
+                r.wall_s);
   out += line;
-  std::snprintf(line, sizeof(line),
+  std::snprintf(line,
+                sizeof(line),
                 "throughput frames_per_s=%.2f macro_pixels_per_s=%.4g\n",
-                r.frames_per_s, r.macro_pixels_per_s);
+                r.frames_per_s,
+                r.macro_pixels_per_s);
   out += line;
-  std::snprintf(line, sizeof(line),
+  std::snprintf(line,
+                sizeof(line),
                 "latency_ms p50=%.3f p95=%.3f p99=%.3f max=%.3f mean=%.3f "
                 "(n=%zu)\n",
-                1e3 * r.latency.p50_s, 1e3 * r.latency.p95_s,
-                1e3 * r.latency.p99_s, 1e3 * r.latency.max_s,
-                1e3 * r.latency.mean_s, r.latency.count);
+                1e3 * r.latency.p50_s,
+                1e3 * r.latency.p95_s,
+                1e3 * r.latency.p99_s,
+                1e3 * r.latency.max_s,
+                1e3 * r.latency.mean_s,
+                r.latency.count);
   out += line;
   if (r.errors_by_status.empty()) {
     out += "errors none\n";
@@ -134,7 +146,8 @@ std::string LoadReportToText(const LoadReport& r) {
     }
     out += "\n";
   }
-  for (const std::string& e : r.stream_errors) out += "stream error: " + e + "\n";
+  for (const std::string& e : r.stream_errors)
+    out += "stream error: " + e + "\n";
   if (!r.calls_by_server.empty()) {
     out += "servers";
     for (const auto& [peer, calls] : r.calls_by_server) {
@@ -145,16 +158,20 @@ std::string LoadReportToText(const LoadReport& r) {
   if (r.out_of_order > 0) {
     out += "out_of_order=" + std::to_string(r.out_of_order) + "\n";
   }
-  std::snprintf(line, sizeof(line),
-                "failover reconnects=%llu frames_resent=%llu duplicates_dropped=%llu "
-                "calibration_mismatches=%llu\n",
-                static_cast<unsigned long long>(r.reconnects),
-                static_cast<unsigned long long>(r.frames_resent),
-                static_cast<unsigned long long>(r.duplicates),
-                static_cast<unsigned long long>(r.calibration_mismatches));
+  std::snprintf(
+      line,
+      sizeof(line),
+      "failover reconnects=%llu frames_resent=%llu duplicates_dropped=%llu "
+      "calibration_mismatches=%llu\n",
+      static_cast<unsigned long long>(r.reconnects),
+      static_cast<unsigned long long>(r.frames_resent),
+      static_cast<unsigned long long>(r.duplicates),
+      static_cast<unsigned long long>(r.calibration_mismatches));
   out += line;
-  std::snprintf(line, sizeof(line),
-                "loadgen cpu_s=%.3f cpu_ms_per_frame=%.3f\n", r.cpu_s,
+  std::snprintf(line,
+                sizeof(line),
+                "loadgen cpu_s=%.3f cpu_ms_per_frame=%.3f\n",
+                r.cpu_s,
                 r.cpu_ms_per_frame);
   out += line;
   out += "loadgen frames_lost=" + std::to_string(r.lost) + "\n";

@@ -1,10 +1,10 @@
 #include "tof/client/message_file.h"
 
+#include <google/protobuf/util/json_util.h>
+
 #include <cerrno>
 #include <cstring>
 #include <fstream>
-
-#include <google/protobuf/util/json_util.h>
 
 #include "tof/client/channel.h"
 
@@ -20,8 +20,8 @@ Status ReadMessageFile(const std::string& path,
   if (IsJsonPath(path)) {
     google::protobuf::util::JsonParseOptions options;
     options.ignore_unknown_fields = false;
-    const auto status =
-        google::protobuf::util::JsonStringToMessage(*contents, message, options);
+    const auto status = google::protobuf::util::JsonStringToMessage(
+        *contents, message, options);
     if (!status.ok()) {
       return InvalidArgument("'" + path + "' is not a JSON " +
                              message->GetTypeName() + ": " +

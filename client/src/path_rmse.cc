@@ -64,13 +64,11 @@ Status ValidateDepthPlanes(const DepthPlanesView& view, std::string_view what) {
                                static_cast<std::size_t>(view.rows) *
                                static_cast<std::size_t>(view.cols);
   if (view.depth_m.size() != expected) {
-    return InvalidArgument(std::string(what) + ": " +
-                           std::to_string(view.depth_m.size()) +
-                           " depth values for shape [" +
-                           std::to_string(view.paths) + "][" +
-                           std::to_string(view.rows) + "][" +
-                           std::to_string(view.cols) + "] (expected " +
-                           std::to_string(expected) + ")");
+    return InvalidArgument(
+        std::string(what) + ": " + std::to_string(view.depth_m.size()) +
+        " depth values for shape [" + std::to_string(view.paths) + "][" +
+        std::to_string(view.rows) + "][" + std::to_string(view.cols) +
+        "] (expected " + std::to_string(expected) + ")");
   }
   return Status::Ok();
 }
@@ -87,7 +85,9 @@ std::vector<int> MatchPaths(std::span<const double> truth,
                             std::span<const double> estimate,
                             double range_m) {
   if (truth.size() <= estimate.size()) {
-    return MatchShorterIntoLonger(truth, estimate, range_m,
+    return MatchShorterIntoLonger(truth,
+                                  estimate,
+                                  range_m,
                                   /*shorter_is_estimate=*/false);
   }
   const std::vector<int> estimate_to_truth = MatchShorterIntoLonger(
@@ -171,20 +171,30 @@ std::string FormatRmseLines(const RmseReport& report) {
   char line[256];
   for (const PathRmse& r : report.paths) {
     if (std::isnan(r.rmse_m)) {
-      std::snprintf(line, sizeof(line),
+      std::snprintf(line,
+                    sizeof(line),
                     "rmse path=%d m=nan pixels=%zu missing=%zu max_abs_m=nan\n",
-                    r.path + 1, r.pixels, r.missing);
+                    r.path + 1,
+                    r.pixels,
+                    r.missing);
     } else {
-      std::snprintf(line, sizeof(line),
+      std::snprintf(line,
+                    sizeof(line),
                     "rmse path=%d m=%.6f pixels=%zu missing=%zu "
                     "max_abs_m=%.6f\n",
-                    r.path + 1, r.rmse_m, r.pixels, r.missing,
+                    r.path + 1,
+                    r.rmse_m,
+                    r.pixels,
+                    r.missing,
                     r.max_abs_error_m);
     }
     out += line;
   }
-  std::snprintf(line, sizeof(line), "rmse spurious=%zu frames=%zu\n",
-                report.spurious, report.frames);
+  std::snprintf(line,
+                sizeof(line),
+                "rmse spurious=%zu frames=%zu\n",
+                report.spurious,
+                report.frames);
   out += line;
   return out;
 }

@@ -9,9 +9,10 @@ namespace tof::client {
 std::string ProgressBar(std::uint64_t done, std::uint64_t total, int width) {
   width = std::max(1, width);
   const double fraction =
-      total == 0 ? 1.0
-                 : std::min(1.0, static_cast<double>(done) /
-                                     static_cast<double>(total));
+      total == 0
+          ? 1.0
+          : std::min(1.0,
+                     static_cast<double>(done) / static_cast<double>(total));
   const int filled = static_cast<int>(fraction * width + 1e-9);
   std::string out = "[";
   out.append(filled, '#');

@@ -1,10 +1,10 @@
 #include "tof/client/recording.h"
 
-#include <cerrno>
-#include <cstring>
-
 #include <google/protobuf/io/coded_stream.h>
 #include <google/protobuf/util/delimited_message_util.h>
+
+#include <cerrno>
+#include <cstring>
 
 namespace tof::client {
 namespace {
@@ -37,8 +37,8 @@ StatusOr<bool> ReadDelimited(google::protobuf::io::ZeroCopyInputStream* in,
   const CodedInputStream::Limit limit = coded.PushLimit(static_cast<int>(size));
   if (!message->ParseFromCodedStream(&coded) ||
       !coded.ConsumedEntireMessage() || coded.BytesUntilLimit() != 0) {
-    return InvalidArgument(path + ": message " + std::to_string(index) +
-                           " (" + std::to_string(size) +
+    return InvalidArgument(path + ": message " + std::to_string(index) + " (" +
+                           std::to_string(size) +
                            " bytes) is truncated or not a ReconstructRequest");
   }
   coded.PopLimit(limit);
@@ -48,8 +48,7 @@ StatusOr<bool> ReadDelimited(google::protobuf::io::ZeroCopyInputStream* in,
 }  // namespace
 
 StatusOr<std::unique_ptr<RecordingWriter>> RecordingWriter::Create(
-    const std::string& path,
-    const tof::v1::StreamConfig& config) {
+    const std::string& path, const tof::v1::StreamConfig& config) {
   std::unique_ptr<RecordingWriter> writer(new RecordingWriter(path));
   writer->out_.open(path, std::ios::binary | std::ios::trunc);
   if (!writer->out_) {

@@ -41,8 +41,8 @@ Status ValidateSimulationOptions(const SimulationOptions& o) {
   if (std::find(names.begin(), names.end(), o.scene) == names.end()) {
     std::string known;
     for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
-    return InvalidArgument("--scene '" + o.scene + "' is unknown (known: " +
-                           known + ")");
+    return InvalidArgument("--scene '" + o.scene +
+                           "' is unknown (known: " + known + ")");
   }
   if (o.correlation != "ideal" && o.correlation != "finite-pulse" &&
       o.correlation != "distorted" && o.correlation != "realistic") {
@@ -63,7 +63,8 @@ Status ValidateSimulationOptions(const SimulationOptions& o) {
                            "' is not one of float32, uint16, int16");
   }
   if (o.sample_type == "uint16" &&
-      (o.noise != "sensor" || std::isfinite(o.snr_db) || o.layout != "four-tap")) {
+      (o.noise != "sensor" || std::isfinite(o.snr_db) ||
+       o.layout != "four-tap")) {
     return InvalidArgument(
         "--sample-type uint16 sends the sensor's ADC codes: it needs --noise "
         "sensor (no --snr-db) and --layout four-tap");
@@ -77,14 +78,17 @@ Status ValidateSimulationOptions(const SimulationOptions& o) {
         "differential");
   }
   StatusOr<SampleLayout> layout = sim::ParseLayout(o.layout);
-  if (!layout.ok()) return InvalidArgument("--layout: " + layout.status().message());
+  if (!layout.ok())
+    return InvalidArgument("--layout: " + layout.status().message());
   sim::SensorConfig config;
   config.rows = o.rows;
   config.cols = o.cols;
   config.pulse_width_s = o.pulse_width_s;
   config.layout = *layout;
   Status valid = config.Validate();
-  if (!valid.ok()) return InvalidArgument("sensor (--rows/--cols/--pulse-width-s): " + valid.message());
+  if (!valid.ok())
+    return InvalidArgument("sensor (--rows/--cols/--pulse-width-s): " +
+                           valid.message());
   return Status::Ok();
 }
 
@@ -96,9 +100,8 @@ StatusOr<sim::SensorModel> MakeSensorModel(const SimulationOptions& o) {
   config.pulse_width_s = o.pulse_width_s;
   config.layout = *sim::ParseLayout(o.layout);
   StatusOr<sim::CorrelationModel> correlation =
-      o.correlation == "ideal"
-          ? StatusOr<sim::CorrelationModel>(
-                sim::CorrelationModel::Ideal(config.plan))
+      o.correlation == "ideal" ? StatusOr<sim::CorrelationModel>(
+                                     sim::CorrelationModel::Ideal(config.plan))
       : o.correlation == "finite-pulse"
           ? sim::CorrelationModel::FinitePulse(config.plan, o.pulse_width_s)
       : o.correlation == "realistic"
@@ -131,8 +134,8 @@ StatusOr<SimulatedCamera> SimulatedCamera::Create(
   if (!scene.ok()) return scene.status();
   StatusOr<sim::CleanFrame> clean = sensor->RenderClean(*scene);
   if (!clean.ok()) return clean.status();
-  return SimulatedCamera(options, std::move(*sensor), std::move(*scene),
-                         std::move(*clean));
+  return SimulatedCamera(
+      options, std::move(*sensor), std::move(*scene), std::move(*clean));
 }
 
 Status SimulatedCamera::RenderFrame(std::uint64_t index,
@@ -140,8 +143,10 @@ Status SimulatedCamera::RenderFrame(std::uint64_t index,
                                     tof::v1::RawFrame* out) const {
   std::vector<float> samples;
   TOF_RETURN_IF_ERROR(sensor_.Finish(clean_, index, &samples));
-  RawFrameView view{sensor_.config().rows, sensor_.config().cols,
-                    sensor_.config().layout, samples};
+  RawFrameView view{sensor_.config().rows,
+                    sensor_.config().cols,
+                    sensor_.config().layout,
+                    samples};
   std::vector<std::uint16_t> codes;
   std::vector<std::int16_t> signed_codes;
   if (options_.sample_type == "uint16") {

@@ -19,11 +19,13 @@ bool IsFailoverStatus(const grpc::Status& status) {
   }
 }
 
-double FailoverBackoffSeconds(const FailoverOptions& options, std::uint32_t attempt,
+double FailoverBackoffSeconds(const FailoverOptions& options,
+                              std::uint32_t attempt,
                               double unit_jitter) {
-  const double exponent = static_cast<double>(std::min<std::uint32_t>(attempt, 32) - 1);
-  const double base =
-      std::min(options.max_backoff_s, options.initial_backoff_s * std::exp2(exponent));
+  const double exponent =
+      static_cast<double>(std::min<std::uint32_t>(attempt, 32) - 1);
+  const double base = std::min(options.max_backoff_s,
+                               options.initial_backoff_s * std::exp2(exponent));
   return base * (0.5 + 0.5 * std::clamp(unit_jitter, 0.0, 1.0));
 }
 
@@ -43,8 +45,9 @@ void StreamLedger::Sent(std::uint64_t index,
 StreamLedger::Answer StreamLedger::Received(const tof::v1::DepthResult& result,
                                             Clock::time_point now) {
   const auto match = std::find_if(
-      in_flight_.begin(), in_flight_.end(),
-      [&](const InFlight& f) { return f.frame_id == result.frame_id(); });
+      in_flight_.begin(), in_flight_.end(), [&](const InFlight& f) {
+        return f.frame_id == result.frame_id();
+      });
   if (match == in_flight_.end()) {
     ++report_.duplicates;
     return {false, 0, 0.0};
@@ -68,7 +71,8 @@ StreamLedger::Answer StreamLedger::Received(const tof::v1::DepthResult& result,
   }
   const InFlight entry = in_flight_.front();
   in_flight_.pop_front();
-  return {true, entry.index,
+  return {true,
+          entry.index,
           std::chrono::duration<double>(now - entry.sent_at).count()};
 }
 

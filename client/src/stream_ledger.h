@@ -7,13 +7,13 @@
 // StreamRunReport. Not thread-safe; a caller on two threads guards every
 // call with one mutex.
 
+#include <grpcpp/grpcpp.h>
+
 #include <chrono>
 #include <cstdint>
 #include <deque>
 #include <memory>
 #include <vector>
-
-#include <grpcpp/grpcpp.h>
 
 #include "tof/client/stream_runner.h"
 #include "tof/status.h"
@@ -35,7 +35,9 @@ class StreamLedger final {
 
   // Frame `index` (with `frame_id`) was handed to gRPC at `now`; `request`
   // is kept for re-sending (null: not retained).
-  void Sent(std::uint64_t index, std::uint64_t frame_id, Clock::time_point now,
+  void Sent(std::uint64_t index,
+            std::uint64_t frame_id,
+            Clock::time_point now,
             Request request = nullptr);
 
   // True when `max_in_flight` > 0 and that many frames await results.

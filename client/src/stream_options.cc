@@ -14,9 +14,10 @@ StatusOr<std::vector<Refinement>> ParseRefinementList(std::string_view list) {
   std::size_t begin = 0;
   while (true) {
     const std::size_t comma = list.find(',', begin);
-    const std::string_view item = list.substr(
-        begin, comma == std::string_view::npos ? std::string_view::npos
-                                               : comma - begin);
+    const std::string_view item =
+        list.substr(begin,
+                    comma == std::string_view::npos ? std::string_view::npos
+                                                    : comma - begin);
     if (item.empty()) {
       return InvalidArgument("--refine: empty entry (write e.g. 'irf,sc')");
     }

@@ -1,7 +1,5 @@
 #include "tof/client/stream_runner.h"
 
-#include "tof/wire/enums.h"
-
 #include <chrono>
 #include <condition_variable>
 #include <mutex>
@@ -10,6 +8,7 @@
 
 #include "stream_ledger.h"
 #include "tof/client/channel.h"
+#include "tof/wire/enums.h"
 
 namespace tof::client {
 
@@ -28,7 +27,7 @@ namespace {
 struct RunState {
   std::mutex mutex;
   std::condition_variable window_open;
-  StreamLedger ledger;          // guarded by `mutex`
+  StreamLedger ledger;           // guarded by `mutex`
   std::uint64_t next_index = 0;  // the source's next frame
   bool source_done = false;      // exhausted, failed or stopped
   Clock::time_point schedule_start{};
@@ -45,9 +44,11 @@ bool Stopped(const StreamRunOptions& options) {
 grpc::Status RunOneStream(tof::v1::Reconstruction::StubInterface& stub,
                           const tof::v1::StreamConfig& config,
                           std::vector<StreamLedger::Request> resend,
-                          const FrameSource& source, const ResultSink& sink,
+                          const FrameSource& source,
+                          const ResultSink& sink,
                           const StreamRunOptions& options,
-                          Clock::time_point deadline, RunState& run) {
+                          Clock::time_point deadline,
+                          RunState& run) {
   grpc::ClientContext context;
   if (deadline != Clock::time_point::max()) {
     SetDeadline(std::chrono::duration<double>(deadline - Clock::now()).count(),
@@ -97,8 +98,9 @@ grpc::Status RunOneStream(tof::v1::Reconstruction::StubInterface& stub,
       }
       if (options.rate_hz > 0) {
         std::this_thread::sleep_until(
-            run.schedule_start + std::chrono::duration_cast<Clock::duration>(
-                                     std::chrono::duration<double>(i / options.rate_hz)));
+            run.schedule_start +
+            std::chrono::duration_cast<Clock::duration>(
+                std::chrono::duration<double>(i / options.rate_hz)));
       }
       // A stop raised while this frame was produced or awaited its slot.
       if (Stopped(options)) break;
@@ -157,8 +159,9 @@ StreamRunReport RunReconstructStream(
     const StreamRunOptions& options) {
   const Clock::time_point deadline =
       options.deadline_s > 0
-          ? Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                               std::chrono::duration<double>(options.deadline_s))
+          ? Clock::now() +
+                std::chrono::duration_cast<Clock::duration>(
+                    std::chrono::duration<double>(options.deadline_s))
           : Clock::time_point::max();
   RunState run;
   std::mt19937_64 rng(std::random_device{}());
@@ -167,11 +170,17 @@ StreamRunReport RunReconstructStream(
   tof::v1::StreamConfig stream_config = config;
   std::uint32_t attempts_without_progress = 0;
   for (;;) {
-    grpc::Status status = RunOneStream(stub, stream_config, std::move(resend), source,
-                                       sink, options, deadline, run);
+    grpc::Status status = RunOneStream(stub,
+                                       stream_config,
+                                       std::move(resend),
+                                       source,
+                                       sink,
+                                       options,
+                                       deadline,
+                                       run);
     // The writer thread has ended: this thread alone uses `run` now.
-    if (!status.ok() && IsFailoverStatus(status) && !run.ledger.HasUnanswered() &&
-        run.source_done) {
+    if (!status.ok() && IsFailoverStatus(status) &&
+        !run.ledger.HasUnanswered() && run.source_done) {
       status = grpc::Status::OK;  // every frame was answered before it went
     }
     if (status.ok() || !IsFailoverStatus(status) ||
@@ -179,10 +188,12 @@ StreamRunReport RunReconstructStream(
         Clock::now() >= deadline) {
       return run.ledger.Finish(status);
     }
-    attempts_without_progress =
-        run.ledger.received_since_reconnect() > 0 ? 1 : attempts_without_progress + 1;
-    std::this_thread::sleep_for(std::chrono::duration<double>(
-        FailoverBackoffSeconds(options.failover, attempts_without_progress, jitter(rng))));
+    attempts_without_progress = run.ledger.received_since_reconnect() > 0
+                                    ? 1
+                                    : attempts_without_progress + 1;
+    std::this_thread::sleep_for(
+        std::chrono::duration<double>(FailoverBackoffSeconds(
+            options.failover, attempts_without_progress, jitter(rng))));
     stream_config = internal::FailoverConfig(config, run.ledger);
     resend = run.ledger.Reconnect();
   }

@@ -80,9 +80,8 @@ StatusOr<HostPort> ParseHostPort(std::string_view target) {
     return InvalidArgument("target '" + std::string(target) + "' has no host");
   }
   int port = 0;
-  const auto [end, error] =
-      std::from_chars(port_text.data(), port_text.data() + port_text.size(),
-                      port);
+  const auto [end, error] = std::from_chars(
+      port_text.data(), port_text.data() + port_text.size(), port);
   if (error != std::errc() || end != port_text.data() + port_text.size() ||
       port < 1 || port > 65535) {
     return InvalidArgument("target '" + std::string(target) + "': port '" +
@@ -100,10 +99,14 @@ AddressClass ClassifyIpv4(std::uint32_t a) {
     int prefix;
   };
   static constexpr Range kPrivateOrTest[] = {
-      {Ipv4(10, 0, 0, 0), 8},      {Ipv4(172, 16, 0, 0), 12},
-      {Ipv4(192, 168, 0, 0), 16},  {Ipv4(100, 64, 0, 0), 10},
-      {Ipv4(169, 254, 0, 0), 16},  {Ipv4(198, 18, 0, 0), 15},
-      {Ipv4(192, 0, 2, 0), 24},    {Ipv4(198, 51, 100, 0), 24},
+      {Ipv4(10, 0, 0, 0), 8},
+      {Ipv4(172, 16, 0, 0), 12},
+      {Ipv4(192, 168, 0, 0), 16},
+      {Ipv4(100, 64, 0, 0), 10},
+      {Ipv4(169, 254, 0, 0), 16},
+      {Ipv4(198, 18, 0, 0), 15},
+      {Ipv4(192, 0, 2, 0), 24},
+      {Ipv4(198, 51, 100, 0), 24},
       {Ipv4(203, 0, 113, 0), 24},
   };
   for (const Range& range : kPrivateOrTest) {
@@ -115,11 +118,11 @@ AddressClass ClassifyIpv4(std::uint32_t a) {
 }
 
 AddressClass ClassifyIpv6(const std::uint8_t (&a)[16]) {
-  static constexpr std::uint8_t kLoopback[16] = {0, 0, 0, 0, 0, 0, 0, 0,
-                                                 0, 0, 0, 0, 0, 0, 0, 1};
+  static constexpr std::uint8_t kLoopback[16] = {
+      0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1};
   if (std::memcmp(a, kLoopback, 16) == 0) return AddressClass::kLoopback;
-  static constexpr std::uint8_t kMappedPrefix[12] = {0, 0, 0, 0, 0,    0,
-                                                     0, 0, 0, 0, 0xff, 0xff};
+  static constexpr std::uint8_t kMappedPrefix[12] = {
+      0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0xff, 0xff};
   if (std::memcmp(a, kMappedPrefix, 12) == 0) {
     return ClassifyIpv4(Ipv4(a[12], a[13], a[14], a[15]));
   }
@@ -167,7 +170,8 @@ Status CheckLoadTestHost(const std::string& host, bool allow_remote_test_host) {
   }
   Status verdict = Status::Ok();
   int addresses = 0;
-  for (addrinfo* it = results; it != nullptr && verdict.ok(); it = it->ai_next) {
+  for (addrinfo* it = results; it != nullptr && verdict.ok();
+       it = it->ai_next) {
     AddressClass cls = AddressClass::kPublic;
     if (it->ai_family == AF_INET) {
       const auto* v4 = reinterpret_cast<const sockaddr_in*>(it->ai_addr);
@@ -218,7 +222,8 @@ StatusOr<std::size_t> CountServerAddresses(std::string_view target) {
     }
     for (addrinfo* it = results; it != nullptr; it = it->ai_next) {
       if (it->ai_family == AF_INET || it->ai_family == AF_INET6) {
-        distinct.insert(FormatAddress(it->ai_addr) + ":" + std::to_string(a.port));
+        distinct.insert(FormatAddress(it->ai_addr) + ":" +
+                        std::to_string(a.port));
       }
     }
     freeaddrinfo(results);

@@ -1,11 +1,11 @@
 #pragma once
 // Flags and helpers shared by the tof-client subcommands.
 
-#include <cstdio>
-#include <string>
+#include <grpcpp/grpcpp.h>
 
 #include <CLI/CLI.hpp>
-#include <grpcpp/grpcpp.h>
+#include <cstdio>
+#include <string>
 
 #include "tof/client/channel.h"
 #include "tof/client/stream_runner.h"

@@ -90,9 +90,10 @@ void AddPut(CLI::App* calib, ConnectionFlags* connection, int* exit_code) {
   cmd->add_option("file", flags->file, "Calibration file")
       ->required()
       ->check(CLI::ExistingFile);
-  cmd->add_option("--id", flags->id, "Store under this id (overrides the file)");
-  cmd->add_option("--sensor-id", flags->sensor_id,
-                  "Set sensor_id (overrides the file)");
+  cmd->add_option(
+      "--id", flags->id, "Store under this id (overrides the file)");
+  cmd->add_option(
+      "--sensor-id", flags->sensor_id, "Set sensor_id (overrides the file)");
   cmd->callback([=] {
     tof::v1::PutCalibrationRequest request;
     Status read = ReadMessageFile(flags->file, request.mutable_calibration());
@@ -139,8 +140,8 @@ void AddGet(CLI::App* calib, ConnectionFlags* connection, int* exit_code) {
   cmd->add_option("id", flags->id, "Calibration id")->required();
   cmd->add_option("--version", flags->version, "Version (0 = latest)")
       ->capture_default_str();
-  cmd->add_option("--out", flags->out,
-                  "Write to this file (JSON if *.json, else binary)");
+  cmd->add_option(
+      "--out", flags->out, "Write to this file (JSON if *.json, else binary)");
   cmd->callback([=] {
     auto call = Prepare(*connection, /*write=*/false, exit_code);
     if (!call) return;
@@ -148,7 +149,8 @@ void AddGet(CLI::App* calib, ConnectionFlags* connection, int* exit_code) {
     request.set_id(flags->id);
     request.set_version(flags->version);
     tof::v1::Calibration c;
-    grpc::Status status = call->stub->GetCalibration(&call->context, request, &c);
+    grpc::Status status =
+        call->stub->GetCalibration(&call->context, request, &c);
     if (!status.ok()) {
       *exit_code = ReportRpcFailure("GetCalibration", status);
       return;
@@ -206,8 +208,8 @@ void AddDelete(CLI::App* calib, ConnectionFlags* connection, int* exit_code) {
   };
   auto flags = std::make_shared<Flags>();
   cmd->add_option("id", flags->id, "Calibration id")->required();
-  cmd->add_option("--version", flags->version,
-                  "Version to delete (0 = every version)")
+  cmd->add_option(
+         "--version", flags->version, "Version to delete (0 = every version)")
       ->capture_default_str();
   cmd->callback([=] {
     auto call = Prepare(*connection, /*write=*/true, exit_code);
@@ -222,8 +224,8 @@ void AddDelete(CLI::App* calib, ConnectionFlags* connection, int* exit_code) {
       *exit_code = ReportRpcFailure("DeleteCalibration", status);
       return;
     }
-    std::cout << "deleted id=" << flags->id << " versions=" << response.deleted()
-              << "\n";
+    std::cout << "deleted id=" << flags->id
+              << " versions=" << response.deleted() << "\n";
     *exit_code = kExitOk;
   });
 }
@@ -259,7 +261,8 @@ void AddBuild(CLI::App* calib, ConnectionFlags* connection, int* exit_code) {
 
 }  // namespace
 
-void AddCalibCommand(CLI::App* app, ConnectionFlags* connection,
+void AddCalibCommand(CLI::App* app,
+                     ConnectionFlags* connection,
                      int* exit_code) {
   auto* calib = app->add_subcommand("calib", "Manage server calibrations");
   calib->require_subcommand(1);

@@ -9,13 +9,15 @@
 
 namespace tof::client::cli {
 
-void AddHealthCommand(CLI::App* app, ConnectionFlags* connection,
+void AddHealthCommand(CLI::App* app,
+                      ConnectionFlags* connection,
                       int* exit_code) {
   auto* cmd = app->add_subcommand(
       "health",
       "Ask the server's grpc.health.v1 service; exit 0 only when SERVING");
   auto service = std::make_shared<std::string>();
-  cmd->add_option("--service", *service,
+  cmd->add_option("--service",
+                  *service,
                   "Service name to check (default: the whole server)");
   cmd->callback([=] {
     auto channel = ConnectOrPrint(*connection);

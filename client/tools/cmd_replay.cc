@@ -13,7 +13,8 @@
 
 namespace tof::client::cli {
 
-void AddReplayCommand(CLI::App* app, ConnectionFlags* connection,
+void AddReplayCommand(CLI::App* app,
+                      ConnectionFlags* connection,
                       int* exit_code) {
   auto* cmd = app->add_subcommand(
       "replay",
@@ -32,17 +33,21 @@ void AddReplayCommand(CLI::App* app, ConnectionFlags* connection,
       ->required()
       ->check(CLI::ExistingFile);
   AddOutputFlags(cmd, &flags->output);
-  cmd->add_option("--rate-hz", flags->rate_hz,
+  cmd->add_option("--rate-hz",
+                  flags->rate_hz,
                   "Frames per second (0 = as fast as the server takes them)")
       ->check(CLI::Range(0.0, 1e5))
       ->capture_default_str();
-  cmd->add_option("--calibration-id", flags->calibration_id,
+  cmd->add_option("--calibration-id",
+                  flags->calibration_id,
                   "Override the recorded config's calibration id");
-  cmd->add_option("--truth", flags->truth,
+  cmd->add_option("--truth",
+                  flags->truth,
                   "Ground-truth depth planes (.npy float32 [paths][rows][cols]"
                   ", e.g. from `record --truth-out`): print per-path RMSE")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--max-frames", flags->max_frames,
+  cmd->add_option("--max-frames",
+                  flags->max_frames,
                   "Stop after this many frames (0 = the whole file)");
   cmd->callback([=] {
     StatusOr<std::unique_ptr<RecordingReader>> opened =
@@ -92,9 +97,9 @@ void AddReplayCommand(CLI::App* app, ConnectionFlags* connection,
       spec.range_m = settings->pipeline.plan.unambiguous_range_m();
     }
     const std::uint64_t max_frames = flags->max_frames;
-    spec.source = [reader, max_frames](std::uint64_t index,
-                                       tof::v1::RawFrame* frame)
-        -> StatusOr<bool> {
+    spec.source = [reader, max_frames](
+                      std::uint64_t index,
+                      tof::v1::RawFrame* frame) -> StatusOr<bool> {
       if (max_frames > 0 && index >= max_frames) return false;
       return reader->Next(frame);
     };
@@ -103,10 +108,9 @@ void AddReplayCommand(CLI::App* app, ConnectionFlags* connection,
     spec.run.deadline_s = EffectiveDeadline(*connection, 0.0);
     std::ostringstream header;
     header << "replay target=" << connection->channel.target
-           << " file=" << flags->file
-           << " rows=" << spec.config.sensor().rows()
-           << " cols=" << spec.config.sensor().cols() << " method="
-           << tof::v1::Method_Name(spec.config.method())
+           << " file=" << flags->file << " rows=" << spec.config.sensor().rows()
+           << " cols=" << spec.config.sensor().cols()
+           << " method=" << tof::v1::Method_Name(spec.config.method())
            << " calibration_id="
            << (spec.config.calibration_id().empty()
                    ? "none"

@@ -36,8 +36,9 @@ Status ValidateFrames(std::uint64_t frames, double rate_hz) {
                            "]");
   }
   if (!(rate_hz >= 0) || !std::isfinite(rate_hz) || rate_hz > 1e5) {
-    return InvalidArgument("--rate-hz must be in [0, 100000] (0 = as fast "
-                           "as the server takes frames)");
+    return InvalidArgument(
+        "--rate-hz must be in [0, 100000] (0 = as fast "
+        "as the server takes frames)");
   }
   return Status::Ok();
 }
@@ -67,7 +68,8 @@ StatusOr<SimulatedSource> MakeSimulatedSource(
 
 }  // namespace
 
-void AddStreamCommand(CLI::App* app, ConnectionFlags* connection,
+void AddStreamCommand(CLI::App* app,
+                      ConnectionFlags* connection,
                       int* exit_code) {
   auto* cmd = app->add_subcommand(
       "stream",
@@ -80,13 +82,16 @@ void AddStreamCommand(CLI::App* app, ConnectionFlags* connection,
   AddOutputFlags(cmd, &flags->output);
   cmd->add_option("--frames", flags->frames, "Frames to stream")
       ->capture_default_str();
-  cmd->add_option("--rate-hz", flags->rate_hz,
+  cmd->add_option("--rate-hz",
+                  flags->rate_hz,
                   "Frames per second (0 = as fast as the server takes them)")
       ->capture_default_str();
   cmd->callback([=] {
-    StatusOr<SimulatedSource> source = MakeSimulatedSource(
-        flags->frames, flags->rate_hz, flags->simulation,
-        flags->reconstruction);
+    StatusOr<SimulatedSource> source =
+        MakeSimulatedSource(flags->frames,
+                            flags->rate_hz,
+                            flags->simulation,
+                            flags->reconstruction);
     if (!source.ok()) {
       PrintError(source.status());
       *exit_code = kExitBadInput;
@@ -117,13 +122,11 @@ void AddStreamCommand(CLI::App* app, ConnectionFlags* connection,
     spec.truth_cols = truth.cols;
     spec.truth_paths = truth.max_paths;
     spec.truth_depth_m = truth.depth_m;
-    spec.range_m =
-        shared_camera->sensor().config().plan.unambiguous_range_m();
+    spec.range_m = shared_camera->sensor().config().plan.unambiguous_range_m();
     std::ostringstream header;
     header << "stream target=" << connection->channel.target
-           << " scene=" << flags->simulation.scene
-           << " frames=" << frames << " rate_hz=" << rate_hz
-           << " rows=" << flags->simulation.rows
+           << " scene=" << flags->simulation.scene << " frames=" << frames
+           << " rate_hz=" << rate_hz << " rows=" << flags->simulation.rows
            << " cols=" << flags->simulation.cols
            << " correlation=" << flags->simulation.correlation << " noise="
            << (std::isfinite(flags->simulation.snr_db)
@@ -159,16 +162,19 @@ void AddRecordCommand(CLI::App* app, int* exit_code) {
   AddReconstructionFlags(cmd, &flags->reconstruction);
   cmd->add_option("--frames", flags->frames, "Frames to record")
       ->capture_default_str();
-  cmd->add_option("--rate-hz", flags->rate_hz,
-                  "Frame rate for the capture timestamps")
+  cmd->add_option(
+         "--rate-hz", flags->rate_hz, "Frame rate for the capture timestamps")
       ->capture_default_str();
-  cmd->add_option("--truth-out", flags->truth_out,
+  cmd->add_option("--truth-out",
+                  flags->truth_out,
                   "Also write the scene's ground-truth depth planes "
                   "(float32 [paths][rows][cols] .npy) for `replay --truth`");
   cmd->callback([=] {
-    StatusOr<SimulatedSource> source = MakeSimulatedSource(
-        flags->frames, flags->rate_hz, flags->simulation,
-        flags->reconstruction);
+    StatusOr<SimulatedSource> source =
+        MakeSimulatedSource(flags->frames,
+                            flags->rate_hz,
+                            flags->simulation,
+                            flags->reconstruction);
     if (!source.ok()) {
       PrintError(source.status());
       *exit_code = kExitBadInput;
@@ -202,8 +208,8 @@ void AddRecordCommand(CLI::App* app, int* exit_code) {
               << " scene=" << flags->simulation.scene << "\n";
     if (!flags->truth_out.empty()) {
       const sim::GroundTruth& truth = source->camera.truth();
-      const std::vector<std::int64_t> shape = {truth.max_paths, truth.rows,
-                                               truth.cols};
+      const std::vector<std::int64_t> shape = {
+          truth.max_paths, truth.rows, truth.cols};
       Status s = io::WriteNpyFloat32(flags->truth_out, shape, truth.depth_m);
       if (!s.ok()) {
         PrintError(s);

@@ -8,10 +8,18 @@
 
 namespace tof::client::cli {
 
-void AddHealthCommand(CLI::App* app, ConnectionFlags* connection, int* exit_code);
-void AddCalibCommand(CLI::App* app, ConnectionFlags* connection, int* exit_code);
-void AddStreamCommand(CLI::App* app, ConnectionFlags* connection, int* exit_code);
+void AddHealthCommand(CLI::App* app,
+                      ConnectionFlags* connection,
+                      int* exit_code);
+void AddCalibCommand(CLI::App* app,
+                     ConnectionFlags* connection,
+                     int* exit_code);
+void AddStreamCommand(CLI::App* app,
+                      ConnectionFlags* connection,
+                      int* exit_code);
 void AddRecordCommand(CLI::App* app, int* exit_code);
-void AddReplayCommand(CLI::App* app, ConnectionFlags* connection, int* exit_code);
+void AddReplayCommand(CLI::App* app,
+                      ConnectionFlags* connection,
+                      int* exit_code);
 
 }  // namespace tof::client::cli

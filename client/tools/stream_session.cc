@@ -21,7 +21,9 @@ ProgressLine::Mode ParseProgressMode(const std::string& mode) {
 // "frame_000042_": the file prefix of frame 42 under --save all.
 std::string FramePrefix(std::uint64_t index) {
   char buffer[32];
-  std::snprintf(buffer, sizeof(buffer), "frame_%06llu_",
+  std::snprintf(buffer,
+                sizeof(buffer),
+                "frame_%06llu_",
                 static_cast<unsigned long long>(index));
   return buffer;
 }
@@ -29,19 +31,22 @@ std::string FramePrefix(std::uint64_t index) {
 }  // namespace
 
 void AddOutputFlags(CLI::App* app, OutputFlags* flags) {
-  app->add_option("--out-dir", flags->out_dir,
+  app->add_option("--out-dir",
+                  flags->out_dir,
                   "Directory for depth maps (.npy, colour-mapped .png)")
       ->capture_default_str();
-  app->add_option("--save", flags->save,
-                  "Which frames to save: last, all, none")
+  app->add_option(
+         "--save", flags->save, "Which frames to save: last, all, none")
       ->check(CLI::IsMember({"last", "all", "none"}))
       ->capture_default_str();
-  app->add_option("--png-scale", flags->png_scale,
+  app->add_option("--png-scale",
+                  flags->png_scale,
                   "Image pixels per macro-pixel side in the PNGs (0 = auto: "
                   "at least 256 pixels wide)")
       ->check(CLI::Range(0, kMaxPngScale))
       ->capture_default_str();
-  app->add_option("--progress", flags->progress,
+  app->add_option("--progress",
+                  flags->progress,
                   "Progress bar on stderr: auto (terminal only), always, "
                   "never")
       ->check(CLI::IsMember({"auto", "always", "never"}))
@@ -65,8 +70,8 @@ int RunStreamSession(const ConnectionFlags& connection,
   auto stub = tof::v1::Reconstruction::NewStub(channel);
 
   const bool have_truth = !spec.truth_depth_m.empty();
-  const DepthPlanesView truth{spec.truth_rows, spec.truth_cols,
-                              spec.truth_paths, spec.truth_depth_m};
+  const DepthPlanesView truth{
+      spec.truth_rows, spec.truth_cols, spec.truth_paths, spec.truth_depth_m};
   DepthRange png_range{0.0, 1.0};
   if (have_truth) {
     png_range = AutoDepthRange(std::span<const DepthPlanesView>(&truth, 1));
@@ -91,21 +96,28 @@ int RunStreamSession(const ConnectionFlags& connection,
   const auto start = std::chrono::steady_clock::now();
 
   auto save = [&](const std::string& prefix, const DepthMaps& maps) {
-    const DepthPlanesView view{maps.rows, maps.cols, maps.max_paths,
-                               maps.depth_m};
+    const DepthPlanesView view{
+        maps.rows, maps.cols, maps.max_paths, maps.depth_m};
     if (range_from_first_result) {
       png_range = AutoDepthRange(std::span<const DepthPlanesView>(&view, 1));
       range_from_first_result = false;
     }
-    Status s = WriteDepthOutputs(output.out_dir, prefix, view, maps.amplitude,
-                                 png_range, png_scale(maps.rows, maps.cols),
+    Status s = WriteDepthOutputs(output.out_dir,
+                                 prefix,
+                                 view,
+                                 maps.amplitude,
+                                 png_range,
+                                 png_scale(maps.rows, maps.cols),
                                  &written);
     if (!s.ok() && save_status.ok()) save_status = s;
   };
 
   const StreamRunReport report = RunReconstructStream(
-      *stub, spec.config, spec.source,
-      [&](std::uint64_t index, const tof::v1::DepthResult& result,
+      *stub,
+      spec.config,
+      spec.source,
+      [&](std::uint64_t index,
+          const tof::v1::DepthResult& result,
           double latency_s) {
         ++received;
         latencies.push_back(latency_s);
@@ -121,8 +133,8 @@ int RunStreamSession(const ConnectionFlags& connection,
           } else {
             if (have_truth) {
               Status added = rmse.Add(
-                  truth, {maps->rows, maps->cols, maps->max_paths,
-                          maps->depth_m});
+                  truth,
+                  {maps->rows, maps->cols, maps->max_paths, maps->depth_m});
               if (!added.ok() && decode_status.ok()) decode_status = added;
             }
             if (output.save == "all") {
@@ -142,13 +154,15 @@ int RunStreamSession(const ConnectionFlags& connection,
                                    std::chrono::steady_clock::now() - start)
                                    .count();
         char rate[64];
-        std::snprintf(rate, sizeof(rate), "  %.1f frames/s",
+        std::snprintf(rate,
+                      sizeof(rate),
+                      "  %.1f frames/s",
                       elapsed > 0 ? received / elapsed : 0.0);
-        progress.Update(
-            (spec.total_frames > 0 ? ProgressBar(received, spec.total_frames, 30)
-                                   : std::to_string(received) + " frames") +
-                rate,
-            received == spec.total_frames);
+        progress.Update((spec.total_frames > 0
+                             ? ProgressBar(received, spec.total_frames, 30)
+                             : std::to_string(received) + " frames") +
+                            rate,
+                        received == spec.total_frames);
       },
       spec.run);
   progress.Finish();
@@ -158,8 +172,13 @@ int RunStreamSession(const ConnectionFlags& connection,
     if (maps.ok()) save("", *maps);
   }
   if (have_truth && output.save != "none" && report.ok > 0) {
-    Status s = WriteDepthOutputs(output.out_dir, "truth_", truth, {}, png_range,
-                                 png_scale(truth.rows, truth.cols), &written);
+    Status s = WriteDepthOutputs(output.out_dir,
+                                 "truth_",
+                                 truth,
+                                 {},
+                                 png_range,
+                                 png_scale(truth.rows, truth.cols),
+                                 &written);
     if (!s.ok() && save_status.ok()) save_status = s;
   }
 
@@ -169,16 +188,19 @@ int RunStreamSession(const ConnectionFlags& connection,
     errors += " " + name + "=" + std::to_string(count);
   }
   char line[512];
-  std::snprintf(line, sizeof(line),
+  std::snprintf(line,
+                sizeof(line),
                 "frames sent=%llu received=%llu ok=%llu errors=%s "
                 "elapsed_s=%.3f fps=%.2f\n",
                 static_cast<unsigned long long>(report.sent),
                 static_cast<unsigned long long>(report.received),
                 static_cast<unsigned long long>(report.ok),
-                errors.empty() ? "none" : errors.c_str() + 1, report.elapsed_s,
+                errors.empty() ? "none" : errors.c_str() + 1,
+                report.elapsed_s,
                 report.elapsed_s > 0 ? report.ok / report.elapsed_s : 0.0);
   std::cout << line;
-  std::snprintf(line, sizeof(line),
+  std::snprintf(line,
+                sizeof(line),
                 "failover reconnects=%llu frames_resent=%llu frames_lost=%llu "
                 "duplicates_dropped=%llu calibration_mismatches=%llu\n",
                 static_cast<unsigned long long>(report.reconnects),
@@ -188,14 +210,18 @@ int RunStreamSession(const ConnectionFlags& connection,
                 static_cast<unsigned long long>(report.calibration_mismatches));
   std::cout << line;
   if (!method.empty()) {
-    std::cout << "result method=" << method << " calibration="
-              << (calibration.empty() ? "none" : calibration) << "\n";
+    std::cout << "result method=" << method
+              << " calibration=" << (calibration.empty() ? "none" : calibration)
+              << "\n";
   }
   const LatencySummary lat = Summarize(latencies);
   if (lat.count > 0) {
-    std::snprintf(line, sizeof(line),
+    std::snprintf(line,
+                  sizeof(line),
                   "latency_ms p50=%.3f p95=%.3f p99=%.3f max=%.3f\n",
-                  1e3 * lat.p50_s, 1e3 * lat.p95_s, 1e3 * lat.p99_s,
+                  1e3 * lat.p50_s,
+                  1e3 * lat.p95_s,
+                  1e3 * lat.p99_s,
                   1e3 * lat.max_s);
     std::cout << line;
   }
@@ -204,15 +230,21 @@ int RunStreamSession(const ConnectionFlags& connection,
     std::cout << FormatRmseLines(r);
     for (const PathRmse& p : r.paths) {
       if (p.pixels == 0) {
-        std::snprintf(line, sizeof(line),
+        std::snprintf(line,
+                      sizeof(line),
                       "  path %d: not recovered (%zu pixel-frames missing)\n",
-                      p.path + 1, p.missing);
+                      p.path + 1,
+                      p.missing);
       } else {
-        std::snprintf(line, sizeof(line),
+        std::snprintf(line,
+                      sizeof(line),
                       "  path %d: RMSE %.2f cm over %zu pixel-frames, worst "
                       "%.2f cm, %zu missing\n",
-                      p.path + 1, 100 * p.rmse_m, p.pixels,
-                      100 * p.max_abs_error_m, p.missing);
+                      p.path + 1,
+                      100 * p.rmse_m,
+                      p.pixels,
+                      100 * p.max_abs_error_m,
+                      p.missing);
       }
       std::cout << line;
     }
@@ -241,16 +273,16 @@ int RunStreamSession(const ConnectionFlags& connection,
   if (report.ok != report.sent || report.out_of_order > 0 ||
       report.calibration_mismatches > 0) {
     if (exit_code == kExitOk) {
-      PrintError(std::to_string(report.sent - report.ok) +
-                 " frame(s) did not come back OK" +
-                 (report.out_of_order > 0
-                      ? ", " + std::to_string(report.out_of_order) +
-                            " out of order"
-                      : "") +
-                 (report.calibration_mismatches > 0
-                      ? ", " + std::to_string(report.calibration_mismatches) +
-                            " with another calibration version"
-                      : ""));
+      PrintError(
+          std::to_string(report.sent - report.ok) +
+          " frame(s) did not come back OK" +
+          (report.out_of_order > 0
+               ? ", " + std::to_string(report.out_of_order) + " out of order"
+               : "") +
+          (report.calibration_mismatches > 0
+               ? ", " + std::to_string(report.calibration_mismatches) +
+                     " with another calibration version"
+               : ""));
     }
     exit_code = kExitFailure;
   }

@@ -5,6 +5,9 @@
 // completion queue (async_stream_runner.h), so the load generator takes
 // little of the CPU it shares with the server.
 
+#include <sys/resource.h>
+
+#include <CLI/CLI.hpp>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -13,10 +16,6 @@
 #include <iostream>
 #include <thread>
 #include <vector>
-
-#include <sys/resource.h>
-
-#include <CLI/CLI.hpp>
 
 #include "cli_common.h"
 #include "sim_flags.h"
@@ -102,7 +101,8 @@ int Run(LoadgenFlags& f) {
     requests[s].resize(f.load.prerender);
     for (int k = 0; k < f.load.prerender; ++k) {
       Status rendered = camera->RenderFrame(
-          static_cast<std::uint64_t>(s) * f.load.prerender + k, 0.0,
+          static_cast<std::uint64_t>(s) * f.load.prerender + k,
+          0.0,
           requests[s][k].mutable_frame());
       if (!rendered.ok()) {
         PrintError(rendered);
@@ -161,7 +161,9 @@ int Run(LoadgenFlags& f) {
     // received_s counts from start_unix_s, so other tools can place their
     // own events on the same time line.
     char header[96];
-    std::snprintf(header, sizeof(header), "# start_unix_s=%.6f\n",
+    std::snprintf(header,
+                  sizeof(header),
+                  "# start_unix_s=%.6f\n",
                   std::chrono::duration<double>(
                       std::chrono::system_clock::now().time_since_epoch())
                       .count());
@@ -187,20 +189,26 @@ int Run(LoadgenFlags& f) {
               .count());
       return &request;
     });
-    sinks.push_back([&, s](std::uint64_t, const tof::v1::DepthResult& r,
-                           double latency_s) {
-      latencies[s].push_back(latency_s);
-      if (frame_log.is_open()) {
-        char row[160];
-        std::snprintf(row, sizeof(row), "%d,%llu,%.6f,%.6f,%u,%u\n", s,
-                      static_cast<unsigned long long>(r.frame_id()),
-                      std::chrono::duration<double>(Clock::now() - start).count(),
-                      latency_s, r.status_code(), r.calibration_version());
-        frame_log << row;
-      }
-      total_received.fetch_add(1);
-      if (r.status_code() != 0) total_errors.fetch_add(1);
-    });
+    sinks.push_back(
+        [&, s](std::uint64_t, const tof::v1::DepthResult& r, double latency_s) {
+          latencies[s].push_back(latency_s);
+          if (frame_log.is_open()) {
+            char row[160];
+            std::snprintf(
+                row,
+                sizeof(row),
+                "%d,%llu,%.6f,%.6f,%u,%u\n",
+                s,
+                static_cast<unsigned long long>(r.frame_id()),
+                std::chrono::duration<double>(Clock::now() - start).count(),
+                latency_s,
+                r.status_code(),
+                r.calibration_version());
+            frame_log << row;
+          }
+          total_received.fetch_add(1);
+          if (r.status_code() != 0) total_errors.fetch_add(1);
+        });
   }
 
   // Progress and the duration bound, beside the thread that drives the
@@ -222,13 +230,14 @@ int Run(LoadgenFlags& f) {
       if (window >= 1.0) {
         const std::uint64_t received = total_received.load();
         char line[256];
-        std::snprintf(line, sizeof(line),
+        std::snprintf(line,
+                      sizeof(line),
                       "loadgen %.0f/%.0f s  sent=%llu received=%llu  "
                       "%.1f frames/s  errors=%llu",
-                      elapsed, f.load.duration_s,
-                      static_cast<unsigned long long>(
-                          std::min<std::uint64_t>(total_sent.load(),
-                                                  kMaxLoadFrames)),
+                      elapsed,
+                      f.load.duration_s,
+                      static_cast<unsigned long long>(std::min<std::uint64_t>(
+                          total_sent.load(), kMaxLoadFrames)),
                       static_cast<unsigned long long>(received),
                       (received - last_received) / window,
                       static_cast<unsigned long long>(total_errors.load()));
@@ -250,7 +259,8 @@ int Run(LoadgenFlags& f) {
 
   // Wall time: first send to last result over all streams.
   double wall_s = 0;
-  for (const StreamRunReport& r : reports) wall_s = std::max(wall_s, r.elapsed_s);
+  for (const StreamRunReport& r : reports)
+    wall_s = std::max(wall_s, r.elapsed_s);
   std::vector<double> all;
   for (auto& l : latencies) all.insert(all.end(), l.begin(), l.end());
   const LoadReport report =
@@ -298,37 +308,46 @@ int main(int argc, char** argv) {
   AddConnectionFlags(&app, &f.connection);
   app.add_option("--streams", f.load.streams, "Concurrent streams")
       ->capture_default_str();
-  app.add_option("--rate-hz", f.load.rate_hz,
+  app.add_option("--rate-hz",
+                 f.load.rate_hz,
                  "Target frames/s per stream on a fixed schedule (0 = "
                  "unthrottled: as fast as each stream accepts)")
       ->capture_default_str();
-  app.add_option("--window", f.load.max_in_flight,
+  app.add_option("--window",
+                 f.load.max_in_flight,
                  "At most this many unanswered frames per stream (0 = no "
                  "client limit; gRPC flow control still applies)")
       ->capture_default_str();
-  app.add_option("--frames", f.load.frames_per_stream,
+  app.add_option("--frames",
+                 f.load.frames_per_stream,
                  "Frames per stream (0 = until --duration-s)")
       ->capture_default_str();
-  app.add_option("--duration-s", f.load.duration_s,
+  app.add_option("--duration-s",
+                 f.load.duration_s,
                  "Stop sending after this many seconds (<= 600)")
       ->capture_default_str();
-  app.add_option("--prerender", f.load.prerender,
+  app.add_option("--prerender",
+                 f.load.prerender,
                  "Distinct frames rendered per stream before the clock "
                  "starts (cycled)")
       ->capture_default_str();
-  app.add_flag("--allow-remote-test-host", f.load.allow_remote_test_host,
+  app.add_flag("--allow-remote-test-host",
+               f.load.allow_remote_test_host,
                "Allow a non-loopback target if it resolves only to private "
                "or test ranges (10/8, 172.16/12, 192.168/16, 100.64/10, "
                "198.18/15, TEST-NETs, fc00::/7, 2001:db8::/32)");
-  app.add_option("--json", f.json,
+  app.add_option("--json",
+                 f.json,
                  "Write the report as JSON to this file ('-' = stdout "
                  "instead of text)");
-  app.add_option("--frame-log", f.frame_log,
+  app.add_option("--frame-log",
+                 f.frame_log,
                  "Write one CSV line per result (stream, frame_id, received_s "
                  "since the start, latency_s, status_code, "
                  "calibration_version), in the order each stream delivered "
                  "them");
-  app.add_option("--progress", f.progress,
+  app.add_option("--progress",
+                 f.progress,
                  "Progress line on stderr: auto, always, never")
       ->check(CLI::IsMember({"auto", "always", "never"}))
       ->capture_default_str();

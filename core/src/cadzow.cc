@@ -1,13 +1,12 @@
 #include "tof/cadzow.h"
 
+#include <Eigen/Eigenvalues>
+#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
 #include <numeric>
 #include <string>
 #include <vector>
-
-#include <Eigen/Eigenvalues>
-#include <Eigen/QR>
 
 namespace tof {
 namespace {
@@ -69,10 +68,10 @@ void FullEigenpairs(const PhasorMatrix& t,
   const Eigen::VectorXd& lambda = eig.eigenvalues();
   std::vector<int> order(t.rows());
   std::iota(order.begin(), order.end(), 0);
-  std::partial_sort(order.begin(), order.begin() + rank, order.end(),
-                    [&](int a, int b) {
-                      return std::abs(lambda[a]) > std::abs(lambda[b]);
-                    });
+  std::partial_sort(
+      order.begin(), order.begin() + rank, order.end(), [&](int a, int b) {
+        return std::abs(lambda[a]) > std::abs(lambda[b]);
+      });
   u->resize(t.rows(), rank);
   theta->resize(rank);
   for (int k = 0; k < rank; ++k) {
@@ -98,7 +97,8 @@ bool SubspaceEigenpairs(const PhasorMatrix& t,
     std::vector<int> order(rank);
     std::iota(order.begin(), order.end(), 0);
     std::sort(order.begin(), order.end(), [&](int a, int c) {
-      return std::abs(small.eigenvalues()[a]) > std::abs(small.eigenvalues()[c]);
+      return std::abs(small.eigenvalues()[a]) >
+             std::abs(small.eigenvalues()[c]);
     });
     PhasorMatrix w(rank, rank);
     theta->resize(rank);
@@ -124,7 +124,6 @@ bool SubspaceEigenpairs(const PhasorMatrix& t,
 }  // namespace
 
 Status ValidateCadzow(const FrequencyPlan& plan, const CadzowOptions& options) {
-
   const int n = plan.size();
   const int step = plan.HarmonicStep();
   if (step == 0 || plan.harmonic(0) != step) {
@@ -134,7 +133,8 @@ Status ValidateCadzow(const FrequencyPlan& plan, const CadzowOptions& options) {
   }
   if (options.iterations < 1) {
     return InvalidArgument("cadzow: iterations " +
-                           std::to_string(options.iterations) + " must be >= 1");
+                           std::to_string(options.iterations) +
+                           " must be >= 1");
   }
   if (options.rank < 1 || options.rank > n) {
     return InvalidArgument("cadzow: rank " + std::to_string(options.rank) +
@@ -163,7 +163,7 @@ void CadzowDenoise(const CadzowOptions& options, Eigen::Ref<PhasorVector> x) {
 }
 
 void CadzowDenoiseReference(const CadzowOptions& options,
-                             Eigen::Ref<PhasorVector> x) {
+                            Eigen::Ref<PhasorVector> x) {
   const int n = static_cast<int>(x.size());
   const int size = n + 1;  // T is (L+1) x (L+1), L = N
   PhasorVector seq = InitialSequence(x);
@@ -177,7 +177,9 @@ void CadzowDenoiseReference(const CadzowOptions& options,
     eig.compute(t);
     const Eigen::VectorXd& lambda = eig.eigenvalues();
     std::iota(order.begin(), order.end(), 0);
-    std::partial_sort(order.begin(), order.begin() + options.rank, order.end(),
+    std::partial_sort(order.begin(),
+                      order.begin() + options.rank,
+                      order.end(),
                       [&](int a, int b) {
                         return std::abs(lambda[a]) > std::abs(lambda[b]);
                       });

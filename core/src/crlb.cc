@@ -1,11 +1,10 @@
 #include "tof/crlb.h"
 
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
 #include <cmath>
 #include <complex>
 #include <string>
-
-#include <Eigen/Cholesky>
-#include <Eigen/Core>
 
 #include "tof/phasor_cube.h"
 #include "tof/units.h"
@@ -56,10 +55,9 @@ StatusOr<std::vector<double>> DepthCramerRaoBound(
   const int n = plan.size();
   if (paths == 0) return InvalidArgument("depths_m is empty: no paths");
   if (amplitudes.size() != depths_m.size()) {
-    return InvalidArgument("amplitudes has " +
-                           std::to_string(amplitudes.size()) +
-                           " entries but depths_m has " +
-                           std::to_string(paths));
+    return InvalidArgument(
+        "amplitudes has " + std::to_string(amplitudes.size()) +
+        " entries but depths_m has " + std::to_string(paths));
   }
   TOF_RETURN_IF_ERROR(CheckFinite(depths_m, "depths_m"));
   TOF_RETURN_IF_ERROR(CheckFinite(amplitudes, "amplitudes"));

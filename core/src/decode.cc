@@ -36,12 +36,11 @@ StatusOr<FrameDecoder> FrameDecoder::Create(const MosaicTile& tile,
 Status FrameDecoder::CheckFrame(const RawFrameView& frame) const {
   if (frame.rows <= 0 || frame.cols <= 0 || frame.rows % tile_height_ != 0 ||
       frame.cols % tile_width_ != 0) {
-    return InvalidArgument(
-        "frame: " + std::to_string(frame.rows) + "x" +
-        std::to_string(frame.cols) +
-        " subpixels is not a positive multiple of the " +
-        std::to_string(tile_height_) + "x" + std::to_string(tile_width_) +
-        " mosaic tile");
+    return InvalidArgument("frame: " + std::to_string(frame.rows) + "x" +
+                           std::to_string(frame.cols) +
+                           " subpixels is not a positive multiple of the " +
+                           std::to_string(tile_height_) + "x" +
+                           std::to_string(tile_width_) + " mosaic tile");
   }
   if (frame.sample_kinds() > 1) {
     std::string kinds;
@@ -51,10 +50,9 @@ Status FrameDecoder::CheckFrame(const RawFrameView& frame) const {
           std::pair{frame.has_signed_codes(), "int16 codes"}}) {
       if (present) kinds += (kinds.empty() ? "" : " and ") + std::string(name);
     }
-    return InvalidArgument(
-        std::string("frame: holds ") +
-        (frame.sample_kinds() == 2 ? "both " : "") + kinds +
-        "; a frame carries one kind of samples");
+    return InvalidArgument(std::string("frame: holds ") +
+                           (frame.sample_kinds() == 2 ? "both " : "") + kinds +
+                           "; a frame carries one kind of samples");
   }
   if (frame.has_codes() && frame.layout != SampleLayout::kFourTap) {
     return InvalidArgument(
@@ -118,9 +116,9 @@ Status FrameDecoder::DecodeSamples(const RawFrameView& frame,
   int mc = first % macro_cols;
   for (int p = 0; p < out.cols(); ++p) {
     Complex* x = out.col(p).data();
-    const Sample* tile = samples +
-                         static_cast<std::size_t>(mr) * tile_height_ * row_stride +
-                         static_cast<std::size_t>(mc) * tile_width_ * spp;
+    const Sample* tile =
+        samples + static_cast<std::size_t>(mr) * tile_height_ * row_stride +
+        static_cast<std::size_t>(mc) * tile_width_ * spp;
     for (int tr = 0; tr < tile_height_; ++tr) {
       const Sample* v = tile + tr * row_stride;
       for (int tc = 0; tc < tile_width_; ++tc, v += spp) {
@@ -138,8 +136,8 @@ Status FrameDecoder::DecodeSamples(const RawFrameView& frame,
         // compare (a NaN or Inf component fails it too).
         if (std::is_floating_point_v<Sample> &&
             !(std::fabs(re) + std::fabs(im) <= kMaxPhasorComponent)) {
-          return SampleError(re, im, mr * tile_height_ + tr,
-                             mc * tile_width_ + tc);
+          return SampleError(
+              re, im, mr * tile_height_ + tr, mc * tile_width_ + tc);
         }
         const int entry = tr * tile_width_ + tc;
         const int k = index[entry];
@@ -162,18 +160,18 @@ Status FrameDecoder::DecodeRange(const RawFrameView& frame,
                                  int first,
                                  Eigen::Ref<PhasorMatrix> out) const {
   if (frame.has_codes()) {
-    return DecodeSamples<std::uint16_t, true>(frame, frame.codes.data(), first,
-                                              out);
+    return DecodeSamples<std::uint16_t, true>(
+        frame, frame.codes.data(), first, out);
   }
   if (frame.has_signed_codes()) {
-    return DecodeSamples<std::int16_t, false>(frame, frame.signed_codes.data(),
-                                              first, out);
+    return DecodeSamples<std::int16_t, false>(
+        frame, frame.signed_codes.data(), first, out);
   }
   return frame.layout == SampleLayout::kFourTap
-             ? DecodeSamples<float, true>(frame, frame.samples.data(), first,
-                                          out)
-             : DecodeSamples<float, false>(frame, frame.samples.data(), first,
-                                           out);
+             ? DecodeSamples<float, true>(
+                   frame, frame.samples.data(), first, out)
+             : DecodeSamples<float, false>(
+                   frame, frame.samples.data(), first, out);
 }
 
 StatusOr<PhasorCube> Decode(const RawFrameView& frame,

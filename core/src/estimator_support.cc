@@ -1,10 +1,9 @@
 #include "estimator_support.h"
 
+#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
 #include <string>
-
-#include <Eigen/QR>
 
 #include "tof/units.h"
 
@@ -17,9 +16,9 @@ Status CheckEstimateInput(std::string_view estimator,
                           int max_supported_paths) {
   const std::string name(estimator);
   if (x.size() != expected_size) {
-    return InvalidArgument(name + ": expected " + std::to_string(expected_size) +
-                           " coefficients (one per frequency), got " +
-                           std::to_string(x.size()));
+    return InvalidArgument(
+        name + ": expected " + std::to_string(expected_size) +
+        " coefficients (one per frequency), got " + std::to_string(x.size()));
   }
   if (max_paths < 1 || max_paths > max_supported_paths) {
     return InvalidArgument(name + ": max_paths " + std::to_string(max_paths) +
@@ -71,14 +70,16 @@ void FitAmplitudes(const FrequencyPlan& plan,
     // per step, far below any noise).
     const int step = plan.HarmonicStep();
     const Complex shift =
-        step > 0 ? std::polar(1.0, -kTwoPi * plan.base_frequency_hz() * step * t)
-                 : Complex(0);
+        step > 0
+            ? std::polar(1.0, -kTwoPi * plan.base_frequency_hz() * step * t)
+            : Complex(0);
     Complex v[kMaxClosedForm];
     Complex vhx = 0;
     double vhv = 0;
     for (int l = 0; l < n; ++l) {
-      v[l] = l > 0 && step > 0 ? v[l - 1] * shift
-                               : std::polar(1.0, -plan.angular_frequency(l) * t);
+      v[l] = l > 0 && step > 0
+                 ? v[l - 1] * shift
+                 : std::polar(1.0, -plan.angular_frequency(l) * t);
       vhx += std::conj(v[l]) * x[l];
       vhv += std::norm(v[l]);
     }

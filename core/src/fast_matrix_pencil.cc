@@ -61,7 +61,8 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
     FastMatrixPencilStats s;
     s.pixels = pixels_.load(std::memory_order_relaxed);
     s.reference_pixels = reference_pixels_.load(std::memory_order_relaxed);
-    s.exact_eigensolver_batches = jacobi_batches_.load(std::memory_order_relaxed);
+    s.exact_eigensolver_batches =
+        jacobi_batches_.load(std::memory_order_relaxed);
     return s;
   }
 
@@ -73,8 +74,8 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
     // One pixel costs a whole batch (the lanes repeat it). x is contiguous
     // (Ref's default inner stride is 1), so it is viewed, not copied.
     const Eigen::Map<const PhasorMatrix> one(x.data(), x.size(), 1);
-    return Batch(nullptr, one, max_paths, std::span<PixelPaths>(out, 1),
-                 nullptr);
+    return Batch(
+        nullptr, one, max_paths, std::span<PixelPaths>(out, 1), nullptr);
   }
 
   Status EstimateBatch(const Eigen::Ref<const PhasorMatrix>& x,
@@ -111,10 +112,9 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
                Complex* transformed) const {
     const int n = plan_.size();
     if (x.rows() != n) {
-      return InvalidArgument(std::string(name()) + ": expected " +
-                             std::to_string(n) +
-                             " coefficients (rows) per pixel, got " +
-                             std::to_string(x.rows()));
+      return InvalidArgument(
+          std::string(name()) + ": expected " + std::to_string(n) +
+          " coefficients (rows) per pixel, got " + std::to_string(x.rows()));
     }
     if (static_cast<std::size_t>(x.cols()) != out.size()) {
       return InvalidArgument(std::string(name()) + ": " +
@@ -186,8 +186,8 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
       kernel_(shape, &batch);
       if (transformed != nullptr) {
         for (int lane = 0; lane < used; ++lane) {
-          Complex* column = transformed + static_cast<std::ptrdiff_t>(n) *
-                                              (begin + lane);
+          Complex* column =
+              transformed + static_cast<std::ptrdiff_t>(n) * (begin + lane);
           for (int i = 0; i < n; ++i) {
             column[i] = Complex(batch.y_re[i][lane], batch.y_im[i][lane]);
           }
@@ -230,7 +230,8 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
       }
     }
     ~Passes() {
-      self_->jacobi_batches_.fetch_add(exact_batches_, std::memory_order_relaxed);
+      self_->jacobi_batches_.fetch_add(exact_batches_,
+                                       std::memory_order_relaxed);
       self_->reference_pixels_.fetch_add(reference_pixels_,
                                          std::memory_order_relaxed);
     }
@@ -261,12 +262,12 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
           // has fewer paths than P: clustered noise eigenvalues, where only
           // the exact eigensolver gives the reference's subspace.
           const bool resume = !resumed && self_->options_.estimate_path_count;
-          TOF_RETURN_IF_ERROR(Enqueue(paths, resume ? Kind::kResume : Kind::kExact,
-                                      p, batch, lane));
+          TOF_RETURN_IF_ERROR(Enqueue(
+              paths, resume ? Kind::kResume : Kind::kExact, p, batch, lane));
         } else {
           ++reference_pixels_;
-          Status s = self_->ReferenceEstimate(transform_, x_.col(p),
-                                              max_paths_, &out_[p]);
+          Status s = self_->ReferenceEstimate(
+              transform_, x_.col(p), max_paths_, &out_[p]);
           if (!s.ok()) return self_->PixelError(p, s);
         }
       }
@@ -312,8 +313,8 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
       return n * (n + 1) / 2;
     }
 
-    Status Enqueue(int paths, Kind kind, int pixel,
-                   const FastMpBatch& from, int lane) {
+    Status Enqueue(
+        int paths, Kind kind, int pixel, const FastMpBatch& from, int lane) {
       Queue& q = queue(paths, kind);
       const int n = shape_.coefficients;
       for (int i = 0; i < n; ++i) {
@@ -390,8 +391,11 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
     for (int k = 0; k < max_paths; ++k) {
       singular[k] = std::sqrt(std::max(2.0 * batch.eigenvalue[k][lane], 0.0));
     }
-    return std::max(1, EstimatePathCount(std::span<const double>(singular, max_paths),
-                                         max_paths, options_.path_count_threshold));
+    return std::max(
+        1,
+        EstimatePathCount(std::span<const double>(singular, max_paths),
+                          max_paths,
+                          options_.path_count_threshold));
   }
 
   Status ReferenceEstimate(const PhasorMatrix* transform,
@@ -406,13 +410,12 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
   // The kernel's scope; false -> the reference solves.
   bool KernelShape(int max_paths, FastMpShape* shape) const {
     const int n = plan_.size();
-    if (n < 2 ||
-        n > internal::kFastMpMaxCoefficients ||
+    if (n < 2 || n > internal::kFastMpMaxCoefficients ||
         max_paths > internal::kFastMpMaxPaths) {
       return false;
     }
-    const int pencil =
-        internal::ChoosePencilParameter(options_.pencil_parameter, n, max_paths);
+    const int pencil = internal::ChoosePencilParameter(
+        options_.pencil_parameter, n, max_paths);
     // Needs noise dimensions beside the signal subspace, and 2 (N-L) >= P.
     if (pencil + 1 <= max_paths || 2 * (n - pencil) < max_paths) return false;
     shape->coefficients = n;
@@ -444,8 +447,8 @@ class FastMatrixPencil final : public FastMatrixPencilEstimator {
   }
 
   Status PixelError(int pixel, const Status& s) const {
-    return Status(s.code(), "pixel " + std::to_string(pixel) + ": " +
-                                s.message());
+    return Status(s.code(),
+                  "pixel " + std::to_string(pixel) + ": " + s.message());
   }
 
   FrequencyPlan plan_;

@@ -14,9 +14,9 @@
 
 namespace tof::internal {
 
-inline constexpr int kFastMpLanes = 8;      // pixels per batch
+inline constexpr int kFastMpLanes = 8;             // pixels per batch
 inline constexpr int kFastMpMaxCoefficients = 32;  // N
-inline constexpr int kFastMpMaxPaths = 3;   // P solved in closed form
+inline constexpr int kFastMpMaxPaths = 3;          // P solved in closed form
 // Subspace iterations of a first call, and of a resumed one.
 inline constexpr int kFastMpMaxSubspaceIterations = 6;
 inline constexpr int kFastMpMaxResumeIterations = 12;

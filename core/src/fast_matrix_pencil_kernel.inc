@@ -55,17 +55,17 @@ typedef double Vec __attribute__((vector_size(W * sizeof(double))));
 typedef long long Mask __attribute__((vector_size(W * sizeof(long long))));
 
 // Convergence and degeneracy thresholds (dimensionless, see the header).
-constexpr double kSubspaceKappa = 1e-3;      // residual vs noise eigenvalue
-constexpr double kSubspaceFloor = 1e-13;     // residual vs trace S
+constexpr double kSubspaceKappa = 1e-3;   // residual vs noise eigenvalue
+constexpr double kSubspaceFloor = 1e-13;  // residual vs trace S
 constexpr int kMaxJacobiSweeps = 12;
-constexpr double kJacobiTolerance = 1e-10;   // off-diagonal vs ||S||
-constexpr double kRankFloor = 1e-9;          // basis norm vs trace S
+constexpr double kJacobiTolerance = 1e-10;       // off-diagonal vs ||S||
+constexpr double kRankFloor = 1e-9;              // basis norm vs trace S
 constexpr double kMinPencilDenominator = 1e-10;  // 1 - ||w||^2
 constexpr int kMaxRootIterations = 60;
-constexpr double kRootStep2 = 1e-28;         // |dz|^2 to stop (|z| ~ 1)
-constexpr double kRootAccept2 = 1e-22;       // |dz|^2 accepted as converged
+constexpr double kRootStep2 = 1e-28;    // |dz|^2 to stop (|z| ~ 1)
+constexpr double kRootAccept2 = 1e-22;  // |dz|^2 accepted as converged
 constexpr double kMinRootModulus2 = 1e-20;
-constexpr double kMinCholeskyPivot = 1e-8;   // pivot^2 / N: distinct paths
+constexpr double kMinCholeskyPivot = 1e-8;  // pivot^2 / N: distinct paths
 constexpr double kInvSqrt2 = 0.70710678118654752440;
 
 // s in every lane, as a bare broadcast: s - 0 is s for every s, so the
@@ -140,11 +140,12 @@ TOF_FMP_INLINE Vec Atan2(Vec y, Vec x) {
   const Vec r = upper ? (t - Splat(1.0)) / (t + Splat(1.0)) : t;
   const Vec z = r * r;
   const Vec p =
-    (((Splat(kP0) * z + Splat(kP1)) * z + Splat(kP2)) * z + Splat(kP3)) * z +
-    Splat(kP4);
-  const Vec q =
-    ((((z + Splat(kQ0)) * z + Splat(kQ1)) * z + Splat(kQ2)) * z +
-     Splat(kQ3)) * z + Splat(kQ4);
+      (((Splat(kP0) * z + Splat(kP1)) * z + Splat(kP2)) * z + Splat(kP3)) * z +
+      Splat(kP4);
+  const Vec q = ((((z + Splat(kQ0)) * z + Splat(kQ1)) * z + Splat(kQ2)) * z +
+                 Splat(kQ3)) *
+                    z +
+                Splat(kQ4);
   Vec a = r + r * (z * p / q);
   a = upper ? (Splat(kPiOver4) + (a + Splat(0.5 * kMoreBits))) : a;
   a = steep ? Splat(kPiOver2) - a + Splat(kMoreBits) : a;
@@ -285,7 +286,8 @@ void JacobiTopEigenvectors(int n,
         const Vec apq = a[p * n + q];
         const Mask rotate = (apq * apq) > tiny;
         const Vec safe_apq = rotate ? apq : Splat(1.0);
-        const Vec theta = (a[q * n + q] - a[p * n + p]) / (Splat(2.0) * safe_apq);
+        const Vec theta =
+            (a[q * n + q] - a[p * n + p]) / (Splat(2.0) * safe_apq);
         const Vec abs_theta = theta < Splat(0.0) ? -theta : theta;
         Vec t = Splat(1.0) / (abs_theta + Sqrt(theta * theta + Splat(1.0)));
         t = theta < Splat(0.0) ? -t : t;
@@ -453,10 +455,10 @@ void Solve(const FastMpShape& shape, int lane0, FastMpBatch* batch) {
                     : Splat(kStartBasis.entry[k][i]);
     }
   }
-  const int max_iterations = shape.resume ? kFastMpMaxResumeIterations
-                                          : kFastMpMaxSubspaceIterations;
+  const int max_iterations =
+      shape.resume ? kFastMpMaxResumeIterations : kFastMpMaxSubspaceIterations;
   Mask converged = Mask{} != Mask{};  // all false
-  Vec ritz[kMaxP][kMaxP];  // last Rayleigh-Ritz matrix X^T S X
+  Vec ritz[kMaxP][kMaxP];             // last Rayleigh-Ritz matrix X^T S X
   for (int j = 0; j < P; ++j) {
     for (int k = 0; k < P; ++k) ritz[j][k] = Splat(0.0);
   }
@@ -494,7 +496,8 @@ void Solve(const FastMpShape& shape, int lane0, FastMpBatch* batch) {
         trace_b += b[j][j];
       }
       for (int j = 0; j < P; ++j) {
-        for (int k = 0; k < P; ++k) ritz[j][k] = converged ? ritz[j][k] : b[j][k];
+        for (int k = 0; k < P; ++k)
+          ritz[j][k] = converged ? ritz[j][k] : b[j][k];
       }
       Vec residual2 = Splat(0.0);
       for (int k = 0; k < P; ++k) {
@@ -525,7 +528,8 @@ void Solve(const FastMpShape& shape, int lane0, FastMpBatch* batch) {
           const Mask proven = (upper <= limit) & (bound == Splat(double(P)));
           bound = proven ? Splat(static_cast<double>(m)) : bound;
         }
-        const Mask open = ~converged & (d[0] > Splat(0.0)) & (bound < count_bound);
+        const Mask open =
+            ~converged & (d[0] > Splat(0.0)) & (bound < count_bound);
         count_bound = open ? bound : count_bound;
       }
     }
@@ -545,8 +549,8 @@ void Solve(const FastMpShape& shape, int lane0, FastMpBatch* batch) {
     }
   };
   if (kept && !shape.exact) store_basis();
-  const Mask fewer = (count_bound < Splat(static_cast<double>(P))) &
-                     ~converged & ~degenerate;
+  const Mask fewer =
+      (count_bound < Splat(static_cast<double>(P))) & ~converged & ~degenerate;
   Store(batch->count_bound + lane0,
         fewer ? count_bound : Splat(static_cast<double>(P)));
   if (!shape.exact && All(degenerate | fewer)) {
@@ -631,8 +635,7 @@ void Solve(const FastMpShape& shape, int lane0, FastMpBatch* batch) {
     root[0] = phi[0][0];
   } else if constexpr (P == 2) {
     const CVec half_trace = Scale(Add(phi[0][0], phi[1][1]), Splat(0.5));
-    const CVec det =
-        Sub(Mul(phi[0][0], phi[1][1]), Mul(phi[0][1], phi[1][0]));
+    const CVec det = Sub(Mul(phi[0][0], phi[1][1]), Mul(phi[0][1], phi[1][0]));
     const CVec disc = Sqrt(Sub(Mul(half_trace, half_trace), det));
     root[0] = Add(half_trace, disc);
     root[1] = Sub(half_trace, disc);
@@ -664,7 +667,8 @@ void Solve(const FastMpShape& shape, int lane0, FastMpBatch* batch) {
         CVec p = Add(z, p2);
         p = Add(Mul(p, z), p1);
         p = Add(Mul(p, z), p0);
-        const CVec d = Mul(Sub(z, root[(k + 1) % 3]), Sub(z, root[(k + 2) % 3]));
+        const CVec d =
+            Mul(Sub(z, root[(k + 1) % 3]), Sub(z, root[(k + 2) % 3]));
         const CVec dz = Div(p, d);
         root[k] = Sub(z, dz);
         step2 = Max(step2, Abs2(dz));
@@ -679,7 +683,8 @@ void Solve(const FastMpShape& shape, int lane0, FastMpBatch* batch) {
   for (int k = 0; k < P; ++k) {
     const Vec mag2 = Abs2(root[k]);
     degenerate |= ~(mag2 > Splat(kMinRootModulus2));
-    u[k] = Scale(root[k], Splat(1.0) / Sqrt(Max(mag2, Splat(kMinRootModulus2))));
+    u[k] =
+        Scale(root[k], Splat(1.0) / Sqrt(Max(mag2, Splat(kMinRootModulus2))));
   }
 
   // 5. Least-squares amplitudes: G a = b, G = V^H V, b = V^H y with

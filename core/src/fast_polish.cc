@@ -128,7 +128,9 @@ class Batcher {
   }
 
   // Moves a kDescend lane's pending state into the restart queue.
-  Status Defer(const FastPolishBatch& from, int from_lane, int paths,
+  Status Defer(const FastPolishBatch& from,
+               int from_lane,
+               int paths,
                int pixel) {
     Queue& q = restart_[paths - 1];
     const int lane = Enqueue(pixel, &q);

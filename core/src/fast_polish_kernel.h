@@ -38,8 +38,8 @@ enum class FastPolishStage {
 // Everything a batch shares: the uniform plan l_i = l0 + i h (i = 0..N-1),
 // the options of PolishOptions, and the restart periodogram's twiddles.
 struct FastPolishShape {
-  int coefficients = 0;    // N, 1..kFastPolishMaxCoefficients
-  int paths = 0;           // P, 1..kFastPolishMaxPaths, P <= N
+  int coefficients = 0;  // N, 1..kFastPolishMaxCoefficients
+  int paths = 0;         // P, 1..kFastPolishMaxPaths, P <= N
   FastPolishStage stage = FastPolishStage::kDescend;
   int first_harmonic = 0;  // l0 >= 1
   int harmonic_step = 0;   // h >= 1 (l0 for N = 1)

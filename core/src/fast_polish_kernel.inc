@@ -512,10 +512,11 @@ __attribute__((noinline)) void Descend(const Context<kN>& ctx,
     // LevenbergMarquardt in path_polish.cc).
     active &= ~(converged | (accept & (iterations >= max_iterations)));
     for (int i = 0; i < kFastPolishRestartProbes; ++i) {
-      active &= ~(accept &
-                  (iterations ==
-                   Splat(static_cast<double>(shape.restart_probe_steps[i]))) &
-                  (best->cost > Splat(shape.restart_abandon_ratio[i]) * restart_of));
+      active &=
+          ~(accept &
+            (iterations ==
+             Splat(static_cast<double>(shape.restart_probe_steps[i]))) &
+            (best->cost > Splat(shape.restart_abandon_ratio[i]) * restart_of));
     }
   }
 }
@@ -563,7 +564,8 @@ TOF_FPK_INLINE void ResidualSpectrum(const Context<kN>& ctx,
     Vec a_im[kMaxN];
     for (int i = 0; i < n; ++i) {
       int reversed = 0;
-      for (int b = 0; b < bits; ++b) reversed |= ((i >> b) & 1) << (bits - 1 - b);
+      for (int b = 0; b < bits; ++b)
+        reversed |= ((i >> b) & 1) << (bits - 1 - b);
       if (s == 0) {
         a_re[reversed] = r_re[i];
         a_im[reversed] = r_im[i];
@@ -772,12 +774,11 @@ TOF_FPK_INLINE void RestartRounds(const Context<kN>& ctx,
                                   Fit<P>* best,
                                   Vec* cost,
                                   Mask* bad) {
-  for (int round = 0; round < shape.residual_restarts && Any(going);
-       ++round) {
+  for (int round = 0; round < shape.residual_restarts && Any(going); ++round) {
     if (round > 0) {
       Vec unused_cost;
-      going = RestartGate<P>(ctx, shape, *best, going, &peak, &unused_cost,
-                             bad);
+      going =
+          RestartGate<P>(ctx, shape, *best, going, &peak, &unused_cost, bad);
       if (!Any(going)) break;
     }
     going = RestartRound<P>(ctx, shape, peak, going, best, cost, bad);
@@ -786,7 +787,8 @@ TOF_FPK_INLINE void RestartRounds(const Context<kN>& ctx,
 
 // FastPolishStage::kDescend.
 template <int P, int kN>
-void DescendStage(const FastPolishShape& shape, int lane0,
+void DescendStage(const FastPolishShape& shape,
+                  int lane0,
                   FastPolishBatch* batch) {
   Context<kN> ctx;
   LoadContext(shape, *batch, lane0, &ctx);
@@ -809,8 +811,8 @@ void DescendStage(const FastPolishShape& shape, int lane0,
   Mask pending = None();
   if (shape.residual_restarts > 0) {
     Vec peak;
-    pending = RestartGate<P>(ctx, shape, best, valid, &peak, &residual_cost,
-                             &bad);
+    pending =
+        RestartGate<P>(ctx, shape, best, valid, &peak, &residual_cost, &bad);
     Store(batch->peak_depth + lane0, peak);
   } else {
     Vec r_re[kMaxN];
@@ -819,13 +821,20 @@ void DescendStage(const FastPolishShape& shape, int lane0,
     Evaluate<P>(ctx, &final_fit, &bad, r_re, r_im);
     residual_cost = final_fit.cost;
   }
-  StoreAnswer<P>(ctx, best, residual_cost, valid & (cost < start.cost),
-                 pending, bad, lane0, batch);
+  StoreAnswer<P>(ctx,
+                 best,
+                 residual_cost,
+                 valid & (cost < start.cost),
+                 pending,
+                 bad,
+                 lane0,
+                 batch);
 }
 
 // FastPolishStage::kRestarts: every lane is a pending one.
 template <int P, int kN>
-void RestartStage(const FastPolishShape& shape, int lane0,
+void RestartStage(const FastPolishShape& shape,
+                  int lane0,
                   FastPolishBatch* batch) {
   Context<kN> ctx;
   LoadContext(shape, *batch, lane0, &ctx);
@@ -839,19 +848,20 @@ void RestartStage(const FastPolishShape& shape, int lane0,
   Vec cost = Physical<P>(best) ? best.cost : Splat(kInf);
   const Vec start_cost = Load(batch->start_cost + lane0);
   const Mask all = Mask{} == Mask{};
-  RestartRounds<P>(ctx, shape, Load(batch->peak_depth + lane0), all, &best,
-                   &cost, &bad);
+  RestartRounds<P>(
+      ctx, shape, Load(batch->peak_depth + lane0), all, &best, &cost, &bad);
 
   Vec r_re[kMaxN];
   Vec r_im[kMaxN];
   Fit<P> final_fit = best;
   Evaluate<P>(ctx, &final_fit, &bad, r_re, r_im);
-  StoreAnswer<P>(ctx, best, final_fit.cost, cost < start_cost, None(), bad,
-                 lane0, batch);
+  StoreAnswer<P>(
+      ctx, best, final_fit.cost, cost < start_cost, None(), bad, lane0, batch);
 }
 
 template <int P, int kN>
-void SolveStage(const FastPolishShape& shape, int lane0,
+void SolveStage(const FastPolishShape& shape,
+                int lane0,
                 FastPolishBatch* batch) {
   if (shape.stage == FastPolishStage::kDescend) {
     DescendStage<P, kN>(shape, lane0, batch);

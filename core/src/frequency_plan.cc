@@ -12,8 +12,8 @@ FrequencyPlan FrequencyPlan::Default() {
   return *FirstHarmonics(16, kDefaultBaseFrequencyHz);
 }
 
-StatusOr<FrequencyPlan> FrequencyPlan::FirstHarmonics(int count,
-                                                      double base_frequency_hz) {
+StatusOr<FrequencyPlan> FrequencyPlan::FirstHarmonics(
+    int count, double base_frequency_hz) {
   if (count < 1) {
     return InvalidArgument("frequency plan: harmonic count " +
                            std::to_string(count) + " must be >= 1");
@@ -40,11 +40,11 @@ StatusOr<FrequencyPlan> FrequencyPlan::Create(double base_frequency_hz,
                              " must be >= 1");
     }
     if (i > 0 && harmonics[i] <= harmonics[i - 1]) {
-      return InvalidArgument("frequency plan: harmonics must be strictly "
-                             "increasing, but harmonic[" +
-                             std::to_string(i) + "] = " +
-                             std::to_string(harmonics[i]) + " follows " +
-                             std::to_string(harmonics[i - 1]));
+      return InvalidArgument(
+          "frequency plan: harmonics must be strictly "
+          "increasing, but harmonic[" +
+          std::to_string(i) + "] = " + std::to_string(harmonics[i]) +
+          " follows " + std::to_string(harmonics[i - 1]));
     }
   }
   return FrequencyPlan(base_frequency_hz, std::move(harmonics));

@@ -17,7 +17,8 @@ class IdftEstimator final : public Estimator {
   IdftEstimator(FrequencyPlan plan, IdftOptions options)
       : plan_(std::move(plan)), options_(options) {
     const int n = plan_.size();
-    grid_size_ = std::max(1, static_cast<int>(std::lround(options_.lambda * n)));
+    grid_size_ =
+        std::max(1, static_cast<int>(std::lround(options_.lambda * n)));
     period_s_ = DepthToDelay(plan_.unambiguous_range_m());
     step_s_ = period_s_ / grid_size_;
     // Back-projection kernel of eq. 13: kernel(n, l) = exp(+j w_l t_n) / N.
@@ -37,8 +38,8 @@ class IdftEstimator final : public Estimator {
     // fine grid around those is evaluated (see FindPeaks).
     double max_cycles = 1.0;
     for (int l = 0; l < n; ++l) {
-      max_cycles = std::max(max_cycles,
-                            plan_.angular_frequency(l) * period_s_ / kTwoPi);
+      max_cycles =
+          std::max(max_cycles, plan_.angular_frequency(l) * period_s_ / kTwoPi);
     }
     coarse_step_ = static_cast<int>(
         std::floor(grid_size_ / (kCoarsePointsPerCycle * max_cycles)));
@@ -73,12 +74,15 @@ class IdftEstimator final : public Estimator {
     // strongest first.
     const double floor = options_.relative_peak_threshold *
                          options_.relative_peak_threshold * strongest;
-    peaks.erase(std::remove_if(peaks.begin(), peaks.end(),
-                               [&](const Peak& p) { return !(p.power >= floor); }),
-                peaks.end());
-    std::stable_sort(peaks.begin(), peaks.end(), [](const Peak& a, const Peak& b) {
-      return a.power > b.power;
-    });
+    peaks.erase(
+        std::remove_if(peaks.begin(),
+                       peaks.end(),
+                       [&](const Peak& p) { return !(p.power >= floor); }),
+        peaks.end());
+    std::stable_sort(
+        peaks.begin(), peaks.end(), [](const Peak& a, const Peak& b) {
+          return a.power > b.power;
+        });
     const int g = grid_size_;
     std::vector<Peak> chosen;
     for (const Peak& p : peaks) {
@@ -110,7 +114,7 @@ class IdftEstimator final : public Estimator {
   static constexpr int kMinCoarseStep = 4;
 
   struct Peak {
-    int index;         // grid point n
+    int index;     // grid point n
     double power;  // |x_n|^2
   };
 
@@ -187,15 +191,17 @@ class IdftEstimator final : public Estimator {
       }
       const int half = kWindowCoarseCells * s;
       std::vector<double> values(2 * half + 1);
-      for (int j = 0; j <= 2 * half; ++j) values[j] = power_at(centre - half + j);
+      for (int j = 0; j <= 2 * half; ++j)
+        values[j] = power_at(centre - half + j);
       for (int j = 1; j < 2 * half; ++j) {
         if (values[j] >= values[j - 1] && values[j] > values[j + 1]) {
           add(centre - half + j, values[j]);
         }
       }
     }
-    std::sort(peaks->begin(), peaks->end(),
-              [](const Peak& a, const Peak& b) { return a.index < b.index; });
+    std::sort(peaks->begin(), peaks->end(), [](const Peak& a, const Peak& b) {
+      return a.index < b.index;
+    });
   }
 
   FrequencyPlan plan_;
@@ -216,8 +222,7 @@ class IdftEstimator final : public Estimator {
 }  // namespace
 
 StatusOr<std::unique_ptr<Estimator>> MakeIdftEstimator(
-    const FrequencyPlan& plan,
-    const IdftOptions& options) {
+    const FrequencyPlan& plan, const IdftOptions& options) {
   if (!std::isfinite(options.lambda) || options.lambda < 1) {
     return InvalidArgument("idft: lambda " + std::to_string(options.lambda) +
                            " must be finite and >= 1");
@@ -226,7 +231,8 @@ StatusOr<std::unique_ptr<Estimator>> MakeIdftEstimator(
     return InvalidArgument("idft: lambda " + std::to_string(options.lambda) +
                            " gives a grid larger than 10^7 points");
   }
-  if (!std::isfinite(options.min_separation_m) || options.min_separation_m < 0) {
+  if (!std::isfinite(options.min_separation_m) ||
+      options.min_separation_m < 0) {
     return InvalidArgument("idft: min_separation_m " +
                            std::to_string(options.min_separation_m) +
                            " must be finite and >= 0");

@@ -44,7 +44,8 @@ Status ValidateIrfGains(const PhasorVector& gains, int frequency_count) {
   }
   for (int l = 0; l < gains.size(); ++l) {
     if (!std::isfinite(gains[l].real()) || !std::isfinite(gains[l].imag())) {
-      return InvalidArgument("irf: gain " + std::to_string(l) + " is not finite");
+      return InvalidArgument("irf: gain " + std::to_string(l) +
+                             " is not finite");
     }
     if (std::abs(gains[l]) < kMinIrfGainMagnitude) {
       return InvalidArgument(

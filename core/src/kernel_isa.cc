@@ -13,11 +13,12 @@ KernelIsa SelectKernelIsa() {
   __builtin_cpu_init();
   // The AVX-512 variant is compiled with F, DQ and VL.
   if (want == "avx512" && __builtin_cpu_supports("avx512f") &&
-      __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl")) {
+      __builtin_cpu_supports("avx512dq") &&
+      __builtin_cpu_supports("avx512vl")) {
     return KernelIsa::kAvx512;
   }
-  if ((want == "avx512" || want == "avx2") &&
-      __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {
+  if ((want == "avx512" || want == "avx2") && __builtin_cpu_supports("avx2") &&
+      __builtin_cpu_supports("fma")) {
     return KernelIsa::kAvx2;
   }
 #endif

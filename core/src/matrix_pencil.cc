@@ -1,12 +1,11 @@
 #include "tof/matrix_pencil.h"
 
-#include <algorithm>
-#include <cmath>
-#include <string>
-
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <string>
 
 #include "estimator_support.h"
 #include "tof/path_count.h"
@@ -24,8 +23,8 @@ PhasorMatrix ForwardBackwardHankel(const Eigen::Ref<const PhasorVector>& x,
   PhasorMatrix y(2 * rows, pencil + 1);
   for (int i = 0; i < rows; ++i) {
     for (int j = 0; j <= pencil; ++j) {
-      y(i, j) = x[i + j];                               // forward
-      y(rows + i, j) = std::conj(x[n - 1 - i - j]);     // backward
+      y(i, j) = x[i + j];                            // forward
+      y(rows + i, j) = std::conj(x[n - 1 - i - j]);  // backward
     }
   }
   return y;
@@ -61,8 +60,8 @@ class MatrixPencilEstimator final : public Estimator {
       internal::FitAmplitudes(plan_, x, true, out);
       return Status::Ok();
     }
-    const int pencil =
-        internal::ChoosePencilParameter(options_.pencil_parameter, n, max_paths);
+    const int pencil = internal::ChoosePencilParameter(
+        options_.pencil_parameter, n, max_paths);
     const PhasorMatrix y = ForwardBackwardHankel(x, pencil);
     Eigen::JacobiSVD<PhasorMatrix> svd(y, Eigen::ComputeThinV);
     const Eigen::VectorXd& sv = svd.singularValues();
@@ -70,7 +69,8 @@ class MatrixPencilEstimator final : public Estimator {
     int p = max_paths;
     if (options_.estimate_path_count) {
       p = EstimatePathCount(std::span<const double>(sv.data(), sv.size()),
-                            max_paths, options_.path_count_threshold);
+                            max_paths,
+                            options_.path_count_threshold);
       if (p == 0) return Status::Ok();
     }
     // Rows of y span [1, z, ..., z^L] z^i; they are combinations of the
@@ -89,8 +89,8 @@ class MatrixPencilEstimator final : public Estimator {
     const double step_w = kTwoPi * step_ * plan_.base_frequency_hz();
     out->count = p;
     for (int k = 0; k < p; ++k) {
-      const double t = internal::WrapDelay(-std::arg(eig.eigenvalues()[k]) / step_w,
-                                           shift_period_s_);
+      const double t = internal::WrapDelay(
+          -std::arg(eig.eigenvalues()[k]) / step_w, shift_period_s_);
       out->depth_m[k] = DelayToDepth(t);
     }
     SortPathsByDepth(out);
@@ -108,25 +108,25 @@ class MatrixPencilEstimator final : public Estimator {
 }  // namespace
 
 std::vector<double> ForwardBackwardHankelSingularValues(
-    const Eigen::Ref<const PhasorVector>& x,
-    int pencil_parameter) {
+    const Eigen::Ref<const PhasorVector>& x, int pencil_parameter) {
   const int n = static_cast<int>(x.size());
   if (n < 2 || pencil_parameter < 1 || pencil_parameter >= n) return {};
-  Eigen::JacobiSVD<PhasorMatrix> svd(ForwardBackwardHankel(x, pencil_parameter));
+  Eigen::JacobiSVD<PhasorMatrix> svd(
+      ForwardBackwardHankel(x, pencil_parameter));
   const Eigen::VectorXd& s = svd.singularValues();
   return std::vector<double>(s.data(), s.data() + s.size());
 }
 
 StatusOr<std::unique_ptr<Estimator>> MakeMatrixPencilEstimator(
-    const FrequencyPlan& plan,
-    const MatrixPencilOptions& options) {
+    const FrequencyPlan& plan, const MatrixPencilOptions& options) {
   if (plan.size() > 1 && !plan.IsUniform()) {
     return InvalidArgument(
         "matrix-pencil: the frequency plan must be uniformly spaced "
         "(harmonics l0 + k s); the pencil needs shift invariance");
   }
   if (options.pencil_parameter < 0 ||
-      (options.pencil_parameter > 0 && options.pencil_parameter >= plan.size())) {
+      (options.pencil_parameter > 0 &&
+       options.pencil_parameter >= plan.size())) {
     return InvalidArgument("matrix-pencil: pencil_parameter " +
                            std::to_string(options.pencil_parameter) +
                            " must be 0 (automatic) or in [1, N-1]");

@@ -16,16 +16,15 @@ StatusOr<MosaicTile> MosaicTile::Create(int height,
                                         int width,
                                         std::vector<int> harmonics) {
   if (height < 1 || width < 1) {
-    return InvalidArgument("mosaic tile: size " + std::to_string(height) +
-                           "x" + std::to_string(width) +
-                           " must be at least 1x1");
+    return InvalidArgument("mosaic tile: size " + std::to_string(height) + "x" +
+                           std::to_string(width) + " must be at least 1x1");
   }
-  if (static_cast<long>(harmonics.size()) != static_cast<long>(height) * width) {
-    return InvalidArgument("mosaic tile: " + std::to_string(height) + "x" +
-                           std::to_string(width) + " tile needs " +
-                           std::to_string(height * width) +
-                           " harmonic entries, got " +
-                           std::to_string(harmonics.size()));
+  if (static_cast<long>(harmonics.size()) !=
+      static_cast<long>(height) * width) {
+    return InvalidArgument(
+        "mosaic tile: " + std::to_string(height) + "x" + std::to_string(width) +
+        " tile needs " + std::to_string(height * width) +
+        " harmonic entries, got " + std::to_string(harmonics.size()));
   }
   for (std::size_t i = 0; i < harmonics.size(); ++i) {
     if (harmonics[i] < 1) {
@@ -55,11 +54,13 @@ Status MosaicTile::Validate(const FrequencyPlan& plan) const {
       return InvalidArgument(
           "mosaic tile: subpixel (" + std::to_string(i / width_) + ", " +
           std::to_string(i % width_) + ") demodulates harmonic " +
-          std::to_string(harmonics_[i]) + ", which is not in the frequency plan");
+          std::to_string(harmonics_[i]) +
+          ", which is not in the frequency plan");
     }
   }
   for (int h : plan.harmonics()) {
-    if (std::find(harmonics_.begin(), harmonics_.end(), h) == harmonics_.end()) {
+    if (std::find(harmonics_.begin(), harmonics_.end(), h) ==
+        harmonics_.end()) {
       return InvalidArgument("mosaic tile: no subpixel demodulates harmonic " +
                              std::to_string(h) +
                              " of the frequency plan (tile does not cover "

@@ -1,13 +1,12 @@
 #include "tof/path_polish.h"
 
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
 #include <string>
-
-#include <Eigen/Cholesky>
-#include <Eigen/Core>
 
 #include "polish_schedule.h"
 #include "tof/units.h"
@@ -29,12 +28,12 @@ using internal::kMinGramReciprocalCondition;
 template <int PT, int MT, int MaxR>
 class VarProKernel {
  public:
-  using MatA = Eigen::Matrix<double, Eigen::Dynamic, MT, Eigen::ColMajor, MaxR,
-                             MT>;
-  using MatJ = Eigen::Matrix<double, Eigen::Dynamic, PT, Eigen::ColMajor, MaxR,
-                             PT>;
-  using VecR = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, MaxR,
-                             1>;
+  using MatA =
+      Eigen::Matrix<double, Eigen::Dynamic, MT, Eigen::ColMajor, MaxR, MT>;
+  using MatJ =
+      Eigen::Matrix<double, Eigen::Dynamic, PT, Eigen::ColMajor, MaxR, PT>;
+  using VecR =
+      Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, MaxR, 1>;
   using VecM = Eigen::Matrix<double, MT, 1>;
   using MatM = Eigen::Matrix<double, MT, MT>;
   using VecP = Eigen::Matrix<double, PT, 1>;
@@ -68,7 +67,8 @@ class VarProKernel {
       return std::numeric_limits<double>::infinity();
     }
     const auto pivots = gram_.matrixLLT().diagonal().array().square().eval();
-    if (!(pivots.minCoeff() > kMinGramReciprocalCondition * pivots.maxCoeff())) {
+    if (!(pivots.minCoeff() >
+          kMinGramReciprocalCondition * pivots.maxCoeff())) {
       return std::numeric_limits<double>::infinity();
     }
     a_ = gram_.solve(A_.transpose() * b_);
@@ -201,13 +201,13 @@ bool StepConverged(const PolishOptions& options,
 // improve as `restart_of` and stops at the probes of path_polish.h
 // (kPolishRestartProbeSteps / kPolishRestartAbandonRatio).
 template <typename Kernel>
-double LevenbergMarquardt(const PolishOptions& options,
-                          int p,
-                          Kernel* kernel,
-                          typename Kernel::VecP* depths,
-                          double start_cost,
-                          double restart_of =
-                              std::numeric_limits<double>::infinity()) {
+double LevenbergMarquardt(
+    const PolishOptions& options,
+    int p,
+    Kernel* kernel,
+    typename Kernel::VecP* depths,
+    double start_cost,
+    double restart_of = std::numeric_limits<double>::infinity()) {
   double cost = start_cost;
   double damping = -1.0;  // set from J^T J on the first iteration
   typename Kernel::MatJ jac;
@@ -242,9 +242,13 @@ double LevenbergMarquardt(const PolishOptions& options,
       // tolerance, taken if it lowers the cost: a smaller one would not
       // move the answer by more, and a rejected one means the gradient is
       // at the cost's rounding level.
-      const bool converged =
-          StepConverged(options, p, kernel->amplitude_parameters(),
-                        kernel->frequencies(), jtj, cost, step);
+      const bool converged = StepConverged(options,
+                                           p,
+                                           kernel->amplitude_parameters(),
+                                           kernel->frequencies(),
+                                           jtj,
+                                           cost,
+                                           step);
       if (trial_cost < cost) {
         accepted = true;
         best = trial;
@@ -374,8 +378,7 @@ void Polish(const FrequencyPlan& plan,
   const auto& a = kernel.amplitudes();
   for (int q = 0; q < p; ++q) {
     inout->depth_m[q] = WrapDepth(best(q), range);
-    inout->amplitude[q] =
-        complex ? std::hypot(a(q), a(p + q)) : std::abs(a(q));
+    inout->amplitude[q] = complex ? std::hypot(a(q), a(p + q)) : std::abs(a(q));
   }
   inout->residual = std::sqrt(cost) / norm;
   SortPathsByDepth(inout);
@@ -394,7 +397,8 @@ Status ValidatePolishOptions(const PolishOptions& options) {
   }
   if (!(options.depth_tolerance_sigma >= 0.0) ||
       !std::isfinite(options.depth_tolerance_sigma)) {
-    return InvalidArgument("polish depth_tolerance_sigma must be finite and >= 0");
+    return InvalidArgument(
+        "polish depth_tolerance_sigma must be finite and >= 0");
   }
   if (options.residual_restarts < 0) {
     return InvalidArgument("polish residual_restarts must be >= 0, got " +
@@ -457,17 +461,31 @@ Status PolishPaths(const FrequencyPlan& plan,
   if (2 * n <= kMaxFixedRows) {
     if (!complex) {
       switch (p) {
-        case 1: Polish<1, 1, kMaxFixedRows>(plan, x, options, inout); break;
-        case 2: Polish<2, 2, kMaxFixedRows>(plan, x, options, inout); break;
-        case 3: Polish<3, 3, kMaxFixedRows>(plan, x, options, inout); break;
-        default: Polish<kDyn, kDyn, kDyn>(plan, x, options, inout);
+        case 1:
+          Polish<1, 1, kMaxFixedRows>(plan, x, options, inout);
+          break;
+        case 2:
+          Polish<2, 2, kMaxFixedRows>(plan, x, options, inout);
+          break;
+        case 3:
+          Polish<3, 3, kMaxFixedRows>(plan, x, options, inout);
+          break;
+        default:
+          Polish<kDyn, kDyn, kDyn>(plan, x, options, inout);
       }
     } else {
       switch (p) {
-        case 1: Polish<1, 2, kMaxFixedRows>(plan, x, options, inout); break;
-        case 2: Polish<2, 4, kMaxFixedRows>(plan, x, options, inout); break;
-        case 3: Polish<3, 6, kMaxFixedRows>(plan, x, options, inout); break;
-        default: Polish<kDyn, kDyn, kDyn>(plan, x, options, inout);
+        case 1:
+          Polish<1, 2, kMaxFixedRows>(plan, x, options, inout);
+          break;
+        case 2:
+          Polish<2, 4, kMaxFixedRows>(plan, x, options, inout);
+          break;
+        case 3:
+          Polish<3, 6, kMaxFixedRows>(plan, x, options, inout);
+          break;
+        default:
+          Polish<kDyn, kDyn, kDyn>(plan, x, options, inout);
       }
     }
   } else {

@@ -90,12 +90,12 @@ RefinementSettings RefinementSettingsOf(const PipelineConfig& config) {
 }  // namespace
 
 Status Pipeline::Check(const PipelineConfig& config) {
-  StatusOr<int> supported = MaxSupportedPaths(config.method, config.plan,
-                                              EstimatorOptionsOf(config));
+  StatusOr<int> supported =
+      MaxSupportedPaths(config.method, config.plan, EstimatorOptionsOf(config));
   if (!supported.ok()) {
-    return InvalidArgument("method: " + std::string(MethodName(config.method)) +
-                           " cannot run on this frequency plan: " +
-                           supported.status().message());
+    return InvalidArgument(
+        "method: " + std::string(MethodName(config.method)) +
+        " cannot run on this frequency plan: " + supported.status().message());
   }
   const int limit = std::min(*supported, kMaxPaths);
   if (config.max_paths < 1 || config.max_paths > limit) {
@@ -105,26 +105,29 @@ Status Pipeline::Check(const PipelineConfig& config) {
                            " with " + std::to_string(config.plan.size()) +
                            " frequencies");
   }
-  return RefinementChain::Check(config.plan, RefinementSettingsOf(config),
-                                config.max_paths);
+  return RefinementChain::Check(
+      config.plan, RefinementSettingsOf(config), config.max_paths);
 }
 
 StatusOr<std::unique_ptr<Pipeline>> Pipeline::Create(
-    PipelineConfig config,
-    std::shared_ptr<const CalibrationData> calibration) {
+    PipelineConfig config, std::shared_ptr<const CalibrationData> calibration) {
   TOF_RETURN_IF_ERROR(Check(config));
-  StatusOr<FrameDecoder> decoder = FrameDecoder::Create(config.tile, config.plan);
+  StatusOr<FrameDecoder> decoder =
+      FrameDecoder::Create(config.tile, config.plan);
   if (!decoder.ok()) return decoder.status();
   StatusOr<MethodEstimator> estimator =
       MakeEstimator(config.method, config.plan, EstimatorOptionsOf(config));
   if (!estimator.ok()) return estimator.status();
   StatusOr<RefinementChain> chain =
-      RefinementChain::Create(config.plan, RefinementSettingsOf(config),
-                              config.max_paths, std::move(calibration));
+      RefinementChain::Create(config.plan,
+                              RefinementSettingsOf(config),
+                              config.max_paths,
+                              std::move(calibration));
   if (!chain.ok()) return chain.status();
-  return std::unique_ptr<Pipeline>(
-      new Pipeline(std::move(config), std::move(*decoder),
-                   std::move(*estimator), std::move(*chain)));
+  return std::unique_ptr<Pipeline>(new Pipeline(std::move(config),
+                                                std::move(*decoder),
+                                                std::move(*estimator),
+                                                std::move(*chain)));
 }
 
 Pipeline::Pipeline(PipelineConfig config,
@@ -143,10 +146,9 @@ Status Pipeline::RunCubeBlocks(const PhasorCube& cube,
                                StageTimings* timings,
                                const Cancellation* cancellation) const {
   if (cube.frequency_count() != config_.plan.size()) {
-    return InvalidArgument("phasor cube has " +
-                           std::to_string(cube.frequency_count()) +
-                           " frequencies, plan has " +
-                           std::to_string(config_.plan.size()));
+    return InvalidArgument(
+        "phasor cube has " + std::to_string(cube.frequency_count()) +
+        " frequencies, plan has " + std::to_string(config_.plan.size()));
   }
   return RunBlocks(
       cube.pixel_count(),
@@ -154,7 +156,10 @@ Status Pipeline::RunCubeBlocks(const PhasorCube& cube,
         block = cube.data.middleCols(first, block.cols());
         return Status::Ok();
       },
-      pool, sink, timings, cancellation);
+      pool,
+      sink,
+      timings,
+      cancellation);
 }
 
 template <typename Sink>
@@ -198,10 +203,14 @@ Status Pipeline::RunBlocks(int pixels,
           const std::span<PixelPaths> results(paths.data(), count);
           if (fold_in_kernel) {
             TOF_RETURN_IF_ERROR(batch->EstimateBatchTransformed(
-                folded, block, max_paths, results,
+                folded,
+                block,
+                max_paths,
+                results,
                 polish ? product.data() : nullptr));
           } else if (batch != nullptr) {
-            TOF_RETURN_IF_ERROR(batch->EstimateBatch(block, max_paths, results));
+            TOF_RETURN_IF_ERROR(
+                batch->EstimateBatch(block, max_paths, results));
           } else {
             for (int i = 0; i < count; ++i) {
               TOF_RETURN_IF_ERROR(CheckCancelled(cancellation));
@@ -214,11 +223,12 @@ Status Pipeline::RunBlocks(int pixels,
             // The coefficients the estimates were solved for.
             auto solved = fold_in_kernel ? product.leftCols(count) : block;
             if (batch != nullptr) {
-              TOF_RETURN_IF_ERROR(PolishBatch(config_.plan, solved,
-                                              chain_.polish_options(), results));
+              TOF_RETURN_IF_ERROR(PolishBatch(
+                  config_.plan, solved, chain_.polish_options(), results));
             } else {
               for (int i = 0; i < count; ++i) {
-                TOF_RETURN_IF_ERROR(PolishPaths(config_.plan, solved.col(i),
+                TOF_RETURN_IF_ERROR(PolishPaths(config_.plan,
+                                                solved.col(i),
                                                 chain_.polish_options(),
                                                 &paths[i]));
               }
@@ -262,8 +272,10 @@ Status Pipeline::Run(const RawFrameView& frame,
       [&](int first, Eigen::Ref<PhasorMatrix> block) {
         return decoder_.DecodeRange(frame, first, block);
       },
-      pool, [&](int i, const PixelPaths& paths) { StorePaths(i, paths, &maps); },
-      timings, cancellation));
+      pool,
+      [&](int i, const PixelPaths& paths) { StorePaths(i, paths, &maps); },
+      timings,
+      cancellation));
   *out = std::move(maps);
   return Status::Ok();
 }
@@ -276,9 +288,11 @@ Status Pipeline::RunOnCube(const PhasorCube& cube,
   DepthMaps maps;
   maps.Resize(cube.rows, cube.cols, config_.max_paths);
   TOF_RETURN_IF_ERROR(RunCubeBlocks(
-      cube, pool,
+      cube,
+      pool,
       [&](int i, const PixelPaths& paths) { StorePaths(i, paths, &maps); },
-      timings, cancellation));
+      timings,
+      cancellation));
   *out = std::move(maps);
   return Status::Ok();
 }
@@ -290,9 +304,13 @@ Status Pipeline::RunOnCube(const PhasorCube& cube,
                            const Cancellation* cancellation) const {
   std::vector<PixelPaths> paths(static_cast<std::size_t>(cube.pixel_count()));
   TOF_RETURN_IF_ERROR(RunCubeBlocks(
-      cube, pool,
-      [&](int i, const PixelPaths& p) { paths[static_cast<std::size_t>(i)] = p; },
-      timings, cancellation));
+      cube,
+      pool,
+      [&](int i, const PixelPaths& p) {
+        paths[static_cast<std::size_t>(i)] = p;
+      },
+      timings,
+      cancellation));
   *out = std::move(paths);
   return Status::Ok();
 }

@@ -58,8 +58,10 @@ std::string_view RefinementName(Refinement r) {
 }
 
 StatusOr<Refinement> ParseRefinement(std::string_view name) {
-  for (Refinement r : {Refinement::kIrf, Refinement::kSelfCompensation,
-                       Refinement::kPdfSelfCompensation, Refinement::kCadzow,
+  for (Refinement r : {Refinement::kIrf,
+                       Refinement::kSelfCompensation,
+                       Refinement::kPdfSelfCompensation,
+                       Refinement::kCadzow,
                        Refinement::kPolish}) {
     if (name == RefinementName(r)) return r;
   }
@@ -80,7 +82,8 @@ Status RefinementChain::Check(const FrequencyPlan& plan,
   for (std::size_t i = 0; i < chain.size(); ++i) {
     const Refinement r = chain[i];
     if (!seen.insert(r).second) {
-      return InvalidArgument(Element(i) + ": " + std::string(RefinementName(r)) +
+      return InvalidArgument(Element(i) + ": " +
+                             std::string(RefinementName(r)) +
                              " is listed twice");
     }
     if (r == Refinement::kPolish && i + 1 != chain.size()) {
@@ -129,7 +132,8 @@ StatusOr<RefinementChain> RefinementChain::Create(
                                 "' was made for a different frequency plan");
     }
   }
-  return RefinementChain(std::move(settings), max_paths, std::move(calibration));
+  return RefinementChain(
+      std::move(settings), max_paths, std::move(calibration));
 }
 
 RefinementChain::RefinementChain(

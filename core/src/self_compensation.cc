@@ -1,12 +1,11 @@
 #include "tof/self_compensation.h"
 
-#include <cmath>
-#include <numeric>
-#include <string>
-
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
+#include <cmath>
+#include <numeric>
+#include <string>
 
 #include "short_number.h"
 
@@ -19,10 +18,9 @@ Status CheckSweep(const FrequencyPlan& plan,
                   const PhasorMatrix& measured,
                   const std::vector<double>& delays_s) {
   if (measured.rows() != plan.size()) {
-    return InvalidArgument("self-compensation: sweep has " +
-                           std::to_string(measured.rows()) +
-                           " frequency rows, plan has " +
-                           std::to_string(plan.size()));
+    return InvalidArgument(
+        "self-compensation: sweep has " + std::to_string(measured.rows()) +
+        " frequency rows, plan has " + std::to_string(plan.size()));
   }
   if (measured.cols() != static_cast<Eigen::Index>(delays_s.size())) {
     return InvalidArgument("self-compensation: sweep has " +
@@ -30,10 +28,10 @@ Status CheckSweep(const FrequencyPlan& plan,
                            std::to_string(delays_s.size()) + " delays");
   }
   if (measured.cols() < plan.size()) {
-    return InvalidArgument("self-compensation: " +
-                           std::to_string(measured.cols()) +
-                           " sweep delays are fewer than the " +
-                           std::to_string(plan.size()) + " frequencies");
+    return InvalidArgument(
+        "self-compensation: " + std::to_string(measured.cols()) +
+        " sweep delays are fewer than the " + std::to_string(plan.size()) +
+        " frequencies");
   }
   if (!measured.allFinite()) {
     return InvalidArgument("self-compensation: sweep holds NaN or Inf");
@@ -59,7 +57,8 @@ Status CheckNotSingular(const PhasorMatrix& gram,
   if (!(hi > 0) || lo / hi < kMinReciprocalCondition) {
     return InvalidArgument(std::string("self-compensation: ") + name +
                            " is singular (reciprocal condition " +
-                           ShortNumber(hi > 0 ? lo / hi : 0.0) + "); " + meaning);
+                           ShortNumber(hi > 0 ? lo / hi : 0.0) + "); " +
+                           meaning);
   }
   return Status::Ok();
 }
@@ -71,11 +70,12 @@ StatusOr<PhasorMatrix> WeightedCompensation(const FrequencyPlan& plan,
                                             const std::vector<double>& delays_s,
                                             const Eigen::VectorXd& w) {
   const PhasorMatrix ideal = IdealSensingMatrix(plan, delays_s);
-  const PhasorMatrix weighted = measured * w.asDiagonal();   // Phi_l W
-  const PhasorMatrix gram = weighted * measured.adjoint();   // Phi_l W Phi_l^*
-  TOF_RETURN_IF_ERROR(
-      CheckNotSingular(gram, "Phi_l W Phi_l^*",
-                       "the sweep does not excite every frequency independently"));
+  const PhasorMatrix weighted = measured * w.asDiagonal();  // Phi_l W
+  const PhasorMatrix gram = weighted * measured.adjoint();  // Phi_l W Phi_l^*
+  TOF_RETURN_IF_ERROR(CheckNotSingular(
+      gram,
+      "Phi_l W Phi_l^*",
+      "the sweep does not excite every frequency independently"));
   // C gram = Phi_I W Phi_l^*  <=>  gram C^* = Phi_l W Phi_I^* (gram Hermitian).
   const PhasorMatrix rhs = weighted * ideal.adjoint();
   const PhasorMatrix c_adjoint = gram.ldlt().solve(rhs);
@@ -110,11 +110,12 @@ StatusOr<PhasorMatrix> BuildSelfCompensation(
   // whose weights restrict Phi_I to the PDF's support on purpose.)
   const PhasorMatrix ideal = IdealSensingMatrix(plan, delays_s);
   TOF_RETURN_IF_ERROR(CheckNotSingular(
-      ideal * ideal.adjoint(), "Phi_I Phi_I^*",
+      ideal * ideal.adjoint(),
+      "Phi_I Phi_I^*",
       "the sweep's delays do not excite every frequency independently (too "
       "few distinct delays over the period)"));
-  return WeightedCompensation(plan, measured, delays_s,
-                              Eigen::VectorXd::Ones(measured.cols()));
+  return WeightedCompensation(
+      plan, measured, delays_s, Eigen::VectorXd::Ones(measured.cols()));
 }
 
 StatusOr<std::vector<double>> PdfWeights(const std::vector<double>& pdf) {
@@ -148,8 +149,8 @@ StatusOr<PhasorMatrix> BuildPdfSelfCompensation(
   }
   StatusOr<std::vector<double>> w = PdfWeights(pdf);
   if (!w.ok()) return w.status();
-  const Eigen::VectorXd weights =
-      Eigen::Map<const Eigen::VectorXd>(w->data(), static_cast<Eigen::Index>(w->size()));
+  const Eigen::VectorXd weights = Eigen::Map<const Eigen::VectorXd>(
+      w->data(), static_cast<Eigen::Index>(w->size()));
   return WeightedCompensation(plan, measured, delays_s, weights);
 }
 
@@ -157,8 +158,9 @@ Status ValidateCompensation(const PhasorMatrix& c,
                             int frequency_count,
                             bool invertible) {
   if (c.rows() != frequency_count || c.cols() != frequency_count) {
-    return InvalidArgument("compensation matrix is " + std::to_string(c.rows()) +
-                           "x" + std::to_string(c.cols()) + ", expected " +
+    return InvalidArgument("compensation matrix is " +
+                           std::to_string(c.rows()) + "x" +
+                           std::to_string(c.cols()) + ", expected " +
                            std::to_string(frequency_count) + "x" +
                            std::to_string(frequency_count));
   }
@@ -171,10 +173,10 @@ Status ValidateCompensation(const PhasorMatrix& c,
   const double lo = singular.minCoeff();
   if (!(hi > 0)) return InvalidArgument("compensation matrix is zero");
   if (hi > kMaxCompensationGain) {
-    return InvalidArgument("compensation matrix has a gain (singular value) of " +
-                           ShortNumber(hi) + ", above the " +
-                           ShortNumber(kMaxCompensationGain) +
-                           " that keeps amplitudes representable");
+    return InvalidArgument(
+        "compensation matrix has a gain (singular value) of " +
+        ShortNumber(hi) + ", above the " + ShortNumber(kMaxCompensationGain) +
+        " that keeps amplitudes representable");
   }
   if (invertible && lo / hi < kMinCompensationReciprocalCondition) {
     return InvalidArgument(

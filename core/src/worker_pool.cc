@@ -9,7 +9,8 @@ namespace tof {
 WorkerPool::WorkerPool(unsigned threads) {
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
   threads_.reserve(threads);
-  for (unsigned i = 0; i < threads; ++i) threads_.emplace_back([this] { Run(); });
+  for (unsigned i = 0; i < threads; ++i)
+    threads_.emplace_back([this] { Run(); });
 }
 
 WorkerPool::~WorkerPool() {
@@ -88,7 +89,8 @@ void WorkerPool::ParallelFor(
   state->n = n;
   state->grain = grain;
   state->body = &body;
-  const std::size_t helpers = std::min<std::size_t>(chunks - 1, threads_.size());
+  const std::size_t helpers =
+      std::min<std::size_t>(chunks - 1, threads_.size());
   for (std::size_t i = 0; i < helpers; ++i) {
     Submit([state] { state->Work(); });
   }

@@ -2,13 +2,12 @@
 // X_l = sum_k a_k exp(-j w_l t_k) (+ optional complex white noise) and prints
 // the depths each method recovers next to the truth.
 
+#include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
 #include <random>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
 
 #include "tof/baseline_estimator.h"
 #include "tof/frequency_plan.h"
@@ -32,9 +31,9 @@ tof::PhasorVector Synthesize(const tof::FrequencyPlan& plan,
   tof::PhasorVector x = tof::PhasorVector::Zero(plan.size());
   for (int l = 0; l < plan.size(); ++l) {
     for (std::size_t k = 0; k < c.depth_m.size(); ++k) {
-      x[l] += c.amplitude[k] *
-              std::polar(1.0, -plan.angular_frequency(l) *
-                                  tof::DepthToDelay(c.depth_m[k]));
+      x[l] += c.amplitude[k] * std::polar(1.0,
+                                          -plan.angular_frequency(l) *
+                                              tof::DepthToDelay(c.depth_m[k]));
     }
     if (noise_sigma > 0) x[l] += tof::Complex(gauss(rng), gauss(rng));
   }
@@ -45,8 +44,12 @@ std::string Format(const tof::PixelPaths& p) {
   std::string s;
   char buf[64];
   for (int k = 0; k < p.count; ++k) {
-    std::snprintf(buf, sizeof buf, "%s%.3f m (a=%.3f)", k ? ", " : "",
-                  p.depth_m[k], p.amplitude[k]);
+    std::snprintf(buf,
+                  sizeof buf,
+                  "%s%.3f m (a=%.3f)",
+                  k ? ", " : "",
+                  p.depth_m[k],
+                  p.amplitude[k]);
     s += buf;
   }
   return s.empty() ? "-" : s;
@@ -62,7 +65,8 @@ int main(int argc, char** argv) {
   double snr_db = 40.0;
   double lambda = 1000.0;
   std::uint64_t seed = 1;
-  app.add_option("--snr-db", snr_db,
+  app.add_option("--snr-db",
+                 snr_db,
                  "SNR in dB: strongest path's |a|^2 over the complex noise "
                  "variance per coefficient; 'inf' for noise-free")
       ->capture_default_str();
@@ -92,7 +96,8 @@ int main(int argc, char** argv) {
       std::isfinite(snr_db) ? std::pow(10.0, -snr_db / 20.0) : 0.0;
   std::mt19937_64 rng(seed);
   std::printf("16 frequencies, f0 = 4 MHz, range %.2f m, SNR %.1f dB\n\n",
-              plan.unambiguous_range_m(), snr_db);
+              plan.unambiguous_range_m(),
+              snr_db);
   for (const Case& c : cases) {
     const tof::PhasorVector x = Synthesize(plan, c, sigma, rng);
     const int p = static_cast<int>(c.depth_m.size());
@@ -111,7 +116,8 @@ int main(int argc, char** argv) {
       tof::PixelPaths out;
       const int paths = std::min(p, estimator->max_supported_paths());
       tof::Status s = estimator->Estimate(x, paths, &out);
-      std::printf("  %-14s %s\n", name,
+      std::printf("  %-14s %s\n",
+                  name,
                   s.ok() ? Format(out).c_str() : s.ToString().c_str());
     }
     std::printf("\n");

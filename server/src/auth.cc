@@ -28,8 +28,8 @@ WriteAuthorizer::WriteAuthorizer(std::string token,
 grpc::Status WriteAuthorizer::Check(
     const grpc::ServerContextBase& context) const {
   const auto& metadata = context.client_metadata();
-  auto it = metadata.find(grpc::string_ref(kAuthorizationKey.data(),
-                                           kAuthorizationKey.size()));
+  auto it = metadata.find(
+      grpc::string_ref(kAuthorizationKey.data(), kAuthorizationKey.size()));
   if (it == metadata.end()) return CheckHeader(nullptr);
   const std::string value(it->second.data(), it->second.size());
   return CheckHeader(&value);

@@ -34,14 +34,14 @@ grpc::Status CalibrationFromSweep(const v1::BuildFromSweepRequest& r,
   if (eta < n) {
     return Invalid("delays_s: " + std::to_string(eta) +
                    " sweep delays cannot determine an " + std::to_string(n) +
-                   " x " + std::to_string(n) + " compensation (need >= " +
-                   std::to_string(n) + ")");
+                   " x " + std::to_string(n) +
+                   " compensation (need >= " + std::to_string(n) + ")");
   }
   for (int k = 0; k < eta; ++k) {
     const double t = (*delays)[k];
     if (!std::isfinite(t) || t < 0.0) {
-      return Invalid("delays_s[" + std::to_string(k) + "]: " + std::to_string(t) +
-                     " is not a finite non-negative delay");
+      return Invalid("delays_s[" + std::to_string(k) + "]: " +
+                     std::to_string(t) + " is not a finite non-negative delay");
     }
   }
   StatusOr<PhasorMatrix> measured =
@@ -67,8 +67,9 @@ grpc::Status CalibrationFromSweep(const v1::BuildFromSweepRequest& r,
   }
   std::vector<double> pdf;
   if (pdf_sc && wire::IsAbsent(r.depth_pdf())) {
-    return Invalid("depth_pdf: absent; kinds COMPENSATION_KIND_PDF_SC and "
-                   "COMPENSATION_KIND_BOTH weight the sweep by it (eq. 21)");
+    return Invalid(
+        "depth_pdf: absent; kinds COMPENSATION_KIND_PDF_SC and "
+        "COMPENSATION_KIND_BOTH weight the sweep by it (eq. 21)");
   }
   if (pdf_sc || !wire::IsAbsent(r.depth_pdf())) {
     StatusOr<std::vector<double>> p =
@@ -105,10 +106,11 @@ grpc::Status CalibrationFromSweep(const v1::BuildFromSweepRequest& r,
   return grpc::Status::OK;
 }
 
-CalibrationServiceImpl::CalibrationServiceImpl(CalibrationStore* store,
-                                               const WriteAuthorizer* authorizer,
-                                               Metrics* metrics,
-                                               WorkerPool* io)
+CalibrationServiceImpl::CalibrationServiceImpl(
+    CalibrationStore* store,
+    const WriteAuthorizer* authorizer,
+    Metrics* metrics,
+    WorkerPool* io)
     : store_(store), authorizer_(authorizer), metrics_(metrics), io_(io) {}
 
 grpc::ServerUnaryReactor* CalibrationServiceImpl::PutCalibration(
@@ -117,7 +119,11 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::PutCalibration(
     grpc::ByteBuffer* response) {
   grpc::ServerUnaryReactor* reactor = nullptr;
   auto* call = RawUnaryCall<v1::PutCalibrationRequest, v1::Calibration>::Start(
-      request, response, "PutCalibration", metrics_, &reactor,
+      request,
+      response,
+      "PutCalibration",
+      metrics_,
+      &reactor,
       authorizer_->Check(*context));
   if (call == nullptr) return reactor;
   io_->Submit([this, call, peer = context->peer()] {
@@ -126,7 +132,9 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::PutCalibration(
     if (s.ok()) {
       *call->response() = *entry.proto;
       spdlog::info("calibration \"{}\" v{} stored (put by {})",
-                   entry.proto->id(), entry.proto->version(), peer);
+                   entry.proto->id(),
+                   entry.proto->version(),
+                   peer);
     }
     call->Finish(s);
   });
@@ -154,8 +162,12 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::ListCalibrations(
     grpc::ByteBuffer* response) {
   grpc::ServerUnaryReactor* reactor = nullptr;
   auto* call =
-      RawUnaryCall<v1::ListCalibrationsRequest, v1::ListCalibrationsResponse>::Start(
-          request, response, "ListCalibrations", metrics_, &reactor);
+      RawUnaryCall<v1::ListCalibrationsRequest,
+                   v1::ListCalibrationsResponse>::Start(request,
+                                                        response,
+                                                        "ListCalibrations",
+                                                        metrics_,
+                                                        &reactor);
   if (call == nullptr) return reactor;
   std::vector<v1::CalibrationSummary> summaries;
   grpc::Status s = store_->List(call->request().id(), &summaries);
@@ -171,9 +183,14 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::DeleteCalibration(
     grpc::ByteBuffer* response) {
   grpc::ServerUnaryReactor* reactor = nullptr;
   auto* call =
-      RawUnaryCall<v1::DeleteCalibrationRequest, v1::DeleteCalibrationResponse>::Start(
-          request, response, "DeleteCalibration", metrics_, &reactor,
-          authorizer_->Check(*context));
+      RawUnaryCall<v1::DeleteCalibrationRequest,
+                   v1::DeleteCalibrationResponse>::Start(request,
+                                                         response,
+                                                         "DeleteCalibration",
+                                                         metrics_,
+                                                         &reactor,
+                                                         authorizer_->Check(
+                                                             *context));
   if (call == nullptr) return reactor;
   io_->Submit([this, call, peer = context->peer()] {
     const v1::DeleteCalibrationRequest& r = call->request();
@@ -181,8 +198,10 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::DeleteCalibration(
     grpc::Status s = store_->Delete(r.id(), r.version(), &deleted);
     call->response()->set_deleted(deleted);
     if (s.ok()) {
-      spdlog::info("calibration \"{}\": {} version(s) deleted by {}", r.id(),
-                   deleted, peer);
+      spdlog::info("calibration \"{}\": {} version(s) deleted by {}",
+                   r.id(),
+                   deleted,
+                   peer);
     }
     call->Finish(s);
   });
@@ -195,7 +214,11 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::BuildFromSweep(
     grpc::ByteBuffer* response) {
   grpc::ServerUnaryReactor* reactor = nullptr;
   auto* call = RawUnaryCall<v1::BuildFromSweepRequest, v1::Calibration>::Start(
-      request, response, "BuildFromSweep", metrics_, &reactor,
+      request,
+      response,
+      "BuildFromSweep",
+      metrics_,
+      &reactor,
       authorizer_->Check(*context));
   if (call == nullptr) return reactor;
   io_->Submit([this, call, peer = context->peer()] {
@@ -206,7 +229,9 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::BuildFromSweep(
     if (s.ok()) {
       *call->response() = *entry.proto;
       spdlog::info("calibration \"{}\" v{} built from a sweep (by {})",
-                   entry.proto->id(), entry.proto->version(), peer);
+                   entry.proto->id(),
+                   entry.proto->version(),
+                   peer);
     }
     call->Finish(s);
   });

@@ -44,9 +44,8 @@ grpc::Status DecodeStoredCalibration(const std::string& bytes,
   if (proto->id() != id || proto->version() != version) {
     return grpc::Status(grpc::StatusCode::DATA_LOSS,
                         "holds id \"" + proto->id() + "\" version " +
-                            std::to_string(proto->version()) +
-                            ", not \"" + id + "\" version " +
-                            std::to_string(version));
+                            std::to_string(proto->version()) + ", not \"" + id +
+                            "\" version " + std::to_string(version));
   }
   StatusOr<CalibrationData> data = wire::CalibrationFromProto(*proto);
   if (!data.ok()) {
@@ -109,8 +108,7 @@ grpc::Status CalibrationStore::Get(const std::string& id,
 }
 
 grpc::Status CalibrationStore::List(
-    const std::string& id,
-    std::vector<v1::CalibrationSummary>* out) const {
+    const std::string& id, std::vector<v1::CalibrationSummary>* out) const {
   if (!id.empty()) {
     grpc::Status id_ok = CheckCalibrationId(id, "id");
     if (!id_ok.ok()) return id_ok;
@@ -139,11 +137,11 @@ grpc::Status CalibrationStore::Delete(const std::string& id,
   }
   if (deleted) *deleted = 0;
   if (victims.empty()) {
-    return grpc::Status(
-        grpc::StatusCode::NOT_FOUND,
-        version == 0 ? "calibration \"" + id + "\" not found"
-                     : "calibration \"" + id + "\" has no version " +
-                           std::to_string(version));
+    return grpc::Status(grpc::StatusCode::NOT_FOUND,
+                        version == 0
+                            ? "calibration \"" + id + "\" not found"
+                            : "calibration \"" + id + "\" has no version " +
+                                  std::to_string(version));
   }
   std::uint32_t count = 0;
   grpc::Status removed = Remove(id, victims, &count);
@@ -211,8 +209,9 @@ bool CalibrationStore::SnapshotReplace(const std::string& id,
                                        Versions versions) const {
   std::lock_guard<std::mutex> lock(mu_);
   auto it = entries_.find(id);
-  const bool changed = it == entries_.end() ? !versions.empty()
-                                            : !SameVersions(it->second, versions);
+  const bool changed = it == entries_.end()
+                           ? !versions.empty()
+                           : !SameVersions(it->second, versions);
   if (versions.empty()) {
     if (it != entries_.end()) entries_.erase(it);
   } else {

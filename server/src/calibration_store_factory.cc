@@ -18,8 +18,9 @@ grpc::Status OpenCalibrationStore(const std::string& spec,
   if (StartsWith(spec, "dir:")) {
     const std::string path = spec.substr(4);
     if (path.empty()) {
-      return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
-                          "\"dir:\" needs a path (dir:/var/lib/tof/calibrations)");
+      return grpc::Status(
+          grpc::StatusCode::INVALID_ARGUMENT,
+          "\"dir:\" needs a path (dir:/var/lib/tof/calibrations)");
     }
     DirectoryCalibrationStore::Options options;
     options.metrics = metrics;
@@ -41,7 +42,8 @@ grpc::Status OpenCalibrationStore(const std::string& spec,
   const std::string shown =
       spec.find('@') == std::string::npos ? "\"" + spec + "\"" : "the value";
   return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
-                      shown + " is neither dir:PATH nor a PostgreSQL connection "
+                      shown +
+                          " is neither dir:PATH nor a PostgreSQL connection "
                           "string (postgresql://user@host:port/dbname or "
                           "\"host=... dbname=...\")");
 }

@@ -1,6 +1,7 @@
 #include "tof/server/directory_calibration_store.h"
 
 #include <fcntl.h>
+#include <spdlog/spdlog.h>
 #include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -12,8 +13,6 @@
 #include <fstream>
 #include <set>
 #include <sstream>
-
-#include <spdlog/spdlog.h>
 
 #include "tof/wire/calibration_codec.h"
 
@@ -73,7 +72,8 @@ std::string TombstoneName(std::uint32_t version) {
 }
 
 // "v12<suffix>" -> 12; 0 when the name has another form.
-std::uint32_t ParseNumberedName(const std::string& name, std::string_view suffix) {
+std::uint32_t ParseNumberedName(const std::string& name,
+                                std::string_view suffix) {
   if (name.size() < suffix.size() + 2 || name.front() != 'v' ||
       name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) {
     return 0;
@@ -114,7 +114,8 @@ bool RemoveIfAbandoned(const std::string& path) {
   struct stat st {};
   if (::fstat(fd.get(), &st) != 0) return false;
   if (st.st_size == 0) {
-    const auto modified = std::chrono::system_clock::from_time_t(st.st_mtim.tv_sec);
+    const auto modified =
+        std::chrono::system_clock::from_time_t(st.st_mtim.tv_sec);
     if (std::chrono::system_clock::now() - modified < kUnlockedEmptyTempGrace) {
       return false;
     }
@@ -128,7 +129,8 @@ DirectoryCalibrationStore::DirectoryCalibrationStore(std::string dir,
                                                      Options options)
     : dir_(std::move(dir)),
       options_(std::move(options)),
-      fs_(options_.file_system ? *options_.file_system : FileSystem::System()) {}
+      fs_(options_.file_system ? *options_.file_system : FileSystem::System()) {
+}
 
 grpc::Status DirectoryCalibrationStore::SyncDirectory(const std::string& path) {
   FileDescriptor fd(fs_.Open(path, O_RDONLY | O_DIRECTORY | O_CLOEXEC, 0));
@@ -144,8 +146,8 @@ grpc::Status DirectoryCalibrationStore::Open(
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) {
-    return Internal("calibration store dir:" + dir + ": cannot create it: " +
-                    ec.message());
+    return Internal("calibration store dir:" + dir +
+                    ": cannot create it: " + ec.message());
   }
   if (!fs::is_directory(dir, ec)) {
     return Internal("calibration store dir:" + dir + ": not a directory");
@@ -159,8 +161,10 @@ grpc::Status DirectoryCalibrationStore::Open(
     std::lock_guard<std::mutex> lock(store->write_mu_);
     store->ScanAll(&store->report_);
   }
-  spdlog::info("calibration store dir:{}: loaded {} versions, skipped {}", dir,
-               store->report_.loaded, store->report_.problems.size());
+  spdlog::info("calibration store dir:{}: loaded {} versions, skipped {}",
+               dir,
+               store->report_.loaded,
+               store->report_.problems.size());
   if (options.metrics.up) options.metrics.up->Set(1);
   if (options.rescan_interval.count() > 0) {
     store->rescanner_ = std::thread([s = store.get()] { s->RescanLoop(); });
@@ -180,8 +184,8 @@ DirectoryCalibrationStore::~DirectoryCalibrationStore() {
 
 void DirectoryCalibrationStore::RescanLoop() {
   std::unique_lock<std::mutex> lock(stop_mu_);
-  while (!stop_cv_.wait_for(lock, options_.rescan_interval,
-                            [this] { return stop_; })) {
+  while (!stop_cv_.wait_for(
+      lock, options_.rescan_interval, [this] { return stop_; })) {
     lock.unlock();
     Rescan();
     lock.lock();
@@ -313,7 +317,8 @@ DirectoryCalibrationStore::IdScan DirectoryCalibrationStore::ScanId(
       problem("skipping " + path + ": unreadable");
       continue;
     }
-    grpc::Status decoded = DecodeStoredCalibration(bytes.str(), id, version, &entry);
+    grpc::Status decoded =
+        DecodeStoredCalibration(bytes.str(), id, version, &entry);
     if (!decoded.ok()) {
       problem("skipping " + path + ": " + decoded.error_message());
       continue;
@@ -323,9 +328,10 @@ DirectoryCalibrationStore::IdScan DirectoryCalibrationStore::ScanId(
   return scan;
 }
 
-grpc::Status DirectoryCalibrationStore::CreateOnce(const std::string& id_dir,
-                                                   const std::string& final_name,
-                                                   const std::string& bytes) {
+grpc::Status DirectoryCalibrationStore::CreateOnce(
+    const std::string& id_dir,
+    const std::string& final_name,
+    const std::string& bytes) {
   static const std::string host = HostName();
   const std::string final_path = id_dir + "/" + final_name;
   const std::string temp_path =
@@ -348,8 +354,8 @@ grpc::Status DirectoryCalibrationStore::CreateOnce(const std::string& id_dir,
   };
   std::size_t written = 0;
   while (written < bytes.size()) {
-    const ssize_t n =
-        fs_.Write(fd.get(), temp_path, bytes.data() + written, bytes.size() - written);
+    const ssize_t n = fs_.Write(
+        fd.get(), temp_path, bytes.data() + written, bytes.size() - written);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) return fail("write");
     written += static_cast<std::size_t>(n);
@@ -391,8 +397,9 @@ grpc::Status DirectoryCalibrationStore::Insert(v1::Calibration* calibration,
     LoadReport ignored;
     IdScan scan = ScanId(id, &ignored);
     if (scan.highest == UINT32_MAX) {
-      return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
-                          "calibration \"" + id + "\": every version number is used");
+      return grpc::Status(
+          grpc::StatusCode::RESOURCE_EXHAUSTED,
+          "calibration \"" + id + "\": every version number is used");
     }
     const std::uint32_t version = scan.highest + 1;
     calibration->set_version(version);
@@ -405,23 +412,27 @@ grpc::Status DirectoryCalibrationStore::Insert(v1::Calibration* calibration,
     grpc::Status made = CreateOnce(id_dir, VersionFileName(version), bytes);
     if (made.error_code() == grpc::StatusCode::ALREADY_EXISTS) continue;
     if (!made.ok()) {
-      spdlog::error("calibration store: write of {} v{} failed: {}", id, version,
+      spdlog::error("calibration store: write of {} v{} failed: {}",
+                    id,
+                    version,
                     made.error_message());
       return made;
     }
     SnapshotReplace(id, std::move(scan.live));
     if (options_.metrics.write_seconds) {
       options_.metrics.write_seconds->Observe(
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          std::chrono::duration<double>(std::chrono::steady_clock::now() -
+                                        start)
               .count());
     }
     return grpc::Status::OK;
   }
   return grpc::Status(grpc::StatusCode::ABORTED,
-                      "calibration \"" + id + "\": " +
-                          std::to_string(kMaxPutAttempts) +
+                      "calibration \"" + id +
+                          "\": " + std::to_string(kMaxPutAttempts) +
                           " version numbers in a row were taken by other "
-                          "writers of " + description() + "; try again");
+                          "writers of " +
+                          description() + "; try again");
 }
 
 grpc::Status DirectoryCalibrationStore::Remove(
@@ -442,7 +453,8 @@ grpc::Status DirectoryCalibrationStore::Remove(
       ours.push_back(v);
     } else if (errno != EEXIST) {  // EEXIST: another process deleted it
       grpc::Status failed = Internal(ErrnoText("create", tombstone));
-      for (std::uint32_t mine : ours) fs_.Unlink(id_dir + "/" + TombstoneName(mine));
+      for (std::uint32_t mine : ours)
+        fs_.Unlink(id_dir + "/" + TombstoneName(mine));
       return failed;
     }
   }

@@ -1,10 +1,10 @@
 #include "tof/server/logging.h"
 
-#include <memory>
-
 #include <spdlog/pattern_formatter.h>
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
+
+#include <memory>
 
 namespace tof::server {
 namespace {
@@ -37,7 +37,8 @@ class JsonEscapedMessage final : public spdlog::custom_flag_formatter {
           break;
         default:
           if (c < 0x20) {
-            const char esc[] = {'\\', 'u', '0', '0', kHex[c >> 4], kHex[c & 15]};
+            const char esc[] = {
+                '\\', 'u', '0', '0', kHex[c >> 4], kHex[c & 15]};
             dest.append(esc, esc + sizeof(esc));
           } else {
             dest.push_back(ch);

@@ -1,11 +1,10 @@
 // tof-server: the gRPC reconstruction service. See server/README.md.
 
 #include <pthread.h>
+#include <spdlog/spdlog.h>
 
 #include <csignal>
 #include <cstdio>
-
-#include <spdlog/spdlog.h>
 
 #include "tof/server/logging.h"
 #include "tof/server/options.h"
@@ -23,19 +22,22 @@ int main(int argc, char** argv) {
   if (parsed.outcome == ParseOutcome::kExit) return parsed.exit_code;
   tof::server::ServerOptions& options = parsed.options;
 
-  tof::Status logging = tof::server::SetupLogging(options.log_level, options.log_format);
+  tof::Status logging =
+      tof::server::SetupLogging(options.log_level, options.log_format);
   if (!logging.ok()) {
     std::fprintf(stderr, "tof-server: %s\n", logging.message().c_str());
     return 2;
   }
-  for (tof::Status resolved : {tof::server::ResolveToken(&options),
-                                tof::server::ResolveCalibrationStore(&options)}) {
+  for (tof::Status resolved :
+       {tof::server::ResolveToken(&options),
+        tof::server::ResolveCalibrationStore(&options)}) {
     if (!resolved.ok()) {
       spdlog::critical("{}", resolved.message());
       return 2;
     }
   }
-  if (!options.config.empty()) spdlog::info("configuration from {}", options.config);
+  if (!options.config.empty())
+    spdlog::info("configuration from {}", options.config);
 
   // Block the shutdown signals in every thread (the mask is inherited) and
   // wait for them synchronously below.

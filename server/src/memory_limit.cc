@@ -97,11 +97,15 @@ StatusOr<MemoryLimit> DetectMemoryLimit(const std::string& root_dir) {
     best = MemoryLimit{*total, root + "proc/meminfo MemTotal"};
   }
   if (const std::optional<std::string> path = CgroupPath(root, /*v2=*/true)) {
-    TightenAlong(root + "sys/fs/cgroup", *path, "memory.max", "cgroup v2", &best);
+    TightenAlong(
+        root + "sys/fs/cgroup", *path, "memory.max", "cgroup v2", &best);
   }
   if (const std::optional<std::string> path = CgroupPath(root, /*v2=*/false)) {
-    TightenAlong(root + "sys/fs/cgroup/memory", *path, "memory.limit_in_bytes",
-                 "cgroup v1", &best);
+    TightenAlong(root + "sys/fs/cgroup/memory",
+                 *path,
+                 "memory.limit_in_bytes",
+                 "cgroup v1",
+                 &best);
   }
   if (!best) {
     return InvalidArgument(

@@ -1,8 +1,8 @@
 #include "tof/server/metrics.h"
 
-#include "tof/wire/enums.h"
-
 #include <exception>
+
+#include "tof/wire/enums.h"
 
 namespace tof::server {
 
@@ -22,8 +22,9 @@ Metrics::Metrics(const std::string& version, const std::string& kernels)
 
   auto& macropixels = BuildCounter()
                           .Name("tof_macropixels_total")
-                          .Help("Macro-pixels of the frames reconstructed, by "
-                                "frame outcome")
+                          .Help(
+                              "Macro-pixels of the frames reconstructed, by "
+                              "frame outcome")
                           .Register(r);
   macropixels_ok_ = &macropixels.Add({{"status", "ok"}});
   macropixels_error_ = &macropixels.Add({{"status", "error"}});
@@ -49,29 +50,33 @@ Metrics::Metrics(const std::string& version, const std::string& kernels)
                          .Add({});
   frames_in_flight_ = &BuildGauge()
                            .Name("tof_frames_in_flight")
-                           .Help("Frames read but not yet answered, all "
-                                 "streams")
+                           .Help(
+                               "Frames read but not yet answered, all "
+                               "streams")
                            .Register(r)
                            .Add({});
   in_flight_bytes_ = &BuildGauge()
                           .Name("tof_in_flight_bytes")
-                          .Help("Raw request bytes of the frames read but not "
-                                "yet answered, all streams "
-                                "(--max-in-flight-bytes)")
+                          .Help(
+                              "Raw request bytes of the frames read but not "
+                              "yet answered, all streams "
+                              "(--max-in-flight-bytes)")
                           .Register(r)
                           .Add({});
   rejected_streams_ = &BuildCounter()
                            .Name("tof_rejected_streams_total")
-                           .Help("Reconstruct streams refused with "
-                                 "RESOURCE_EXHAUSTED because --max-streams "
-                                 "were open")
+                           .Help(
+                               "Reconstruct streams refused with "
+                               "RESOURCE_EXHAUSTED because --max-streams "
+                               "were open")
                            .Register(r)
                            .Add({});
   admission_wait_ = &BuildHistogram()
                          .Name("tof_admission_wait_seconds")
-                         .Help("Time a stream waited for room in "
-                               "--max-in-flight-bytes before its next read "
-                               "started")
+                         .Help(
+                             "Time a stream waited for room in "
+                             "--max-in-flight-bytes before its next read "
+                             "started")
                          .Register(r)
                          .Add({}, LatencyBuckets());
   calibrations_ = &BuildGauge()
@@ -86,14 +91,16 @@ Metrics::Metrics(const std::string& version, const std::string& kernels)
                    .Add({});
   store_write_ = &BuildHistogram()
                       .Name("tof_calibration_store_write_seconds")
-                      .Help("Time of one calibration put or delete in the "
-                            "store, durable")
+                      .Help(
+                          "Time of one calibration put or delete in the "
+                          "store, durable")
                       .Register(r)
                       .Add({}, LatencyBuckets());
   store_notify_lag_ = &BuildHistogram()
                            .Name("tof_calibration_store_notify_lag_seconds")
-                           .Help("From another replica's calibration write to "
-                                 "this replica's snapshot (clocks of both)")
+                           .Help(
+                               "From another replica's calibration write to "
+                               "this replica's snapshot (clocks of both)")
                            .Register(r)
                            .Add({}, LatencyBuckets());
   BuildGauge()
@@ -143,7 +150,8 @@ const prometheus::Histogram::BucketBoundaries& Metrics::LatencyBuckets() {
 }
 
 void Metrics::CountRpcError(std::string_view method, std::string_view code) {
-  rpc_errors_->Add({{"method", std::string(method)}, {"code", std::string(code)}})
+  rpc_errors_
+      ->Add({{"method", std::string(method)}, {"code", std::string(code)}})
       .Increment();
 }
 

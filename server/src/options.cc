@@ -1,13 +1,12 @@
 #include "tof/server/options.h"
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
-#include <sstream>
-
-#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "tof/server/memory_limit.h"
 
@@ -113,7 +112,8 @@ ParsedOptions ParseServerOptions(int argc,
       "tof-server"};
   app.option_defaults()->always_capture_default();
   app.config_formatter(std::make_shared<JsonConfig>());
-  app.set_config("--config", "",
+  app.set_config("--config",
+                 "",
                  "JSON file with the same keys as the long flags (without "
                  "dashes), e.g. {\"listen\": \"0.0.0.0:50051\", "
                  "\"max-in-flight\": 16}; flags given on the command line "
@@ -121,13 +121,16 @@ ParsedOptions ParseServerOptions(int argc,
   app.set_version_flag("--version", version);
   app.allow_config_extras(CLI::config_extras_mode::error);
 
-  app.add_option("--listen", o.listen,
+  app.add_option("--listen",
+                 o.listen,
                  "gRPC listen address host:port (port 0 picks a free port)");
-  app.add_option("--metrics-listen", o.metrics_listen,
+  app.add_option("--metrics-listen",
+                 o.metrics_listen,
                  "Prometheus /metrics listen address host:port; empty "
                  "disables the endpoint");
   CLI::Option* store = app.add_option(
-      "--calibration-store", o.calibration_store,
+      "--calibration-store",
+      o.calibration_store,
       "where calibrations live: dir:PATH (a directory, created if missing; "
       "processes on one machine may share it) or a PostgreSQL connection "
       "string, postgresql://user@host:port/dbname?sslmode=verify-full or "
@@ -135,39 +138,48 @@ ParsedOptions ParseServerOptions(int argc,
       "created at start-up). Put no password here: libpq reads PGPASSWORD, "
       "PGPASSFILE or passfile=. Default: environment variable "
       "TOF_CALIBRATION_STORE, else dir:./calibrations");
-  app.add_option("--calibration-store-file", o.calibration_store_file,
+  app.add_option("--calibration-store-file",
+                 o.calibration_store_file,
                  "file holding the --calibration-store value (e.g. a mounted "
                  "Secret with the DSN)")
       ->excludes(store);
-  app.add_option("--token-file", o.token_file,
+  app.add_option("--token-file",
+                 o.token_file,
                  "file holding the bearer token that calibration writes "
                  "(put, delete, build-from-sweep) must present as "
                  "'authorization: Bearer <token>'; default: environment "
                  "variable TOF_SERVER_TOKEN");
-  app.add_flag("--allow-unauthenticated-writes", o.allow_unauthenticated_writes,
+  app.add_flag("--allow-unauthenticated-writes",
+               o.allow_unauthenticated_writes,
                "accept calibration writes without a token when no token is "
                "configured (otherwise they get PERMISSION_DENIED)");
-  app.add_option("--tls-cert", o.tls_cert,
+  app.add_option("--tls-cert",
+                 o.tls_cert,
                  "PEM server certificate chain; enables TLS (needs --tls-key)");
   app.add_option("--tls-key", o.tls_key, "PEM private key of --tls-cert");
-  app.add_option("--tls-client-ca", o.tls_client_ca,
+  app.add_option("--tls-client-ca",
+                 o.tls_client_ca,
                  "PEM CA bundle; when given, clients must present a "
                  "certificate signed by it (mutual TLS)");
-  app.add_option("--workers", o.workers,
+  app.add_option("--workers",
+                 o.workers,
                  "worker threads for frame reconstruction; 0 = every core")
       ->check(CLI::Range(0u, 4096u));
-  app.add_option("--max-in-flight", o.max_in_flight,
+  app.add_option("--max-in-flight",
+                 o.max_in_flight,
                  "frames per stream read but not yet answered; the server "
                  "stops reading a stream when it is full (a stream may ask "
                  "for fewer)")
       ->check(CLI::Range(1u, 1024u));
-  app.add_option("--max-streams", o.max_streams,
+  app.add_option("--max-streams",
+                 o.max_streams,
                  "Reconstruct streams open at once, all clients; one more is "
                  "refused with RESOURCE_EXHAUSTED; 0 = one per 64 MiB of the "
                  "memory limit (the cgroup's, else the machine's RAM), at "
                  "least 4")
       ->check(CLI::Range(0u, 1000000u));
-  app.add_option("--max-in-flight-bytes", o.max_in_flight_bytes,
+  app.add_option("--max-in-flight-bytes",
+                 o.max_in_flight_bytes,
                  "bytes of frames read but not yet answered, all streams "
                  "together (each frame's request size until its result is "
                  "written); when full the server stops reading and HTTP/2 "
@@ -175,13 +187,15 @@ ParsedOptions ParseServerOptions(int argc,
                  "still passes when nothing else is in flight; also sizes "
                  "gRPC's buffer quota; 0 = a quarter of the memory limit")
       ->check(CLI::Range(std::uint64_t{0}, std::uint64_t{1} << 50));
-  app.add_option("--max-connection-age-s", o.max_connection_age_s,
+  app.add_option("--max-connection-age-s",
+                 o.max_connection_age_s,
                  "connections older than this get GOAWAY (gRPC adds +-10 % "
                  "jitter) and --grace-period-s for their RPCs, then close, "
                  "so long-lived clients move to replicas added since; 0 = "
                  "never")
       ->check(CLI::Range(0.0, 1e7));
-  app.add_option("--inline-frame-subpixels", o.inline_frame_subpixels,
+  app.add_option("--inline-frame-subpixels",
+                 o.inline_frame_subpixels,
                  "frames of at most this many subpixels (rows x cols) are "
                  "reconstructed in one piece on the gRPC thread that read "
                  "them (no hand-off to the workers: the small-frame fast "
@@ -190,24 +204,28 @@ ParsedOptions ParseServerOptions(int argc,
                  "workers, else 0 (gRPC's callback threads, "
                  "max(2, min(16, cores / 2)), cannot use more cores)")
       ->check(CLI::Range(std::int64_t{-1}, std::int64_t{1} << 40));
-  app.add_option("--max-message-bytes", o.max_message_bytes,
+  app.add_option("--max-message-bytes",
+                 o.max_message_bytes,
                  "largest gRPC message accepted or sent, bytes; larger "
                  "requests get RESOURCE_EXHAUSTED (a 1024x1024 four-tap "
                  "float32 frame is 16 MiB)")
       ->check(CLI::Range(std::size_t{4096}, std::size_t{2047} * kMebibyte));
-  app.add_option("--max-cadzow-pixel-iterations", o.max_cadzow_pixel_iterations,
+  app.add_option("--max-cadzow-pixel-iterations",
+                 o.max_cadzow_pixel_iterations,
                  "largest Cadzow denoising work per frame a stream may ask "
                  "for, macro-pixels x cadzow_iterations (one SVD each); "
                  "larger requests are refused at configuration time; 0 = "
                  "unlimited")
       ->check(CLI::Range(std::uint64_t{0}, std::uint64_t{1} << 50));
-  app.add_option("--grace-period-s", o.grace_period_s,
+  app.add_option("--grace-period-s",
+                 o.grace_period_s,
                  "on SIGTERM/SIGINT: seconds in-flight RPCs get to finish "
                  "before they are cancelled")
       ->check(CLI::Range(0.0, 3600.0));
   app.add_option("--log-level", o.log_level, "log level")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
-  app.add_option("--log-format", o.log_format,
+  app.add_option("--log-format",
+                 o.log_format,
                  "log format: text (human) or json (one object per line)")
       ->check(CLI::IsMember({"text", "json"}));
 
@@ -227,7 +245,8 @@ ParsedOptions ParseServerOptions(int argc,
 Status ResolveToken(ServerOptions* options) {
   if (!options->token_file.empty()) {
     StatusOr<std::string> text = ReadTextFile(options->token_file);
-    if (!text.ok()) return InvalidArgument("--token-file: " + text.status().message());
+    if (!text.ok())
+      return InvalidArgument("--token-file: " + text.status().message());
     options->token = Trim(*text);
     if (options->token.empty()) {
       return InvalidArgument("--token-file: " + options->token_file +
@@ -245,7 +264,8 @@ Status ResolveCalibrationStore(ServerOptions* options) {
   if (!options->calibration_store_file.empty()) {
     StatusOr<std::string> text = ReadTextFile(options->calibration_store_file);
     if (!text.ok()) {
-      return InvalidArgument("--calibration-store-file: " + text.status().message());
+      return InvalidArgument("--calibration-store-file: " +
+                             text.status().message());
     }
     options->calibration_store = Trim(*text);
     if (options->calibration_store.empty()) {
@@ -256,16 +276,17 @@ Status ResolveCalibrationStore(ServerOptions* options) {
   }
   if (!options->calibration_store.empty()) return Status::Ok();
   const char* env = std::getenv(kCalibrationStoreEnvironmentVariable);
-  options->calibration_store =
-      env != nullptr && !Trim(env).empty() ? Trim(env) : kDefaultCalibrationStore;
+  options->calibration_store = env != nullptr && !Trim(env).empty()
+                                   ? Trim(env)
+                                   : kDefaultCalibrationStore;
   return Status::Ok();
 }
 
 std::size_t InlineFrameSubpixels(const ServerOptions& options,
                                  unsigned workers) {
   if (options.inline_frame_subpixels != kInlineFrameSubpixelsAuto) {
-    return static_cast<std::size_t>(std::max<std::int64_t>(
-        0, options.inline_frame_subpixels));
+    return static_cast<std::size_t>(
+        std::max<std::int64_t>(0, options.inline_frame_subpixels));
   }
   return workers <= 2 ? kDefaultInlineFrameSubpixels : 0;
 }
@@ -286,8 +307,10 @@ Status ResolveAdmission(ServerOptions* options, const std::string& root) {
   }
   StatusOr<MemoryLimit> limit = DetectMemoryLimit(root);
   if (!limit.ok()) {
-    return InvalidArgument("--max-in-flight-bytes, --max-streams: no default "
-                           "without a " + limit.status().message());
+    return InvalidArgument(
+        "--max-in-flight-bytes, --max-streams: no default "
+        "without a " +
+        limit.status().message());
   }
   if (options->max_in_flight_bytes == 0) {
     options->max_in_flight_bytes = DefaultMaxInFlightBytes(limit->bytes);
@@ -302,7 +325,8 @@ Status ResolveAdmission(ServerOptions* options, const std::string& root) {
 
 std::uint64_t GrpcBufferQuotaBytes(std::uint64_t max_in_flight_bytes,
                                    std::size_t max_message_bytes) {
-  return max_in_flight_bytes + 2 * static_cast<std::uint64_t>(max_message_bytes);
+  return max_in_flight_bytes +
+         2 * static_cast<std::uint64_t>(max_message_bytes);
 }
 
 Status ValidateServerOptions(const ServerOptions& o) {
@@ -314,11 +338,14 @@ Status ValidateServerOptions(const ServerOptions& o) {
     return InvalidArgument("--tls-client-ca needs --tls-cert and --tls-key");
   }
   for (const auto& [flag, path] :
-       {std::pair{"--tls-cert", &o.tls_cert}, std::pair{"--tls-key", &o.tls_key},
+       {std::pair{"--tls-cert", &o.tls_cert},
+        std::pair{"--tls-key", &o.tls_key},
         std::pair{"--tls-client-ca", &o.tls_client_ca}}) {
     if (path->empty()) continue;
     StatusOr<std::string> text = ReadTextFile(*path);
-    if (!text.ok()) return InvalidArgument(std::string(flag) + ": " + text.status().message());
+    if (!text.ok())
+      return InvalidArgument(std::string(flag) + ": " +
+                             text.status().message());
   }
   return Status::Ok();
 }

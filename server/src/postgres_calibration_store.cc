@@ -1,13 +1,12 @@
 #include "tof/server/postgres_calibration_store.h"
 
 #include <poll.h>
+#include <spdlog/spdlog.h>
 #include <sys/eventfd.h>
 #include <unistd.h>
 
 #include <random>
 #include <sstream>
-
-#include <spdlog/spdlog.h>
 
 #include "tof/wire/array_codec.h"
 
@@ -63,22 +62,25 @@ grpc::Status MigratePostgresSchema(PostgresConnection& conn) {
   for (const std::string& sql :
        {std::string("SELECT pg_advisory_xact_lock(") + kMigrationLockKey + ")",
         std::string("CREATE TABLE IF NOT EXISTS tof_schema_migrations ("
-        "  version integer PRIMARY KEY,"
-        "  description text NOT NULL,"
-        "  applied_at timestamptz NOT NULL DEFAULT now())")}) {
+                    "  version integer PRIMARY KEY,"
+                    "  description text NOT NULL,"
+                    "  applied_at timestamptz NOT NULL DEFAULT now())")}) {
     s = conn.Exec(sql);
     if (!s.ok()) return fail(s);
   }
   PostgresResult applied;
-  s = conn.Exec("SELECT coalesce(max(version), 0) FROM tof_schema_migrations", {},
+  s = conn.Exec("SELECT coalesce(max(version), 0) FROM tof_schema_migrations",
+                {},
                 &applied);
   if (!s.ok()) return fail(s);
   const int current = std::stoi(applied.value(0, 0));
   const int known = Migrations().back().version;
   if (current > known) {
-    spdlog::warn("calibration store: schema version {} is newer than this "
-                 "server's {}; using it as is",
-                 current, known);
+    spdlog::warn(
+        "calibration store: schema version {} is newer than this "
+        "server's {}; using it as is",
+        current,
+        known);
   }
   for (const Migration& m : Migrations()) {
     if (m.version <= current) continue;
@@ -87,10 +89,12 @@ grpc::Status MigratePostgresSchema(PostgresConnection& conn) {
       if (!s.ok()) return fail(s);
     }
     s = conn.Exec(
-        "INSERT INTO tof_schema_migrations (version, description) VALUES ($1, $2)",
+        "INSERT INTO tof_schema_migrations (version, description) VALUES ($1, "
+        "$2)",
         {{Text(m.version)}, {m.description}});
     if (!s.ok()) return fail(s);
-    spdlog::info("calibration store: applied schema migration {} ({})", m.version,
+    spdlog::info("calibration store: applied schema migration {} ({})",
+                 m.version,
                  m.description);
   }
   return conn.Exec("COMMIT");
@@ -117,9 +121,11 @@ grpc::Status PostgresCalibrationStore::Open(
   if (options.metrics.up) options.metrics.up->Set(0);
   grpc::Status first = store->ConnectListener();
   if (!first.ok()) {
-    spdlog::warn("calibration store {}: {}; starting without calibrations, "
-                 "writes refused until it is reachable",
-                 store->description(), first.error_message());
+    spdlog::warn(
+        "calibration store {}: {}; starting without calibrations, "
+        "writes refused until it is reachable",
+        store->description(),
+        first.error_message());
     store->SetUp(false, first.error_message());
   }
   store->listener_thread_ = std::thread([s = store.get()] { s->ListenLoop(); });
@@ -155,9 +161,11 @@ void PostgresCalibrationStore::SetUp(bool up, const std::string& reason) {
       spdlog::info("calibration store {}: connected; writes accepted",
                    description());
     } else {
-      spdlog::error("calibration store {}: unavailable ({}); serving the "
-                    "cached calibrations, writes refused",
-                    description(), reason);
+      spdlog::error(
+          "calibration store {}: unavailable ({}); serving the "
+          "cached calibrations, writes refused",
+          description(),
+          reason);
     }
     NotifyObserver();
   }
@@ -166,20 +174,23 @@ void PostgresCalibrationStore::SetUp(bool up, const std::string& reason) {
 bool PostgresCalibrationStore::WaitWritable(
     std::chrono::milliseconds timeout) const {
   std::unique_lock<std::mutex> lock(state_mu_);
-  return state_cv_.wait_for(lock, timeout, [this] { return up_.load() || stop_; }) &&
-         up_.load();
+  return state_cv_.wait_for(lock, timeout, [this] {
+    return up_.load() || stop_;
+  }) && up_.load();
 }
 
-grpc::Status PostgresCalibrationStore::Unavailable(const std::string& why) const {
-  return grpc::Status(grpc::StatusCode::UNAVAILABLE,
-                      "calibration store " + description() +
-                          " cannot take writes now: " + why);
+grpc::Status PostgresCalibrationStore::Unavailable(
+    const std::string& why) const {
+  return grpc::Status(
+      grpc::StatusCode::UNAVAILABLE,
+      "calibration store " + description() + " cannot take writes now: " + why);
 }
 
 grpc::Status PostgresCalibrationStore::ConnectListener() {
   listener_.reset();
   std::unique_ptr<PostgresConnection> conn;
-  grpc::Status s = PostgresConnection::Connect(dsn_, options_.query_timeout, &conn);
+  grpc::Status s =
+      PostgresConnection::Connect(dsn_, options_.query_timeout, &conn);
   if (!s.ok()) return s;
   s = MigratePostgresSchema(*conn);
   if (!s.ok()) return s;
@@ -197,8 +208,10 @@ grpc::Status PostgresCalibrationStore::ConnectListener() {
 grpc::Status PostgresCalibrationStore::LoadAll(PostgresConnection& conn) {
   PostgresResult rows;
   grpc::Status s = conn.Exec(
-      "SELECT id, version, body FROM calibrations ORDER BY id, version", {},
-      &rows, /*binary_results=*/true);
+      "SELECT id, version, body FROM calibrations ORDER BY id, version",
+      {},
+      &rows,
+      /*binary_results=*/true);
   if (!s.ok()) return s;
   std::map<std::string, Versions> all;
   int skipped = 0;
@@ -207,10 +220,14 @@ grpc::Status PostgresCalibrationStore::LoadAll(PostgresConnection& conn) {
     const auto version = static_cast<std::uint32_t>(rows.binary_int(r, 1));
     Entry entry;
     if (!SnapshotFind(id, version, &entry)) {  // rows are never rewritten
-      grpc::Status decoded = DecodeStoredCalibration(rows.value(r, 2), id, version, &entry);
+      grpc::Status decoded =
+          DecodeStoredCalibration(rows.value(r, 2), id, version, &entry);
       if (!decoded.ok()) {
-        spdlog::error("calibration store {}: skipping {} v{}: {}", description(),
-                      id, version, decoded.error_message());
+        spdlog::error("calibration store {}: skipping {} v{}: {}",
+                      description(),
+                      id,
+                      version,
+                      decoded.error_message());
         ++skipped;
         continue;
       }
@@ -219,7 +236,9 @@ grpc::Status PostgresCalibrationStore::LoadAll(PostgresConnection& conn) {
   }
   const bool changed = SnapshotReplaceAll(std::move(all));
   spdlog::info("calibration store {}: loaded {} versions, skipped {}",
-               description(), rows.rows() - skipped, skipped);
+               description(),
+               rows.rows() - skipped,
+               skipped);
   if (changed) NotifyObserver();
   return grpc::Status::OK;
 }
@@ -231,7 +250,8 @@ void PostgresCalibrationStore::Apply(const PostgresNotification& n) {
   std::uint32_t version = 0;
   if (!(in >> op >> sent_ns >> id >> version) || version == 0) {
     spdlog::warn("calibration store {}: ignoring notification \"{}\"",
-                 description(), n.payload);
+                 description(),
+                 n.payload);
     return;
   }
   bool changed = false;
@@ -242,26 +262,34 @@ void PostgresCalibrationStore::Apply(const PostgresNotification& n) {
     PostgresResult row;
     grpc::Status s = listener_->Exec(
         "SELECT body FROM calibrations WHERE id = $1 AND version = $2",
-        {{id}, {Text(version)}}, &row, /*binary_results=*/true);
+        {{id}, {Text(version)}},
+        &row,
+        /*binary_results=*/true);
     if (!s.ok()) {
-      spdlog::warn("calibration store {}: cannot read {} v{}: {}", description(),
-                   id, version, s.error_message());
+      spdlog::warn("calibration store {}: cannot read {} v{}: {}",
+                   description(),
+                   id,
+                   version,
+                   s.error_message());
       return;  // a lost connection is found by the loop; the reload catches up
     }
     if (row.rows() == 0) return;  // deleted again already
     Entry entry;
     s = DecodeStoredCalibration(row.value(0, 0), id, version, &entry);
     if (!s.ok()) {
-      spdlog::error("calibration store {}: skipping {} v{}: {}", description(),
-                    id, version, s.error_message());
+      spdlog::error("calibration store {}: skipping {} v{}: {}",
+                    description(),
+                    id,
+                    version,
+                    s.error_message());
       return;
     }
     SnapshotPut(std::move(entry));
     changed = true;
   }
   if (changed && options_.metrics.notify_lag_seconds) {
-    options_.metrics.notify_lag_seconds->Observe(
-        std::max<double>(0.0, static_cast<double>(NowUnixNs() - sent_ns) * 1e-9));
+    options_.metrics.notify_lag_seconds->Observe(std::max<double>(
+        0.0, static_cast<double>(NowUnixNs() - sent_ns) * 1e-9));
   }
   if (changed) NotifyObserver();
 }
@@ -292,7 +320,8 @@ void PostgresCalibrationStore::ListenLoop() {
       last_traffic = Clock::now();
     }
     pollfd fds[2] = {{listener_->socket(), POLLIN, 0}, {wake_fd_, POLLIN, 0}};
-    const int n = ::poll(fds, 2, static_cast<int>(options_.ping_interval.count()));
+    const int n =
+        ::poll(fds, 2, static_cast<int>(options_.ping_interval.count()));
     if (fds[1].revents & POLLIN) break;
     grpc::Status s = grpc::Status::OK;
     if (n > 0) {
@@ -364,7 +393,8 @@ grpc::Status PostgresCalibrationStore::Insert(v1::Calibration* calibration,
       "INSERT INTO calibration_counters AS c (id, last_version) VALUES ($1, 1) "
       "ON CONFLICT (id) DO UPDATE SET last_version = c.last_version + 1 "
       "RETURNING last_version",
-      {{calibration->id()}}, &next);
+      {{calibration->id()}},
+      &next);
   if (!s.ok()) return fail(s);
   const std::int64_t version = std::stoll(next.value(0, 0));
   if (version > UINT32_MAX) {
@@ -426,9 +456,11 @@ grpc::Status PostgresCalibrationStore::Remove(
   s = conn->Exec(
       "WITH gone AS (DELETE FROM calibrations "
       "  WHERE id = $1 AND version = ANY ($2::bigint[]) RETURNING version) "
-      "SELECT version, pg_notify($3, 'delete ' || $4 || ' ' || $1 || ' ' || version) "
+      "SELECT version, pg_notify($3, 'delete ' || $4 || ' ' || $1 || ' ' || "
+      "version) "
       "FROM gone",
-      {{id}, {array}, {kChannel}, {Text(NowUnixNs())}}, &gone);
+      {{id}, {array}, {kChannel}, {Text(NowUnixNs())}},
+      &gone);
   if (!s.ok()) {
     return s.error_code() == grpc::StatusCode::UNAVAILABLE
                ? Unavailable(s.error_message())

@@ -1,14 +1,13 @@
 #include "tof/server/postgres_connection.h"
 
 #include <endian.h>
+#include <libpq-fe.h>
 #include <poll.h>
+#include <spdlog/spdlog.h>
 
 #include <cerrno>
 #include <cstring>
 #include <map>
-
-#include <libpq-fe.h>
-#include <spdlog/spdlog.h>
 
 namespace tof::server {
 namespace {
@@ -17,8 +16,8 @@ using Clock = std::chrono::steady_clock;
 
 // What this server sets unless the connection string does.
 const std::pair<const char*, const char*> kDefaults[] = {
-    {"connect_timeout", "3"},       // seconds per address tried
-    {"keepalives", "1"},            // find a dead peer on an idle connection
+    {"connect_timeout", "3"},  // seconds per address tried
+    {"keepalives", "1"},       // find a dead peer on an idle connection
     {"keepalives_idle", "10"},
     {"keepalives_interval", "3"},
     {"keepalives_count", "3"},
@@ -42,9 +41,10 @@ std::string Trimmed(const char* text) {
 bool IsTransient(const std::string& sqlstate) {
   return sqlstate.rfind("08", 0) == 0 ||  // connection exception
          sqlstate.rfind("53", 0) == 0 ||  // insufficient resources
-         sqlstate == "57P01" || sqlstate == "57P02" ||  // admin / crash shutdown
-         sqlstate == "57P03" ||                          // cannot connect now
-         sqlstate == "57014";                            // statement timeout
+         sqlstate == "57P01" ||
+         sqlstate == "57P02" ||  // admin / crash shutdown
+         sqlstate == "57P03" ||  // cannot connect now
+         sqlstate == "57014";    // statement timeout
 }
 
 }  // namespace
@@ -85,15 +85,18 @@ grpc::Status ParsePostgresDsn(const std::string& dsn, PostgresDsn* out) {
 PostgresResult::PostgresResult(pg_result* result)
     : result_(result, [](pg_result* r) { PQclear(r); }) {}
 
-int PostgresResult::rows() const { return result_ ? PQntuples(result_.get()) : 0; }
+int PostgresResult::rows() const {
+  return result_ ? PQntuples(result_.get()) : 0;
+}
 
 bool PostgresResult::is_null(int row, int column) const {
   return PQgetisnull(result_.get(), row, column) != 0;
 }
 
 std::string PostgresResult::value(int row, int column) const {
-  return std::string(PQgetvalue(result_.get(), row, column),
-                     static_cast<std::size_t>(PQgetlength(result_.get(), row, column)));
+  return std::string(
+      PQgetvalue(result_.get(), row, column),
+      static_cast<std::size_t>(PQgetlength(result_.get(), row, column)));
 }
 
 std::int64_t PostgresResult::binary_int(int row, int column) const {
@@ -112,15 +115,17 @@ std::int64_t PostgresResult::binary_int(int row, int column) const {
   return 0;
 }
 
-PostgresConnection::PostgresConnection(pg_conn* conn, std::string description,
+PostgresConnection::PostgresConnection(pg_conn* conn,
+                                       std::string description,
                                        std::chrono::milliseconds timeout)
     : conn_(conn), description_(std::move(description)), timeout_(timeout) {}
 
 PostgresConnection::~PostgresConnection() { PQfinish(conn_); }
 
-grpc::Status PostgresConnection::Connect(const PostgresDsn& dsn,
-                                         std::chrono::milliseconds timeout,
-                                         std::unique_ptr<PostgresConnection>* out) {
+grpc::Status PostgresConnection::Connect(
+    const PostgresDsn& dsn,
+    std::chrono::milliseconds timeout,
+    std::unique_ptr<PostgresConnection>* out) {
   std::vector<const char*> keywords;
   std::vector<const char*> values;
   for (std::size_t i = 0; i < dsn.keywords.size(); ++i) {
@@ -131,7 +136,8 @@ grpc::Status PostgresConnection::Connect(const PostgresDsn& dsn,
   values.push_back(nullptr);
   pg_conn* conn = PQconnectdbParams(keywords.data(), values.data(), 0);
   if (conn == nullptr || PQstatus(conn) != CONNECTION_OK) {
-    const std::string reason = conn ? Trimmed(PQerrorMessage(conn)) : "out of memory";
+    const std::string reason =
+        conn ? Trimmed(PQerrorMessage(conn)) : "out of memory";
     PQfinish(conn);
     return grpc::Status(grpc::StatusCode::UNAVAILABLE,
                         dsn.description + ": cannot connect: " + reason);
@@ -146,9 +152,11 @@ grpc::Status PostgresConnection::Connect(const PostgresDsn& dsn,
         spdlog::debug("postgresql: {}", Trimmed(message));
       },
       nullptr);
-  if (PQsetnonblocking(conn, 1) != 0) return c->Broken("cannot go non-blocking");
-  grpc::Status set = c->Exec("SELECT set_config('statement_timeout', $1, false)",
-                             {{std::to_string(timeout.count())}});
+  if (PQsetnonblocking(conn, 1) != 0)
+    return c->Broken("cannot go non-blocking");
+  grpc::Status set =
+      c->Exec("SELECT set_config('statement_timeout', $1, false)",
+              {{std::to_string(timeout.count())}});
   if (!set.ok()) return set;
   *out = std::move(c);
   return grpc::Status::OK;
@@ -165,15 +173,17 @@ bool PostgresConnection::CheckIdle() {
   return usable();
 }
 
-int PostgresConnection::socket() const { return usable() ? PQsocket(conn_) : -1; }
+int PostgresConnection::socket() const {
+  return usable() ? PQsocket(conn_) : -1;
+}
 
 int PostgresConnection::backend_pid() const { return PQbackendPID(conn_); }
 
 grpc::Status PostgresConnection::Broken(const std::string& what) {
   usable_ = false;
-  return grpc::Status(grpc::StatusCode::UNAVAILABLE,
-                      description_ + ": " + what + ": " +
-                          Trimmed(PQerrorMessage(conn_)));
+  return grpc::Status(
+      grpc::StatusCode::UNAVAILABLE,
+      description_ + ": " + what + ": " + Trimmed(PQerrorMessage(conn_)));
 }
 
 grpc::Status PostgresConnection::Exec(const std::string& sql,
@@ -192,8 +202,13 @@ grpc::Status PostgresConnection::Exec(const std::string& sql,
     lengths.push_back(static_cast<int>(p.value.size()));
     formats.push_back(p.binary ? 1 : 0);
   }
-  if (!PQsendQueryParams(conn_, sql.c_str(), static_cast<int>(params.size()),
-                         nullptr, values.data(), lengths.data(), formats.data(),
+  if (!PQsendQueryParams(conn_,
+                         sql.c_str(),
+                         static_cast<int>(params.size()),
+                         nullptr,
+                         values.data(),
+                         lengths.data(),
+                         formats.data(),
                          binary_results ? 1 : 0)) {
     return Broken("cannot send query");
   }
@@ -264,8 +279,8 @@ grpc::Status PostgresConnection::TakeNotifications(
   }
   if (!PQconsumeInput(conn_)) return Broken("connection lost");
   while (PGnotify* n = PQnotifies(conn_)) {
-    out->push_back({n->relname ? n->relname : "", n->extra ? n->extra : "",
-                    n->be_pid});
+    out->push_back(
+        {n->relname ? n->relname : "", n->extra ? n->extra : "", n->be_pid});
     PQfreemem(n);
   }
   return grpc::Status::OK;

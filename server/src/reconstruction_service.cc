@@ -1,13 +1,13 @@
 #include "tof/server/reconstruction_service.h"
 
+#include <spdlog/spdlog.h>
+
 #include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <spdlog/spdlog.h>
 
 #include "tof/server/raw_messages.h"
 
@@ -180,7 +180,8 @@ class ReconstructStream final
       std::lock_guard<std::mutex> lock(service_->streams_mu_);
       service_->streams_.erase(this);
     }
-    service_->metrics_->frames_in_flight().Decrement(static_cast<double>(in_flight_));
+    service_->metrics_->frames_in_flight().Decrement(
+        static_cast<double>(in_flight_));
     service_->metrics_->active_streams().Decrement();
     service_->stats_.live_streams.fetch_sub(1);
     // account_ (destroyed after this body) gives back what the stream
@@ -203,8 +204,7 @@ class ReconstructStream final
     if (!end_status_) end_status_ = std::move(status);
   }
   void EndCancelledLocked() {
-    EndLocked(grpc::Status(grpc::StatusCode::CANCELLED,
-                           kCancelledMessage));
+    EndLocked(grpc::Status(grpc::StatusCode::CANCELLED, kCancelledMessage));
   }
 
   // Validating the config and building the pipeline (an IDFT grid can take
@@ -224,8 +224,8 @@ class ReconstructStream final
     ++refs_;
     service_->pool_->Submit([this, config] {
       Session session;
-      grpc::Status opened = OpenSession(*config, *service_->store_,
-                                        service_->limits_, &session);
+      grpc::Status opened =
+          OpenSession(*config, *service_->store_, service_->limits_, &session);
       {
         std::lock_guard<std::mutex> lock(mu_);
         configuring_ = false;
@@ -244,13 +244,17 @@ class ReconstructStream final
 
   void LogSessionLocked() const {
     const auto& s = session_->settings;
-    spdlog::debug("stream {}: {}x{} subpixels, {}, max_paths {}, calibration "
-                  "\"{}\" v{}, max_in_flight {}",
-                  peer_, s.geometry.rows, s.geometry.cols,
-                  MethodName(s.pipeline.method), s.pipeline.max_paths,
-                  session_->calibration ? session_->calibration->id : "",
-                  session_->calibration ? session_->calibration->version : 0,
-                  session_->max_in_flight);
+    spdlog::debug(
+        "stream {}: {}x{} subpixels, {}, max_paths {}, calibration "
+        "\"{}\" v{}, max_in_flight {}",
+        peer_,
+        s.geometry.rows,
+        s.geometry.cols,
+        MethodName(s.pipeline.method),
+        s.pipeline.max_paths,
+        session_->calibration ? session_->calibration->id : "",
+        session_->calibration ? session_->calibration->version : 0,
+        session_->max_in_flight);
   }
 
   // A frame accepted by the stream, to be reconstructed.
@@ -260,7 +264,7 @@ class ReconstructStream final
     std::shared_ptr<const Session> session;
     Clock::time_point received;
     std::string request_error;  // why the request is not a frame, or empty
-    bool split;          // over the pool (large frames) or in one piece
+    bool split;                 // over the pool (large frames) or in one piece
     InFlightBudget::Charge charge;  // its request bytes in the budget
   };
 
@@ -311,8 +315,9 @@ class ReconstructStream final
       service_->stats_.frames_inline.fetch_add(1);
       return task;
     }
-    service_->pool_->Submit(
-        [this, task = std::move(task)]() mutable { RunFrame(std::move(task)); });
+    service_->pool_->Submit([this, task = std::move(task)]() mutable {
+      RunFrame(std::move(task));
+    });
     return std::nullopt;
   }
 
@@ -321,13 +326,19 @@ class ReconstructStream final
     v1::DepthResult result;
     if (!cancellation_.cancelled()) {
       if (!task.request_error.empty()) {
-        result.set_status_code(static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
+        result.set_status_code(
+            static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
         result.set_error_message(task.request_error);
         service_->metrics_->frames_error().Increment();
       } else {
-        ProcessFrame(*task.session, *task.frame,
-                     task.split ? service_->pool_ : nullptr, service_->metrics_,
-                     task.received, Clock::now(), &cancellation_, &result);
+        ProcessFrame(*task.session,
+                     *task.frame,
+                     task.split ? service_->pool_ : nullptr,
+                     service_->metrics_,
+                     task.received,
+                     Clock::now(),
+                     &cancellation_,
+                     &result);
       }
     }
     // The request's bytes are freed here; only the result waits.
@@ -417,7 +428,8 @@ class ReconstructStream final
       read_in_flight_ = true;
       a.read = true;
     }
-    if (reads_done_ && in_flight_ == 0 && !read_in_flight_ && !write_in_flight_) {
+    if (reads_done_ && in_flight_ == 0 && !read_in_flight_ &&
+        !write_in_flight_) {
       finished_ = true;
       a.finish = grpc::Status::OK;
     } else if (draining_ && in_flight_ == 0) {
@@ -443,7 +455,8 @@ class ReconstructStream final
       lock.unlock();
       if (a.cancel_reservation) account_.CancelReservation();
       if (a.write) {
-        const grpc::Status serialized = SerializeResponse(*a.write, &write_bytes_);
+        const grpc::Status serialized =
+            SerializeResponse(*a.write, &write_bytes_);
         a.write.reset();
         if (serialized.ok()) {
           StartWrite(&write_bytes_);
@@ -465,7 +478,8 @@ class ReconstructStream final
               a.finish->error_code() == grpc::StatusCode::CANCELLED ||
               a.finish->error_message() == kDrainingMessage;
           spdlog::log(routine ? spdlog::level::debug : spdlog::level::info,
-                      "stream {} ended: {}", peer_,
+                      "stream {} ended: {}",
+                      peer_,
                       a.finish->error_message());
         }
         Finish(*a.finish);
@@ -497,9 +511,9 @@ class ReconstructStream final
   InFlightBudget::Charge writing_charge_;  // the bytes of its frame
   std::shared_ptr<const Session> session_;
   std::map<std::uint64_t, Answer> ready_;  // done, not yet written
-  std::uint64_t next_seq_ = 0;    // frames accepted
-  std::uint64_t next_write_ = 0;  // next frame to write
-  unsigned in_flight_ = 0;        // accepted, not yet written
+  std::uint64_t next_seq_ = 0;             // frames accepted
+  std::uint64_t next_write_ = 0;           // next frame to write
+  unsigned in_flight_ = 0;                 // accepted, not yet written
   int refs_ = 0;
   bool configured_ = false;
   bool configuring_ = false;  // OpenSession running on the pool
@@ -551,9 +565,10 @@ ReconstructionService::Reconstruct(grpc::CallbackServerContext* context) {
     } else if (streams_.size() >= max_streams_) {
       refused = grpc::Status(
           grpc::StatusCode::RESOURCE_EXHAUSTED,
-          "--max-streams " + std::to_string(max_streams_) + ": that many "
-          "Reconstruct streams are open on this server; retry later or on "
-          "another replica");
+          "--max-streams " + std::to_string(max_streams_) +
+              ": that many "
+              "Reconstruct streams are open on this server; retry later or on "
+              "another replica");
     } else {
       stream = new ReconstructStream(this, context);
       streams_.insert(stream);
@@ -567,8 +582,8 @@ ReconstructionService::Reconstruct(grpc::CallbackServerContext* context) {
     metrics_->rejected_streams().Increment();
   }
   metrics_->CountRpcError(kStreamMethod, GrpcCodeName(refused.error_code()));
-  spdlog::debug("stream {} refused: {}", context->peer(),
-                refused.error_message());
+  spdlog::debug(
+      "stream {} refused: {}", context->peer(), refused.error_message());
   return new RefusedStream(std::move(refused));
 }
 
@@ -590,8 +605,9 @@ grpc::ServerUnaryReactor* ReconstructionService::ReconstructFrame(
     grpc::ByteBuffer* response_bytes) {
   const Clock::time_point received = Clock::now();
   grpc::ServerUnaryReactor* reactor = nullptr;
-  auto* call = RawUnaryCall<v1::ReconstructFrameRequest, v1::DepthResult>::Start(
-      request_bytes, response_bytes, kUnaryMethod, metrics_, &reactor);
+  auto* call =
+      RawUnaryCall<v1::ReconstructFrameRequest, v1::DepthResult>::Start(
+          request_bytes, response_bytes, kUnaryMethod, metrics_, &reactor);
   if (call == nullptr) return reactor;
   // Everything, including building the pipeline, runs on the pool.
   pool_->Submit([this, call, received, context] {
@@ -613,12 +629,18 @@ grpc::ServerUnaryReactor* ReconstructionService::ReconstructFrame(
       call->Finish(opened);
       return;
     }
-    ProcessFrame(session, request.frame(), pool_, metrics_, received,
-                 Clock::now(), call->cancellation(), call->response());
+    ProcessFrame(session,
+                 request.frame(),
+                 pool_,
+                 metrics_,
+                 received,
+                 Clock::now(),
+                 call->cancellation(),
+                 call->response());
     if (call->response()->status_code() ==
         static_cast<int>(grpc::StatusCode::CANCELLED)) {
-      call->Finish(grpc::Status(grpc::StatusCode::CANCELLED,
-                                kCancelledMessage));
+      call->Finish(
+          grpc::Status(grpc::StatusCode::CANCELLED, kCancelledMessage));
       return;
     }
     call->Finish(grpc::Status::OK);

@@ -31,7 +31,8 @@ std::size_t ResultBytes(const wire::StreamSettings& s) {
   const std::size_t plane = static_cast<std::size_t>(s.macro_rows()) *
                             static_cast<std::size_t>(s.macro_cols());
   const std::size_t paths = static_cast<std::size_t>(s.pipeline.max_paths);
-  // depth + amplitude (float32 per path), path count (uint8), quality (float32).
+  // depth + amplitude (float32 per path), path count (uint8), quality
+  // (float32).
   return plane * (paths * 2 * sizeof(float) + 1 + sizeof(float));
 }
 
@@ -39,25 +40,27 @@ grpc::Status OpenSession(const v1::StreamConfig& config,
                          const CalibrationStore& store,
                          const SessionLimits& limits,
                          Session* session) {
-  StatusOr<wire::StreamSettings> settings = wire::StreamSettingsFromProto(config);
+  StatusOr<wire::StreamSettings> settings =
+      wire::StreamSettingsFromProto(config);
   if (!settings.ok()) return ToGrpcStatus(settings.status());
   Session s;
   s.settings = std::move(settings).value();
-  const std::size_t frame_bytes = s.settings.geometry.sample_count() * sizeof(float);
+  const std::size_t frame_bytes =
+      s.settings.geometry.sample_count() * sizeof(float);
   s.frame_request_bytes = frame_bytes + kMessageOverheadBytes;
 
   if (limits.max_message_bytes > 0) {
     const std::size_t result_bytes = ResultBytes(s.settings);
     const std::size_t largest = std::max(frame_bytes, result_bytes);
     if (largest + kMessageOverheadBytes > limits.max_message_bytes) {
-      return grpc::Status(
-          grpc::StatusCode::INVALID_ARGUMENT,
-          "config.sensor: a " + std::to_string(s.settings.geometry.rows) + "x" +
-              std::to_string(s.settings.geometry.cols) + " frame needs " +
-              Mebibytes(frame_bytes) + " and its result " +
-              Mebibytes(result_bytes) +
-              ", more than the server's max message size of " +
-              Mebibytes(limits.max_message_bytes));
+      return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                          "config.sensor: a " +
+                              std::to_string(s.settings.geometry.rows) + "x" +
+                              std::to_string(s.settings.geometry.cols) +
+                              " frame needs " + Mebibytes(frame_bytes) +
+                              " and its result " + Mebibytes(result_bytes) +
+                              ", more than the server's max message size of " +
+                              Mebibytes(limits.max_message_bytes));
     }
   }
 
@@ -75,7 +78,8 @@ grpc::Status OpenSession(const v1::StreamConfig& config,
           "config.cadzow_iterations: " +
               std::to_string(s.settings.pipeline.cadzow_iterations) +
               " iterations on " +
-              std::to_string(s.settings.macro_rows() * s.settings.macro_cols()) +
+              std::to_string(s.settings.macro_rows() *
+                             s.settings.macro_cols()) +
               " macro-pixels are " + std::to_string(work) +
               " pixel-iterations per frame, more than this server's limit of " +
               std::to_string(limits.max_cadzow_pixel_iterations) +
@@ -86,8 +90,8 @@ grpc::Status OpenSession(const v1::StreamConfig& config,
   // an id set without one is not looked up.
   if (!s.settings.calibration_id.empty() && s.settings.needs_calibration()) {
     CalibrationStore::Entry entry;
-    grpc::Status found = store.Get(s.settings.calibration_id,
-                                   s.settings.calibration_version, &entry);
+    grpc::Status found = store.Get(
+        s.settings.calibration_id, s.settings.calibration_version, &entry);
     if (!found.ok()) {
       return grpc::Status(found.error_code(),
                           "config.calibration_id: " + found.error_message());
@@ -138,8 +142,8 @@ void ProcessFrame(const Session& session,
     status = decoded.status();
   } else {
     DepthMaps maps;
-    status = session.pipeline->Run(decoded->view(), pool, &maps, &stages,
-                                   cancellation);
+    status = session.pipeline->Run(
+        decoded->view(), pool, &maps, &stages, cancellation);
     if (status.ok()) status = wire::DepthMapsToProto(maps, out);
   }
   const Clock::time_point finished = Clock::now();

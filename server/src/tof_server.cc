@@ -1,16 +1,16 @@
 #include "tof/server/tof_server.h"
 
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <grpcpp/resource_quota.h>
+#include <grpcpp/security/server_credentials.h>
+#include <grpcpp/server_builder.h>
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <climits>
 #include <cstdio>
 #include <thread>
-
-#include <grpcpp/ext/proto_server_reflection_plugin.h>
-#include <grpcpp/resource_quota.h>
-#include <grpcpp/health_check_service_interface.h>
-#include <grpcpp/security/server_credentials.h>
-#include <grpcpp/server_builder.h>
-#include <spdlog/spdlog.h>
 
 #include "tof/fast_polish.h"
 #include "tof/server/calibration_store_factory.h"
@@ -32,7 +32,8 @@ Status MakeCredentials(const ServerOptions& o,
     return Status::Ok();
   }
   StatusOr<std::string> cert = ReadTextFile(o.tls_cert);
-  if (!cert.ok()) return InvalidArgument("--tls-cert: " + cert.status().message());
+  if (!cert.ok())
+    return InvalidArgument("--tls-cert: " + cert.status().message());
   StatusOr<std::string> key = ReadTextFile(o.tls_key);
   if (!key.ok()) return InvalidArgument("--tls-key: " + key.status().message());
   grpc::SslServerCredentialsOptions ssl(
@@ -41,7 +42,8 @@ Status MakeCredentials(const ServerOptions& o,
           : GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY);
   if (!o.tls_client_ca.empty()) {
     StatusOr<std::string> ca = ReadTextFile(o.tls_client_ca);
-    if (!ca.ok()) return InvalidArgument("--tls-client-ca: " + ca.status().message());
+    if (!ca.ok())
+      return InvalidArgument("--tls-client-ca: " + ca.status().message());
     ssl.pem_root_certs = *ca;
   }
   ssl.pem_key_cert_pairs.push_back({*key, *cert});
@@ -55,13 +57,15 @@ constexpr int kMinClientPingIntervalMs = 10'000;
 
 // A duration in seconds as a gRPC channel argument in milliseconds.
 int Milliseconds(double seconds) {
-  return static_cast<int>(std::clamp(seconds * 1000.0, 0.0,
-                                     static_cast<double>(INT_MAX)));
+  return static_cast<int>(
+      std::clamp(seconds * 1000.0, 0.0, static_cast<double>(INT_MAX)));
 }
 
 std::string Mebibytes(std::uint64_t bytes) {
   char buf[32];
-  std::snprintf(buf, sizeof(buf), "%.0f MiB",
+  std::snprintf(buf,
+                sizeof(buf),
+                "%.0f MiB",
                 static_cast<double>(bytes) / static_cast<double>(kMebibyte));
   return buf;
 }
@@ -88,15 +92,16 @@ Status TofServer::Start(const ServerOptions& options,
   store_metrics.write_seconds = &s->metrics_->calibration_store_write_seconds();
   store_metrics.notify_lag_seconds =
       &s->metrics_->calibration_store_notify_lag_seconds();
-  grpc::Status opened = OpenCalibrationStore(s->options_.calibration_store,
-                                             store_metrics, &s->store_);
+  grpc::Status opened = OpenCalibrationStore(
+      s->options_.calibration_store, store_metrics, &s->store_);
   if (!opened.ok()) {
     return InvalidArgument("--calibration-store: " + opened.error_message());
   }
   s->authorizer_ = std::make_unique<WriteAuthorizer>(
       options.token, options.allow_unauthenticated_writes);
   s->pool_ = std::make_unique<WorkerPool>(options.workers);
-  const std::size_t inline_max = InlineFrameSubpixels(options, s->pool_->size());
+  const std::size_t inline_max =
+      InlineFrameSubpixels(options, s->pool_->size());
   s->io_pool_ = std::make_unique<WorkerPool>(1);
   TOF_RETURN_IF_ERROR(ResolveAdmission(&s->options_));
   s->max_streams_ = s->options_.max_streams;
@@ -106,12 +111,19 @@ Status TofServer::Start(const ServerOptions& options,
   limits.max_in_flight = options.max_in_flight;
   limits.max_message_bytes = options.max_message_bytes;
   limits.max_cadzow_pixel_iterations = options.max_cadzow_pixel_iterations;
-  s->reconstruction_ = std::make_unique<ReconstructionService>(
-      s->store_.get(), s->pool_.get(), s->metrics_.get(), s->budget_.get(),
-      limits, inline_max, s->max_streams_);
-  s->calibration_ = std::make_unique<CalibrationServiceImpl>(
-      s->store_.get(), s->authorizer_.get(), s->metrics_.get(),
-      s->io_pool_.get());
+  s->reconstruction_ =
+      std::make_unique<ReconstructionService>(s->store_.get(),
+                                              s->pool_.get(),
+                                              s->metrics_.get(),
+                                              s->budget_.get(),
+                                              limits,
+                                              inline_max,
+                                              s->max_streams_);
+  s->calibration_ =
+      std::make_unique<CalibrationServiceImpl>(s->store_.get(),
+                                               s->authorizer_.get(),
+                                               s->metrics_.get(),
+                                               s->io_pool_.get());
 
   std::shared_ptr<grpc::ServerCredentials> creds;
   TOF_RETURN_IF_ERROR(MakeCredentials(options, &creds));
@@ -146,8 +158,9 @@ Status TofServer::Start(const ServerOptions& options,
   // ClientOptions::keepalive_time_s) also on a stream that is idle between
   // frames; gRPC's default would count pings more often than every 5 min as
   // abuse and close the connection with GOAWAY "too_many_pings".
-  builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS,
-                             kMinClientPingIntervalMs);
+  builder.AddChannelArgument(
+      GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS,
+      kMinClientPingIntervalMs);
   builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
   if (options.max_connection_age_s > 0) {
     builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_AGE_MS,
@@ -176,19 +189,27 @@ Status TofServer::Start(const ServerOptions& options,
       "({}), "
       "max {} frames in flight per stream, max message {} bytes, "
       "calibrations in {} ({} versions{}), calibration writes {}",
-      ServerVersion(), options.listen, s->port_, s->tls_ ? (options.tls_client_ca.empty() ? "TLS" : "mutual TLS") : "plaintext",
+      ServerVersion(),
+      options.listen,
+      s->port_,
+      s->tls_ ? (options.tls_client_ca.empty() ? "TLS" : "mutual TLS")
+              : "plaintext",
       options.metrics_listen.empty() ? "(disabled)" : options.metrics_listen,
-      s->pool_->size(), inline_frames, options.max_in_flight,
+      s->pool_->size(),
+      inline_frames,
+      options.max_in_flight,
       options.max_message_bytes,
-      s->store_->description(), s->store_->version_count(),
+      s->store_->description(),
+      s->store_->version_count(),
       s->store_->writable() ? "" : ", not reachable now",
-      !options.token.empty()                  ? "need the bearer token"
+      !options.token.empty()                 ? "need the bearer token"
       : options.allow_unauthenticated_writes ? "are open (unauthenticated)"
-                                              : "are disabled (no token)");
+                                             : "are disabled (no token)");
   spdlog::info(
       "admission: at most {} Reconstruct streams, {} of frames in flight "
       "(gRPC buffer quota {}){}; connections {}",
-      s->max_streams_, Mebibytes(s->options_.max_in_flight_bytes),
+      s->max_streams_,
+      Mebibytes(s->options_.max_in_flight_bytes),
       Mebibytes(GrpcBufferQuotaBytes(s->options_.max_in_flight_bytes,
                                      options.max_message_bytes)),
       s->options_.memory_limit_source.empty()
@@ -200,9 +221,10 @@ Status TofServer::Start(const ServerOptions& options,
           ? "get GOAWAY after " + std::to_string(options.max_connection_age_s) +
                 " s (+-10 %)"
           : "have no maximum age");
-  spdlog::info("fast kernels: {} variant (the widest this CPU runs of "
-               "generic, avx2, avx512; TOF_FAST_MP_ISA caps it)",
-               kernels);
+  spdlog::info(
+      "fast kernels: {} variant (the widest this CPU runs of "
+      "generic, avx2, avx512; TOF_FAST_MP_ISA caps it)",
+      kernels);
   *out = std::move(s);
   return Status::Ok();
 }
@@ -212,9 +234,10 @@ void TofServer::Shutdown(std::chrono::duration<double> grace) {
   if (shut_down_) return;
   shut_down_ = true;
   if (server_) {
-    spdlog::info("shutting down: health NOT_SERVING, Reconstruct streams "
-                 "draining, {:.1f} s grace for running RPCs",
-                 grace.count());
+    spdlog::info(
+        "shutting down: health NOT_SERVING, Reconstruct streams "
+        "draining, {:.1f} s grace for running RPCs",
+        grace.count());
     {
       std::lock_guard<std::mutex> health_lock(health_mu_);
       draining_ = true;
@@ -248,7 +271,8 @@ void TofServer::UpdateHealthAndGauge() {
   // cannot take writes; only the calibration service reports it.
   health->SetServingStatus(!draining_);
   health->SetServingStatus(kReconstructionService, !draining_);
-  health->SetServingStatus(kCalibrationService, !draining_ && store_->writable());
+  health->SetServingStatus(kCalibrationService,
+                           !draining_ && store_->writable());
 }
 
 TofServer::~TofServer() { Shutdown(std::chrono::seconds(0)); }

@@ -4,13 +4,13 @@
 
 #include "tof/path_polish.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <complex>
 #include <cstdio>
 #include <random>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "tof/crlb.h"
 #include "tof/units.h"
@@ -24,8 +24,9 @@ PhasorVector Model(const FrequencyPlan& plan,
   PhasorVector x = PhasorVector::Zero(plan.size());
   for (int l = 0; l < plan.size(); ++l) {
     for (std::size_t k = 0; k < depths.size(); ++k) {
-      x(l) += amps[k] * std::polar(1.0, -plan.angular_frequency(l) *
-                                            DepthToDelay(depths[k]));
+      x(l) +=
+          amps[k] *
+          std::polar(1.0, -plan.angular_frequency(l) * DepthToDelay(depths[k]));
     }
   }
   return x;
@@ -347,8 +348,7 @@ TEST(PathPolishTest, ReducesErrorUnderNoiseOnAverage) {
 PhasorVector ThreePathsForATwoPathFit(const FrequencyPlan& plan,
                                       std::uint64_t seed) {
   std::mt19937_64 rng(seed);
-  return WithNoise(rng, 1e-3,
-                   Model(plan, {3.0, 5.5, 8.2}, {1.0, 0.5, 0.15}));
+  return WithNoise(rng, 1e-3, Model(plan, {3.0, 5.5, 8.2}, {1.0, 0.5, 0.15}));
 }
 
 // A descent run to its end: no restarts, no statistical stopping rule.
@@ -365,7 +365,8 @@ struct TwoFits {
   PixelPaths converged;
   PixelPaths early;
 };
-TwoFits PolishBoth(const FrequencyPlan& plan, const PhasorVector& x,
+TwoFits PolishBoth(const FrequencyPlan& plan,
+                   const PhasorVector& x,
                    const PolishOptions& converged,
                    const PolishOptions& early) {
   TwoFits fits{Start({3.15, 5.3}), Start({3.15, 5.3})};
@@ -395,9 +396,10 @@ TEST(PathPolishTest, StatisticalToleranceStopsWithinAShareOfTheStandardError) {
   // degrees of freedom, half the complex variance each).
   const double cost = std::pow(full.residual * x.norm(), 2);
   const double noise_variance = cost / (plan.size() - 2);
-  const auto bound = DepthCramerRaoBound(
-      plan, {full.depth_m.data(), 2}, {full.amplitude.data(), 2},
-      noise_variance);
+  const auto bound = DepthCramerRaoBound(plan,
+                                         {full.depth_m.data(), 2},
+                                         {full.amplitude.data(), 2},
+                                         noise_variance);
   ASSERT_TRUE(bound.ok()) << bound.status().message();
   bool stopped_early = false;
   for (int q = 0; q < 2; ++q) {
@@ -427,7 +429,8 @@ TEST(PathPolishTest, ConvergesQuadraticallyWhereTheResidualIsLarge) {
   ASSERT_EQ(early.count, 2);
   ASSERT_GT(full.residual, 0.05) << "the residual must be large for the test";
   for (int q = 0; q < 2; ++q) {
-    std::printf("path %d: %.3g m from the converged depth after 4 steps\n", q,
+    std::printf("path %d: %.3g m from the converged depth after 4 steps\n",
+                q,
                 std::abs(early.depth_m[q] - full.depth_m[q]));
     EXPECT_LT(std::abs(early.depth_m[q] - full.depth_m[q]), 1e-9)
         << "path " << q;

@@ -8,10 +8,10 @@
 // and that the batch kernels score as the reference implementations (Fig. 12
 // times both).
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "sim_common.h"
 #include "tof/accuracy/ideal_experiments.h"
@@ -44,7 +44,8 @@ std::vector<std::vector<sim::ScenePath>> SingleTargets(int n) {
 
 std::vector<std::vector<sim::ScenePath>> TwoPaths(int n) {
   std::vector<std::vector<sim::ScenePath>> pixels;
-  for (double d : Spaced(3.0, 35.0, n)) pixels.push_back({{1.0, 1.0}, {d, 0.25}});
+  for (double d : Spaced(3.0, 35.0, n))
+    pixels.push_back({{1.0, 1.0}, {d, 0.25}});
   return pixels;
 }
 
@@ -91,7 +92,8 @@ TEST(TrendsTest, ErrorFallsWithFrequenciesOnTheIdealModelAtEverySnr) {
       double previous = INFINITY;
       for (int n : options.frequency_counts) {
         for (const SnrPoint& p : *points) {
-          if (p.paths != paths || p.snr_db != snr || p.frequencies != n) continue;
+          if (p.paths != paths || p.snr_db != snr || p.frequencies != n)
+            continue;
           ASSERT_TRUE(p.supported);
           EXPECT_LT(p.pencil.rmse(), previous)
               << "P=" << paths << " SNR " << snr << " N=" << n;
@@ -106,8 +108,13 @@ TEST(TrendsTest, SelfCompensationAndCadzowLowerTheErrorUnderDistortion) {
   const std::vector<EvalSpec> specs = {
       {{"raw", Method::kMatrixPencil, {R::kIrf}, false, 0}, 16, 1},
       {{"SC", Method::kMatrixPencil, {R::kSelfCompensation}, false, 0}, 16, 1},
-      {{"SC+Cadzow", Method::kMatrixPencil,
-        {R::kSelfCompensation, R::kCadzow}, false, 0}, 16, 1},
+      {{"SC+Cadzow",
+        Method::kMatrixPencil,
+        {R::kSelfCompensation, R::kCadzow},
+        false,
+        0},
+       16,
+       1},
   };
   auto one = Evaluate(Bench(), specs, SingleTargets(100), 2, 22);
   ASSERT_TRUE(one.ok()) << one.status().ToString();
@@ -144,7 +151,8 @@ TEST(TrendsTest, PolishingLowersTheErrorAfterSelfCompensation) {
   const std::vector<EvalSpec> specs = {
       {{"SC", Method::kMatrixPencil, {R::kSelfCompensation}, false, 0}, 16, 2},
       {{"SC+polish", Method::kMatrixPencil, {R::kSelfCompensation}, true, 0},
-       16, 2},
+       16,
+       2},
   };
   auto eval = Evaluate(Bench(), specs, TwoPaths(50), 2, 25);
   ASSERT_TRUE(eval.ok()) << eval.status().ToString();
@@ -162,7 +170,8 @@ TEST(TrendsTest, BatchKernelsScoreAsTheReference) {
       {{"MP batched", Method::kMatrixPencil, {R::kIrf}, false, 0, true}, 16, 2},
       {{"MP+polish", Method::kMatrixPencil, {R::kIrf}, true, 0}, 16, 2},
       {{"MP+polish batched", Method::kMatrixPencil, {R::kIrf}, true, 0, true},
-       16, 2},
+       16,
+       2},
   };
   auto eval = Evaluate(Bench(), specs, TwoPaths(50), 2, 27);
   ASSERT_TRUE(eval.ok()) << eval.status().ToString();

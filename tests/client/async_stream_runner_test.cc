@@ -7,13 +7,13 @@
 
 #include "tof/client/async_stream_runner.h"
 
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+
 #include <atomic>
 #include <chrono>
 #include <thread>
 #include <vector>
-
-#include <grpcpp/grpcpp.h>
-#include <gtest/gtest.h>
 
 #include "client/fake_reconstruction.h"
 
@@ -43,7 +43,8 @@ class AsyncStreamRunnerTest : public FakeServerTest {
   // Expects exactly `frames` frames sent and answered and a clean end; a
   // runner that never notices the stop ends at the deadline (30 s) instead
   // of hanging.
-  void ExpectStopEndsSendingAfter(StreamRunOptions options, int frames,
+  void ExpectStopEndsSendingAfter(StreamRunOptions options,
+                                  int frames,
                                   int held = 0) {
     std::atomic<bool> stop{false};
     std::atomic<int> produced{0};
@@ -82,12 +83,13 @@ TEST_F(AsyncStreamRunnerTest, SeveralStreamsAnswerEveryFrameInOrder) {
   std::vector<RequestSource> sources;
   std::vector<ResultSink> sinks;
   for (int s = 0; s < kStreams; ++s) {
-    sources.push_back([&, s](std::uint64_t i)
-                          -> StatusOr<const tof::v1::ReconstructRequest*> {
-      if (i >= kFrames) return nullptr;
-      requests[s].mutable_frame()->set_frame_id(1000 * s + i);
-      return &requests[s];
-    });
+    sources.push_back(
+        [&,
+         s](std::uint64_t i) -> StatusOr<const tof::v1::ReconstructRequest*> {
+          if (i >= kFrames) return nullptr;
+          requests[s].mutable_frame()->set_frame_id(1000 * s + i);
+          return &requests[s];
+        });
     sinks.push_back([&, s](std::uint64_t index,
                            const tof::v1::DepthResult& result,
                            double latency_s) {
@@ -206,8 +208,7 @@ TEST_F(AsyncStreamRunnerTest, DeadlineEndsAStreamTheServerNeverAnswers) {
   const auto sources = Sources(2, 3);
   const std::vector<StreamRunReport> reports = Run(sources, {}, options);
   for (const StreamRunReport& r : reports) {
-    EXPECT_EQ(r.final_status.error_code(),
-              grpc::StatusCode::DEADLINE_EXCEEDED);
+    EXPECT_EQ(r.final_status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
     EXPECT_EQ(r.sent, 3u);
     EXPECT_EQ(r.received, 0u);
     EXPECT_EQ(r.errors_by_status.at("stream:DEADLINE_EXCEEDED"), 1u);
@@ -244,7 +245,8 @@ TEST_F(AsyncStreamRunnerTest, RatePacesEachStreamOnItsSchedule) {
     EXPECT_EQ(reports[s].received, kFrames);
     ASSERT_EQ(answered_s[s].size(), kFrames);
     for (std::uint64_t i = 0; i < kFrames; ++i) {
-      EXPECT_GE(answered_s[s][i], i / kRateHz) << "stream " << s << " frame " << i;
+      EXPECT_GE(answered_s[s][i], i / kRateHz)
+          << "stream " << s << " frame " << i;
     }
   }
 }

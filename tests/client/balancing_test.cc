@@ -3,16 +3,15 @@
 // WaitForServers (health.h) has seen every server answer; pick_first keeps
 // them all on one.
 
-#include "tof/client/channel.h"
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
 
 #include <memory>
 #include <vector>
 
-#include <grpcpp/grpcpp.h>
-#include <gtest/gtest.h>
-
 #include "client/fake_reconstruction.h"
 #include "tof/client/async_stream_runner.h"
+#include "tof/client/channel.h"
 #include "tof/client/health.h"
 
 namespace tof::client {
@@ -24,8 +23,8 @@ class TwoServers : public ::testing::Test {
     grpc::EnableDefaultHealthCheckService(true);  // WaitForServers asks it
     for (int i = 0; i < 2; ++i) {
       grpc::ServerBuilder builder;
-      builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(),
-                               &ports_[i]);
+      builder.AddListeningPort(
+          "127.0.0.1:0", grpc::InsecureServerCredentials(), &ports_[i]);
       builder.RegisterService(&services_[i]);
       servers_[i] = builder.BuildAndStart();
       ASSERT_NE(servers_[i], nullptr);
@@ -47,7 +46,8 @@ class TwoServers : public ::testing::Test {
                                  std::chrono::seconds(5));
     RunStreams(*channel);
   }
-  std::vector<StreamRunReport> RunStreams(const std::shared_ptr<grpc::Channel>& channel) {
+  std::vector<StreamRunReport> RunStreams(
+      const std::shared_ptr<grpc::Channel>& channel) {
     auto stub = tof::v1::Reconstruction::NewStub(channel);
     std::vector<RequestSource> sources;
     for (int s = 0; s < 8; ++s) {
@@ -95,7 +95,8 @@ TEST_F(TwoServers, RoundRobinSpreadsStreamsOverEveryServer) {
   int on_first = 0;
   for (const StreamRunReport& r : reports) {
     ASSERT_EQ(r.servers.size(), 1u);
-    EXPECT_TRUE(r.servers[0] == Peer(0) || r.servers[0] == Peer(1)) << r.servers[0];
+    EXPECT_TRUE(r.servers[0] == Peer(0) || r.servers[0] == Peer(1))
+        << r.servers[0];
     on_first += r.servers[0] == Peer(0);
   }
   EXPECT_EQ(on_first, services_[0].streams.load());
@@ -109,7 +110,8 @@ TEST_F(TwoServers, WaitForServersReturnsThoseUpWhenOneNeverAnswers) {
   const auto start = std::chrono::steady_clock::now();
   const std::vector<std::string> up = WaitForServers(*channel, 3, 1.0);
   const double waited_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
   EXPECT_EQ(up.size(), 2u);
   EXPECT_GE(waited_s, 0.9);  // it waited for the third until the timeout
 }
@@ -119,7 +121,8 @@ TEST_F(TwoServers, PickFirstKeepsEveryStreamOnOneServer) {
   options.target = ListTarget();
   options.lb_policy = "pick_first";
   RunStreams(options);
-  EXPECT_EQ(std::max(services_[0].streams.load(), services_[1].streams.load()), 8);
+  EXPECT_EQ(std::max(services_[0].streams.load(), services_[1].streams.load()),
+            8);
 }
 
 TEST(ChannelOptionsTest, PolicyDefaultsAndBadValues) {

@@ -1,10 +1,10 @@
 #include "tof/client/calibration_sweep.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstring>
 #include <filesystem>
-
-#include <gtest/gtest.h>
 
 #include "tof/io/npy.h"
 #include "tof/self_compensation.h"
@@ -36,7 +36,7 @@ TEST(IrfGainsFromSweepTest, RecoversGainsDespiteHarmonics) {
   auto estimated = IrfGainsFromSweep(plan, measured, delays, amplitude);
   ASSERT_TRUE(estimated.ok()) << estimated.status().ToString();
   for (int i = 0; i < plan.size(); ++i) {
-    EXPECT_NEAR(std::abs((*estimated)(i) - gains(i)), 0.0, 1e-9) << "l=" << i + 1;
+    EXPECT_NEAR(std::abs((*estimated)(i)-gains(i)), 0.0, 1e-9) << "l=" << i + 1;
   }
 }
 
@@ -66,9 +66,9 @@ TEST(DepthPdfOnDelaysTest, HistogramOfTruthDepths) {
   for (int k = 0; k < 40; ++k) delays.push_back(DepthToDelay(0.5 * k));
   auto pdf = DepthPdfOnDelays(truth, delays, 0.0, 3);
   ASSERT_TRUE(pdf.ok()) << pdf.status().ToString();
-  EXPECT_DOUBLE_EQ((*pdf)[2], 0.2);    // 1 m
-  EXPECT_DOUBLE_EQ((*pdf)[10], 0.6);   // 5 m
-  EXPECT_DOUBLE_EQ((*pdf)[24], 0.2);   // 12 m
+  EXPECT_DOUBLE_EQ((*pdf)[2], 0.2);   // 1 m
+  EXPECT_DOUBLE_EQ((*pdf)[10], 0.6);  // 5 m
+  EXPECT_DOUBLE_EQ((*pdf)[24], 0.2);  // 12 m
   // Too little support for 4 frequencies.
   auto narrow = DepthPdfOnDelays(truth, delays, 0.0, 4);
   ASSERT_FALSE(narrow.ok());
@@ -130,11 +130,11 @@ TEST(MakeBuildFromSweepRequestTest, LoadsTofSimSweepFiles) {
   }
   const std::vector<std::int64_t> delay_shape = {eta};
   const std::vector<std::int64_t> measured_shape = {n, eta};
-  ASSERT_TRUE(io::WriteNpyFloat64(dir / "sweep_delays_s.npy", delay_shape,
-                                  delays)
-                  .ok());
-  ASSERT_TRUE(io::WriteNpyComplex128(dir / "sweep_measured.npy",
-                                     measured_shape, measured)
+  ASSERT_TRUE(
+      io::WriteNpyFloat64(dir / "sweep_delays_s.npy", delay_shape, delays)
+          .ok());
+  ASSERT_TRUE(io::WriteNpyComplex128(
+                  dir / "sweep_measured.npy", measured_shape, measured)
                   .ok());
   SweepRequestOptions o;
   o.id = "lab";
@@ -146,22 +146,26 @@ TEST(MakeBuildFromSweepRequestTest, LoadsTofSimSweepFiles) {
   EXPECT_EQ(request->measured().shape(1), static_cast<std::uint64_t>(eta));
   // Row-major on the wire: element (2, 5) is at 2 * eta + 5.
   std::complex<double> element;
-  std::memcpy(&element, request->measured().data().data() +
-                            (2 * eta + 5) * sizeof(element),
-              sizeof(element));
+  std::memcpy(
+      &element,
+      request->measured().data().data() + (2 * eta + 5) * sizeof(element),
+      sizeof(element));
   EXPECT_EQ(element, measured[2 * eta + 5]);
   // IRF gains of a pure cosine sweep of amplitude 3 (target amplitude 1).
   std::complex<double> gain;
-  std::memcpy(&gain, request->irf_gains().data().data() + 7 * sizeof(gain),
+  std::memcpy(&gain,
+              request->irf_gains().data().data() + 7 * sizeof(gain),
               sizeof(gain));
   EXPECT_NEAR(std::abs(gain - 3.0), 0.0, 1e-9);
 
   // A sweep of the wrong shape is refused, naming the file.
   const std::vector<std::int64_t> wrong_shape = {8, eta};
-  ASSERT_TRUE(io::WriteNpyComplex128(
-                  dir / "sweep_measured.npy", wrong_shape,
-                  std::span<const std::complex<double>>(measured).first(8 * eta))
-                  .ok());
+  ASSERT_TRUE(
+      io::WriteNpyComplex128(
+          dir / "sweep_measured.npy",
+          wrong_shape,
+          std::span<const std::complex<double>>(measured).first(8 * eta))
+          .ok());
   Status s = MakeBuildFromSweepRequest(o).status();
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.message().find("sweep_measured.npy"), std::string::npos)

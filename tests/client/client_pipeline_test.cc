@@ -3,12 +3,12 @@
 // RMSE against the camera's ground truth. Catches layout and unit mistakes
 // between the simulator's truth planes and the result planes.
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "tof/client/path_rmse.h"
 #include "tof/client/simulated_camera.h"
@@ -33,8 +33,8 @@ Outcome Reconstruct(const SimulationOptions& sim_options,
   auto camera = SimulatedCamera::Create(sim_options);
   EXPECT_TRUE(camera.ok()) << camera.status().ToString();
   if (!camera.ok()) return out;
-  auto config = MakeStreamConfig(rec_options, camera->sensor().config(),
-                                 sim_options.sensor_id);
+  auto config = MakeStreamConfig(
+      rec_options, camera->sensor().config(), sim_options.sensor_id);
   EXPECT_TRUE(config.ok()) << config.status().ToString();
   auto settings = wire::StreamSettingsFromProto(*config);
   EXPECT_TRUE(settings.ok());
@@ -55,11 +55,10 @@ Outcome Reconstruct(const SimulationOptions& sim_options,
     EXPECT_TRUE(wire::DepthMapsToProto(maps, &result).ok());
     auto back = wire::DepthMapsFromProto(result);
     EXPECT_TRUE(back.ok());
-    EXPECT_TRUE(acc.Add({truth.rows, truth.cols, truth.max_paths,
-                         truth.depth_m},
-                        {back->rows, back->cols, back->max_paths,
-                         back->depth_m})
-                    .ok());
+    EXPECT_TRUE(
+        acc.Add({truth.rows, truth.cols, truth.max_paths, truth.depth_m},
+                {back->rows, back->cols, back->max_paths, back->depth_m})
+            .ok());
   }
   out.rmse = acc.Report();
   out.macro_rows = truth.rows;
@@ -105,7 +104,8 @@ void RenderAsSamplesAndCodes(const std::string& layout,
   Status rendered = as_codes->RenderFrame(2, 0, codes);
   ASSERT_TRUE(rendered.ok()) << rendered.ToString();
   // Two bytes per sample instead of four.
-  EXPECT_EQ(2 * codes->samples().data().size(), samples->samples().data().size());
+  EXPECT_EQ(2 * codes->samples().data().size(),
+            samples->samples().data().size());
 }
 
 // The pipeline (two paths, no refinement) gives the same depths, bit for

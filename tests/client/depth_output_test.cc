@@ -1,9 +1,9 @@
 #include "tof/client/depth_output.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <filesystem>
-
-#include <gtest/gtest.h>
 
 #include "tof/io/npy.h"
 #include "tof/io/png.h"
@@ -21,7 +21,8 @@ TEST(AutoPngScaleTest, SmallImagesAreMagnified) {
 TEST(AutoDepthRangeTest, SpansZeroToBeyondTheFarthestPath) {
   const std::vector<float> depths = {1.0f, NAN, 8.0f, INFINITY};
   const DepthPlanesView view{1, 2, 2, depths};
-  const DepthRange r = AutoDepthRange(std::span<const DepthPlanesView>(&view, 1));
+  const DepthRange r =
+      AutoDepthRange(std::span<const DepthPlanesView>(&view, 1));
   EXPECT_EQ(r.min_m, 0.0);
   EXPECT_NEAR(r.max_m, 8.4, 1e-6);
   const std::vector<float> none = {NAN};
@@ -35,13 +36,14 @@ TEST(WriteDepthOutputsTest, WritesNpyAndScaledPngPerPath) {
                    ("tof_depth_output_test_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   // 2 paths x 2 rows x 3 cols; path 2 absent except at (1, 2).
-  const std::vector<float> depth = {1, 2, 3, 4, 5, 6,
-                                    NAN, NAN, NAN, NAN, NAN, 9};
+  const std::vector<float> depth = {
+      1, 2, 3, 4, 5, 6, NAN, NAN, NAN, NAN, NAN, 9};
   const std::vector<float> amplitude(12, 0.5f);
   std::vector<std::string> written;
-  ASSERT_TRUE(WriteDepthOutputs(dir, "x_", {2, 3, 2, depth}, amplitude,
-                                {0.0, 10.0}, 4, &written)
-                  .ok());
+  ASSERT_TRUE(
+      WriteDepthOutputs(
+          dir, "x_", {2, 3, 2, depth}, amplitude, {0.0, 10.0}, 4, &written)
+          .ok());
   EXPECT_EQ(written.size(), 4u);
   auto npy = io::ReadNpy(dir / "x_depth_m.npy");
   ASSERT_TRUE(npy.ok());
@@ -61,12 +63,12 @@ TEST(WriteDepthOutputsTest, WritesNpyAndScaledPngPerPath) {
   EXPECT_GT(rgb(4, 8), 0);
   EXPECT_GT(rgb(7, 11), 0);
   EXPECT_EQ(rgb(3, 11), 0);
-  EXPECT_FALSE(WriteDepthOutputs(dir, "y_", {2, 3, 2, depth}, {}, {0.0, 10.0},
-                                 0)
-                   .ok());
-  EXPECT_FALSE(WriteDepthOutputs(dir, "z_", {2, 3, 2, depth},
-                                 std::vector<float>(5), {0.0, 10.0}, 1)
-                   .ok());
+  EXPECT_FALSE(
+      WriteDepthOutputs(dir, "y_", {2, 3, 2, depth}, {}, {0.0, 10.0}, 0).ok());
+  EXPECT_FALSE(
+      WriteDepthOutputs(
+          dir, "z_", {2, 3, 2, depth}, std::vector<float>(5), {0.0, 10.0}, 1)
+          .ok());
   std::filesystem::remove_all(dir);
 }
 

@@ -3,6 +3,9 @@
 // stream runners (stream_runner.h, async_stream_runner.h), and a fixture
 // that starts it in-process with a stub for it.
 
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -11,9 +14,6 @@
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <grpcpp/grpcpp.h>
-#include <gtest/gtest.h>
 
 #include "tof/client/stream_runner.h"
 #include "tof/v1/reconstruction.grpc.pb.h"
@@ -145,7 +145,8 @@ class FakeReconstruction final : public tof::v1::Reconstruction::Service {
   // From the last frame read to the client's half-close, on the last stream.
   double seconds_from_last_frame_to_half_close() {
     std::lock_guard<std::mutex> lock(mu_);
-    return std::chrono::duration<double>(half_closed_at_ - last_frame_read_at_).count();
+    return std::chrono::duration<double>(half_closed_at_ - last_frame_read_at_)
+        .count();
   }
 
  private:
@@ -160,8 +161,8 @@ class FakeServerTest : public ::testing::Test {
  protected:
   void SetUp() override {
     grpc::ServerBuilder builder;
-    builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(),
-                             &port_);
+    builder.AddListeningPort(
+        "127.0.0.1:0", grpc::InsecureServerCredentials(), &port_);
     builder.RegisterService(&service_);
     server_ = builder.BuildAndStart();
     ASSERT_NE(server_, nullptr);

@@ -1,10 +1,10 @@
 #include "tof/client/latency_stats.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <numeric>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 namespace tof::client {
 namespace {

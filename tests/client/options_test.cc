@@ -1,9 +1,9 @@
 // Argument validation of the client tools: load bounds, refinement lists,
 // stream configurations, simulation options.
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "tof/client/load_options.h"
 #include "tof/client/simulated_camera.h"
@@ -23,7 +23,8 @@ TEST(LoadOptionsTest, EnforcesHardBounds) {
     return ValidateLoadOptions(o);
   };
   EXPECT_FALSE(with([](LoadOptions& o) { o.streams = 0; }).ok());
-  EXPECT_FALSE(with([](LoadOptions& o) { o.streams = kMaxLoadStreams + 1; }).ok());
+  EXPECT_FALSE(
+      with([](LoadOptions& o) { o.streams = kMaxLoadStreams + 1; }).ok());
   EXPECT_FALSE(with([](LoadOptions& o) { o.duration_s = 0; }).ok());
   EXPECT_FALSE(with([](LoadOptions& o) { o.duration_s = 601; }).ok());
   EXPECT_TRUE(with([](LoadOptions& o) { o.duration_s = 600; }).ok());
@@ -56,9 +57,10 @@ TEST(LoadOptionsTest, TargetPolicyApplies) {
 TEST(ParseRefinementListTest, ParsesInOrder) {
   auto r = ParseRefinementList("irf,sc,cadzow");
   ASSERT_TRUE(r.ok());
-  EXPECT_EQ(*r, (std::vector<Refinement>{Refinement::kIrf,
-                                         Refinement::kSelfCompensation,
-                                         Refinement::kCadzow}));
+  EXPECT_EQ(*r,
+            (std::vector<Refinement>{Refinement::kIrf,
+                                     Refinement::kSelfCompensation,
+                                     Refinement::kCadzow}));
   auto pdf = ParseRefinementList("pdf-sc");
   ASSERT_TRUE(pdf.ok());
   EXPECT_EQ(*pdf, (std::vector<Refinement>{Refinement::kPdfSelfCompensation}));
@@ -108,9 +110,9 @@ TEST(MakeStreamConfigTest, NamesTheBadFlag) {
 
   o = ReconstructionOptions{};
   o.max_paths = 0;
-  EXPECT_NE(MakeStreamConfig(o, sensor, "x").status().message().find(
-                "--max-paths"),
-            std::string::npos);
+  EXPECT_NE(
+      MakeStreamConfig(o, sensor, "x").status().message().find("--max-paths"),
+      std::string::npos);
 
   // SC without a calibration: the wire validation says which field.
   o = ReconstructionOptions{};
@@ -201,7 +203,8 @@ TEST(SimulationOptionsTest, ValidatesEachFlag) {
   EXPECT_FALSE(with([](SimulationOptions& o) { o.snr_db = INFINITY; }).ok());
   EXPECT_FALSE(with([](SimulationOptions& o) { o.layout = "three-tap"; }).ok());
   EXPECT_FALSE(with([](SimulationOptions& o) { o.sample_type = "int8"; }).ok());
-  EXPECT_TRUE(with([](SimulationOptions& o) { o.sample_type = "uint16"; }).ok());
+  EXPECT_TRUE(
+      with([](SimulationOptions& o) { o.sample_type = "uint16"; }).ok());
   Status codes_differential = with([](SimulationOptions& o) {
     o.sample_type = "uint16";
     o.layout = "differential";

@@ -1,10 +1,10 @@
 #include "tof/client/path_rmse.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <limits>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 namespace tof::client {
 namespace {
@@ -16,8 +16,8 @@ TEST(WrappedDepthErrorTest, WrapsAcrossTheUnambiguousRange) {
   EXPECT_NEAR(WrappedDepthError(5.1, 5.0, kRange), 0.1, 1e-12);
   EXPECT_NEAR(WrappedDepthError(4.9, 5.0, kRange), -0.1, 1e-12);
   // 37.4 m estimated for 0.05 m: phase-wise 0.124 m short of the truth.
-  EXPECT_NEAR(WrappedDepthError(37.4, 0.05, kRange), 37.4 - 0.05 - kRange,
-              1e-9);
+  EXPECT_NEAR(
+      WrappedDepthError(37.4, 0.05, kRange), 37.4 - 0.05 - kRange, 1e-9);
   EXPECT_NEAR(WrappedDepthError(37.4, 0.05, 0.0), 37.35, 1e-12);
 }
 

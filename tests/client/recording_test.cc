@@ -1,11 +1,11 @@
 #include "tof/client/recording.h"
 
+#include <gtest/gtest.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
-
-#include <gtest/gtest.h>
 
 namespace tof::client {
 namespace {

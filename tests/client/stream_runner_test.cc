@@ -6,12 +6,12 @@
 
 #include "tof/client/stream_runner.h"
 
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+
 #include <atomic>
 #include <chrono>
 #include <thread>
-
-#include <grpcpp/grpcpp.h>
-#include <gtest/gtest.h>
 
 #include "client/fake_reconstruction.h"
 #include "tof/client/async_stream_runner.h"
@@ -46,19 +46,19 @@ class StreamRunnerTest : public FakeServerTest,
   StreamRunReport Run(const FrameSource& source,
                       const ResultSink& sink,
                       const StreamRunOptions& options) {
-    return GetParam().run(*stub_, tof::v1::StreamConfig(), source, sink,
-                          options);
+    return GetParam().run(
+        *stub_, tof::v1::StreamConfig(), source, sink, options);
   }
 };
 
-INSTANTIATE_TEST_SUITE_P(
-    Runners,
-    StreamRunnerTest,
-    ::testing::Values(Runner{"Sync", &RunReconstructStream},
-                      Runner{"Async", &RunOneStreamAsync}),
-    [](const ::testing::TestParamInfo<Runner>& info) {
-      return std::string(info.param.name);
-    });
+INSTANTIATE_TEST_SUITE_P(Runners,
+                         StreamRunnerTest,
+                         ::testing::Values(Runner{"Sync",
+                                                  &RunReconstructStream},
+                                           Runner{"Async", &RunOneStreamAsync}),
+                         [](const ::testing::TestParamInfo<Runner>& info) {
+                           return std::string(info.param.name);
+                         });
 
 TEST_P(StreamRunnerTest, AllFramesAnsweredInOrder) {
   std::vector<std::uint64_t> order;
@@ -126,9 +126,11 @@ TEST_P(StreamRunnerTest, StreamFailureCountsLostFrames) {
   ASSERT_EQ(two.calls_by_server.size(), 2u);
   EXPECT_EQ(two.calls_by_server.at(r.servers[0]), 2u);
   EXPECT_EQ(two.calls_by_server.at("ipv4:10.0.0.2:50051"), 1u);
-  EXPECT_NE(LoadReportToText(two).find("servers ipv4:10.0.0.2:50051=1 "), std::string::npos)
+  EXPECT_NE(LoadReportToText(two).find("servers ipv4:10.0.0.2:50051=1 "),
+            std::string::npos)
       << LoadReportToText(two);
-  EXPECT_NE(LoadReportToJson(two).find("\"ipv4:10.0.0.2:50051\": 1"), std::string::npos);
+  EXPECT_NE(LoadReportToJson(two).find("\"ipv4:10.0.0.2:50051\": 1"),
+            std::string::npos);
 }
 
 // A server that goes away twice mid-stream with frames unanswered: the
@@ -146,7 +148,9 @@ TEST_P(StreamRunnerTest, FailoverResendsUnansweredFramesAndDeliversEachOnce) {
   tof::v1::StreamConfig config;
   config.set_calibration_id("cam");
   const StreamRunReport r = GetParam().run(
-      *stub_, config, Frames(40),
+      *stub_,
+      config,
+      Frames(40),
       [&](std::uint64_t index, const tof::v1::DepthResult& result, double) {
         EXPECT_EQ(result.frame_id(), 100 + index);
         order.push_back(index);
@@ -184,7 +188,8 @@ TEST_P(StreamRunnerTest, FailoverResendsUnansweredFramesAndDeliversEachOnce) {
   EXPECT_EQ(read[12], 109u);
 }
 
-TEST_P(StreamRunnerTest, FailoverGivesUpWhenItsReconnectsAreSpentAndCountsTheLoss) {
+TEST_P(StreamRunnerTest,
+       FailoverGivesUpWhenItsReconnectsAreSpentAndCountsTheLoss) {
   service_.drop_streams = 100;
   service_.drop_after_reads = 5;
   service_.drop_unanswered = 2;
@@ -192,7 +197,8 @@ TEST_P(StreamRunnerTest, FailoverGivesUpWhenItsReconnectsAreSpentAndCountsTheLos
   options.max_in_flight = 4;
   options.failover.max_reconnects = 3;
   options.failover.initial_backoff_s = 0.001;
-  const StreamRunReport r = GetParam().run(*stub_, {}, Frames(100), nullptr, options);
+  const StreamRunReport r =
+      GetParam().run(*stub_, {}, Frames(100), nullptr, options);
   EXPECT_EQ(r.final_status.error_code(), grpc::StatusCode::UNAVAILABLE);
   EXPECT_EQ(r.reconnects, 3u);
   EXPECT_GT(r.frames_lost, 0u);
@@ -211,11 +217,15 @@ TEST_P(StreamRunnerTest, NoFailoverWithoutReconnects) {
 }
 
 TEST(FailoverPolicy, RetryableStatusesAndBackoff) {
-  EXPECT_TRUE(IsFailoverStatus(grpc::Status(grpc::StatusCode::UNAVAILABLE, "")));
+  EXPECT_TRUE(
+      IsFailoverStatus(grpc::Status(grpc::StatusCode::UNAVAILABLE, "")));
   EXPECT_TRUE(IsFailoverStatus(grpc::Status(grpc::StatusCode::CANCELLED, "")));
-  EXPECT_TRUE(IsFailoverStatus(grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED, "")));
-  EXPECT_FALSE(IsFailoverStatus(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "")));
-  EXPECT_FALSE(IsFailoverStatus(grpc::Status(grpc::StatusCode::DEADLINE_EXCEEDED, "")));
+  EXPECT_TRUE(
+      IsFailoverStatus(grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED, "")));
+  EXPECT_FALSE(
+      IsFailoverStatus(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "")));
+  EXPECT_FALSE(
+      IsFailoverStatus(grpc::Status(grpc::StatusCode::DEADLINE_EXCEEDED, "")));
   EXPECT_FALSE(IsFailoverStatus(grpc::Status::OK));
   FailoverOptions o;
   o.initial_backoff_s = 0.1;
@@ -232,8 +242,8 @@ TEST_P(StreamRunnerTest, WindowLimitsFramesInFlight) {
   std::atomic<std::uint64_t> sent_by_source{0};
   std::atomic<std::uint64_t> answered{0};
   std::atomic<std::uint64_t> worst{0};
-  FrameSource source = [&](std::uint64_t i, tof::v1::RawFrame* f)
-      -> StatusOr<bool> {
+  FrameSource source = [&](std::uint64_t i,
+                           tof::v1::RawFrame* f) -> StatusOr<bool> {
     if (i >= 40) return false;
     // Frame i is produced only after the window allows frame i - 1 out, so
     // i - answered bounds the in-flight count from above by one.
@@ -273,8 +283,8 @@ TEST_P(StreamRunnerTest, StopFlagEndsSendingEarly) {
   std::atomic<bool> stop{false};
   StreamRunOptions options;
   options.stop = &stop;
-  FrameSource source = [&](std::uint64_t i, tof::v1::RawFrame* f)
-      -> StatusOr<bool> {
+  FrameSource source = [&](std::uint64_t i,
+                           tof::v1::RawFrame* f) -> StatusOr<bool> {
     if (i == 7) stop = true;
     f->set_frame_id(i);
     return true;
@@ -286,8 +296,8 @@ TEST_P(StreamRunnerTest, StopFlagEndsSendingEarly) {
 }
 
 TEST_P(StreamRunnerTest, SourceErrorIsReported) {
-  FrameSource source = [](std::uint64_t i, tof::v1::RawFrame* f)
-      -> StatusOr<bool> {
+  FrameSource source = [](std::uint64_t i,
+                          tof::v1::RawFrame* f) -> StatusOr<bool> {
     if (i == 3) return InvalidArgument("disk on fire");
     f->set_frame_id(i);
     return true;

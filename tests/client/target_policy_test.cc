@@ -1,10 +1,9 @@
 #include "tof/client/target_policy.h"
 
 #include <arpa/inet.h>
+#include <gtest/gtest.h>
 
 #include <cstring>
-
-#include <gtest/gtest.h>
 
 namespace tof::client {
 namespace {
@@ -41,9 +40,16 @@ TEST(ParseHostPortTest, AcceptsTheUsualSpellings) {
 }
 
 TEST(ParseHostPortTest, RejectsMalformedTargets) {
-  for (const char* bad : {"", "localhost", "localhost:", ":50051",
-                          "host:0", "host:65536", "host:12ab", "::1:80",
-                          "[::1]", "[::1:80"}) {
+  for (const char* bad : {"",
+                          "localhost",
+                          "localhost:",
+                          ":50051",
+                          "host:0",
+                          "host:65536",
+                          "host:12ab",
+                          "::1:80",
+                          "[::1]",
+                          "[::1:80"}) {
     EXPECT_FALSE(ParseHostPort(bad).ok()) << bad;
   }
 }
@@ -51,14 +57,24 @@ TEST(ParseHostPortTest, RejectsMalformedTargets) {
 TEST(ClassifyTest, Ipv4Ranges) {
   EXPECT_EQ(ClassifyIpv4(V4("127.0.0.1")), AddressClass::kLoopback);
   EXPECT_EQ(ClassifyIpv4(V4("127.255.1.2")), AddressClass::kLoopback);
-  for (const char* a : {"10.1.2.3", "172.16.0.1", "172.31.255.255",
-                        "192.168.1.1", "100.64.0.1", "198.18.5.5",
-                        "192.0.2.10", "198.51.100.7", "203.0.113.200",
+  for (const char* a : {"10.1.2.3",
+                        "172.16.0.1",
+                        "172.31.255.255",
+                        "192.168.1.1",
+                        "100.64.0.1",
+                        "198.18.5.5",
+                        "192.0.2.10",
+                        "198.51.100.7",
+                        "203.0.113.200",
                         "169.254.1.1"}) {
     EXPECT_EQ(ClassifyIpv4(V4(a)), AddressClass::kPrivateOrTest) << a;
   }
-  for (const char* a : {"8.8.8.8", "172.32.0.1", "172.15.255.255",
-                        "192.169.0.1", "1.1.1.1", "100.128.0.1"}) {
+  for (const char* a : {"8.8.8.8",
+                        "172.32.0.1",
+                        "172.15.255.255",
+                        "192.169.0.1",
+                        "1.1.1.1",
+                        "100.128.0.1"}) {
     EXPECT_EQ(ClassifyIpv4(V4(a)), AddressClass::kPublic) << a;
   }
 }
@@ -92,8 +108,7 @@ TEST(CheckLoadTestTargetTest, PrivateNeedsTheOptIn) {
 TEST(CheckLoadTestTargetTest, PublicIsNeverAllowed) {
   Status refused = CheckLoadTestTarget("8.8.8.8:443", true);
   ASSERT_FALSE(refused.ok());
-  EXPECT_NE(refused.message().find("public address 8.8.8.8"),
-            std::string::npos)
+  EXPECT_NE(refused.message().find("public address 8.8.8.8"), std::string::npos)
       << refused.message();
   EXPECT_FALSE(CheckLoadTestTarget("[2001:4860::1]:443", true).ok());
   EXPECT_FALSE(CheckLoadTestTarget("no-port", true).ok());
@@ -106,34 +121,42 @@ TEST(ParseTargetAddressesTest, ListsAndSingleTargets) {
   ASSERT_EQ(list->size(), 2u);
   EXPECT_EQ((*list)[1].host, "127.0.0.2");
   EXPECT_EQ((*list)[1].port, 5002);
-  StatusOr<std::vector<HostPort>> v6 = ParseTargetAddresses("ipv6:[::1]:5001,[::1]:5002");
+  StatusOr<std::vector<HostPort>> v6 =
+      ParseTargetAddresses("ipv6:[::1]:5001,[::1]:5002");
   ASSERT_TRUE(v6.ok());
   EXPECT_EQ(v6->size(), 2u);
-  StatusOr<std::vector<HostPort>> dns = ParseTargetAddresses("dns:///tof-server:50051");
+  StatusOr<std::vector<HostPort>> dns =
+      ParseTargetAddresses("dns:///tof-server:50051");
   ASSERT_TRUE(dns.ok());
   EXPECT_EQ(dns->front().host, "tof-server");
   Status bad = ParseTargetAddresses("ipv4:127.0.0.1:5001,127.0.0.1").status();
-  EXPECT_NE(bad.message().find("127.0.0.1"), std::string::npos) << bad.message();
+  EXPECT_NE(bad.message().find("127.0.0.1"), std::string::npos)
+      << bad.message();
   EXPECT_FALSE(ParseTargetAddresses("ipv4:127.0.0.1:5001,").ok());
 }
 
 TEST(CountServerAddressesTest, ListsCountTheirDistinctAddresses) {
   EXPECT_EQ(*CountServerAddresses("127.0.0.1:5001"), 1u);
-  EXPECT_EQ(*CountServerAddresses("ipv4:127.0.0.1:5001,127.0.0.2:5001,127.0.0.1:5002"), 3u);
+  EXPECT_EQ(*CountServerAddresses(
+                "ipv4:127.0.0.1:5001,127.0.0.2:5001,127.0.0.1:5002"),
+            3u);
   EXPECT_EQ(*CountServerAddresses("ipv4:127.0.0.1:5001,127.0.0.1:5001"), 1u);
   EXPECT_EQ(*CountServerAddresses("ipv6:[::1]:5001,[::1]:5002"), 2u);
   StatusOr<std::size_t> name = CountServerAddresses("dns:///localhost:5001");
   ASSERT_TRUE(name.ok()) << name.status().ToString();
   EXPECT_GE(*name, 1u);
   EXPECT_FALSE(CountServerAddresses("ipv4:127.0.0.1").ok());
-  Status unknown = CountServerAddresses("dns:///no-such-host.invalid:1").status();
+  Status unknown =
+      CountServerAddresses("dns:///no-such-host.invalid:1").status();
   EXPECT_NE(unknown.message().find("no-such-host.invalid"), std::string::npos)
       << unknown.message();
 }
 
 TEST(CheckLoadTestTargetTest, EveryAddressOfAListIsChecked) {
-  EXPECT_TRUE(CheckLoadTestTarget("ipv4:127.0.0.1:5001,127.0.0.1:5002", false).ok());
-  Status refused = CheckLoadTestTarget("ipv4:127.0.0.1:5001,8.8.8.8:5002", true);
+  EXPECT_TRUE(
+      CheckLoadTestTarget("ipv4:127.0.0.1:5001,127.0.0.1:5002", false).ok());
+  Status refused =
+      CheckLoadTestTarget("ipv4:127.0.0.1:5001,8.8.8.8:5002", true);
   ASSERT_FALSE(refused.ok());
   EXPECT_NE(refused.message().find("8.8.8.8"), std::string::npos);
 }

@@ -1,13 +1,14 @@
+#include "tof/cadzow.h"
+
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
 #include <vector>
 
-#include <gtest/gtest.h>
-
 #include "support/phasor_model.h"
-#include "tof/cadzow.h"
 #include "tof/idft_estimator.h"
 #include "tof/matrix_pencil.h"
 
@@ -16,7 +17,8 @@ namespace {
 
 TEST(Cadzow, LeavesAnExactLowRankSignalUnchanged) {
   const FrequencyPlan plan = FrequencyPlan::Default();
-  const PhasorVector clean = testing::IdealPhasors(plan, {{2.0, 1.0}, {9.0, 0.4}});
+  const PhasorVector clean =
+      testing::IdealPhasors(plan, {{2.0, 1.0}, {9.0, 0.4}});
   PhasorVector x = clean;
   CadzowDenoise({.iterations = 15, .rank = 2}, x);
   EXPECT_TRUE(testing::VectorsNear(x, clean, 2e-2));
@@ -36,7 +38,8 @@ TEST(Cadzow, MatchesTheFullEigendecompositionReference) {
     const int paths = 1 + t % 3;
     const int rank = 1 + (t / 3) % 3;
     std::vector<testing::Path> spec;
-    for (int k = 0; k < paths; ++k) spec.push_back({depth(rng), amplitude(rng)});
+    for (int k = 0; k < paths; ++k)
+      spec.push_back({depth(rng), amplitude(rng)});
     PhasorVector x = testing::IdealPhasors(plan, spec);
     testing::AddNoise(std::pow(10.0, -(10.0 + 10.0 * (t % 4)) / 20.0), rng, &x);
     PhasorVector fast = x;
@@ -87,8 +90,10 @@ TEST(Cadzow, ValidatesPlanAndOptions) {
   EXPECT_FALSE(ValidateCadzow(plan, {15, 0}).ok());
   EXPECT_FALSE(ValidateCadzow(plan, {15, 17}).ok());
   // X_{-L..L} is not complete for l = 2..5.
-  EXPECT_FALSE(ValidateCadzow(*FrequencyPlan::Create(4e6, {2, 3, 4, 5}), {15, 1}).ok());
-  EXPECT_TRUE(ValidateCadzow(*FrequencyPlan::Create(4e6, {2, 4, 6, 8}), {15, 1}).ok());
+  EXPECT_FALSE(
+      ValidateCadzow(*FrequencyPlan::Create(4e6, {2, 3, 4, 5}), {15, 1}).ok());
+  EXPECT_TRUE(
+      ValidateCadzow(*FrequencyPlan::Create(4e6, {2, 4, 6, 8}), {15, 1}).ok());
 }
 
 }  // namespace

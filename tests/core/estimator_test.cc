@@ -1,14 +1,13 @@
 // One typed suite that every estimator passes (the shared contract), and a
 // second one for the estimators that resolve more than one path.
 
+#include <gtest/gtest.h>
+
+#include <Eigen/QR>
 #include <cmath>
 #include <limits>
 #include <memory>
 #include <vector>
-
-#include <Eigen/QR>
-
-#include <gtest/gtest.h>
 
 #include "support/phasor_model.h"
 #include "tof/baseline_estimator.h"
@@ -68,8 +67,8 @@ TYPED_TEST(EstimatorContract, RecoversOnePathAnywhereInRange) {
   for (int i = 0; i < 40; ++i) depths.push_back(range * (i + 0.37) / 40.0);
   for (double d : depths) {
     PixelPaths out;
-    ASSERT_TRUE(this->estimator_->Estimate(IdealPhasors(this->plan_, {{d, 0.8}}),
-                                           1, &out)
+    ASSERT_TRUE(this->estimator_
+                    ->Estimate(IdealPhasors(this->plan_, {{d, 0.8}}), 1, &out)
                     .ok());
     ASSERT_EQ(out.count, 1) << d;
     EXPECT_LE(DepthError(out.depth_m[0], d, range), tolerance) << "depth " << d;
@@ -85,7 +84,8 @@ TYPED_TEST(EstimatorContract, WorksWithFewerFrequencies) {
     const FrequencyPlan plan = *FrequencyPlan::FirstHarmonics(n);
     auto estimator = TypeParam::Make(plan);
     PixelPaths out;
-    ASSERT_TRUE(estimator->Estimate(IdealPhasors(plan, {{17.3, 1.0}}), 1, &out).ok());
+    ASSERT_TRUE(
+        estimator->Estimate(IdealPhasors(plan, {{17.3, 1.0}}), 1, &out).ok());
     EXPECT_LE(DepthError(out.depth_m[0], 17.3, plan.unambiguous_range_m()),
               TypeParam::SinglePathTolerance(plan))
         << n << " frequencies";
@@ -106,7 +106,8 @@ TYPED_TEST(EstimatorContract, RejectsNonFiniteCoefficients) {
   PixelPaths out;
   Status s = this->estimator_->Estimate(x, 1, &out);
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
-  EXPECT_NE(s.message().find("coefficient 3"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("coefficient 3"), std::string::npos)
+      << s.message();
   x[3] = Complex(0, std::numeric_limits<double>::infinity());
   EXPECT_FALSE(this->estimator_->Estimate(x, 1, &out).ok());
 }
@@ -124,8 +125,7 @@ TYPED_TEST(EstimatorContract, RejectsPathCountsItCannotDeliver) {
 
 TYPED_TEST(EstimatorContract, NoSignalGivesNoPath) {
   PixelPaths out;
-  ASSERT_TRUE(
-      this->estimator_->Estimate(PhasorVector::Zero(16), 1, &out).ok());
+  ASSERT_TRUE(this->estimator_->Estimate(PhasorVector::Zero(16), 1, &out).ok());
   EXPECT_EQ(out.count, 0);
 }
 
@@ -137,10 +137,11 @@ TYPED_TEST_SUITE(MultipathEstimator, MultipathEstimators);
 
 TYPED_TEST(MultipathEstimator, ReturnsPathsSortedByDepth) {
   PixelPaths out;
-  ASSERT_TRUE(this->estimator_
-                  ->Estimate(IdealPhasors(this->plan_, {{20.0, 1.0}, {5.0, 0.7}}),
-                             2, &out)
-                  .ok());
+  ASSERT_TRUE(
+      this->estimator_
+          ->Estimate(
+              IdealPhasors(this->plan_, {{20.0, 1.0}, {5.0, 0.7}}), 2, &out)
+          .ok());
   ASSERT_EQ(out.count, 2);
   EXPECT_LT(out.depth_m[0], out.depth_m[1]);
 }
@@ -148,10 +149,11 @@ TYPED_TEST(MultipathEstimator, ReturnsPathsSortedByDepth) {
 TYPED_TEST(MultipathEstimator, Fig6TwoBounces) {
   // Paper Fig. 6 (right): targets at 3.25 m and 7.5 m.
   PixelPaths out;
-  ASSERT_TRUE(this->estimator_
-                  ->Estimate(IdealPhasors(this->plan_, {{3.25, 1.0}, {7.5, 0.5}}),
-                             2, &out)
-                  .ok());
+  ASSERT_TRUE(
+      this->estimator_
+          ->Estimate(
+              IdealPhasors(this->plan_, {{3.25, 1.0}, {7.5, 0.5}}), 2, &out)
+          .ok());
   ASSERT_EQ(out.count, 2);
   // The IDFT's peaks are pulled by the other path's side lobes (its
   // resolution is c / (2 N f0) = 2.34 m); the pencil is exact.
@@ -176,7 +178,8 @@ TEST(MatrixPencil, ExactRecoveryForUpToThreePathsAnywhere) {
       while (static_cast<int>(paths.size()) < p) {
         const double d = depth(rng);
         bool ok = true;
-        for (const Path& q : paths) ok &= DepthError(d, q.depth_m, range) >= 1.0;
+        for (const Path& q : paths)
+          ok &= DepthError(d, q.depth_m, range) >= 1.0;
         if (ok) paths.push_back({d, amp(rng)});
       }
       if (trial == 0) paths[0].depth_m = 0.01;          // near 0 m
@@ -190,14 +193,17 @@ TEST(MatrixPencil, ExactRecoveryForUpToThreePathsAnywhere) {
       PixelPaths out;
       ASSERT_TRUE(pencil->Estimate(IdealPhasors(plan, paths), p, &out).ok());
       ASSERT_EQ(out.count, p);
-      std::sort(paths.begin(), paths.end(),
-                [](const Path& a, const Path& b) { return a.depth_m < b.depth_m; });
+      std::sort(paths.begin(), paths.end(), [](const Path& a, const Path& b) {
+        return a.depth_m < b.depth_m;
+      });
       for (int k = 0; k < p; ++k) {
         // Match each truth path to the closest estimate (circularly).
         double best = range;
         for (int e = 0; e < p; ++e)
-          best = std::min(best, DepthError(out.depth_m[e], paths[k].depth_m, range));
-        EXPECT_LT(best, 1e-3) << "P=" << p << " trial " << trial << " path " << k;
+          best = std::min(best,
+                          DepthError(out.depth_m[e], paths[k].depth_m, range));
+        EXPECT_LT(best, 1e-3)
+            << "P=" << p << " trial " << trial << " path " << k;
       }
       ++tested;
     }
@@ -224,13 +230,14 @@ TEST(MatrixPencil, RejectsNonUniformPlan) {
   const FrequencyPlan plan = *FrequencyPlan::Create(4e6, {1, 2, 4, 8});
   auto pencil = MakeMatrixPencilEstimator(plan);
   ASSERT_FALSE(pencil.ok());
-  EXPECT_NE(pencil.status().message().find("uniformly spaced"), std::string::npos);
+  EXPECT_NE(pencil.status().message().find("uniformly spaced"),
+            std::string::npos);
 }
 
 TEST(MatrixPencil, EstimatesPathCountPerPixel) {
   const FrequencyPlan plan = FrequencyPlan::Default();
-  auto pencil = std::move(*MakeMatrixPencilEstimator(
-      plan, {.estimate_path_count = true}));
+  auto pencil = std::move(
+      *MakeMatrixPencilEstimator(plan, {.estimate_path_count = true}));
   const std::vector<std::vector<Path>> pixels = {
       {{6.0, 1.0}},
       {{1.0, 1.0}, {6.0, 0.25}},
@@ -268,15 +275,18 @@ TEST(Idft, CoarseToFineSearchEqualsTheFullGrid) {
       ASSERT_TRUE(fast.ok() && full.ok());
       for (int t = 0; t < 150; ++t) {
         std::vector<testing::Path> paths;
-        for (int k = 0; k <= t % 3; ++k) paths.push_back({depth(rng), amplitude(rng)});
+        for (int k = 0; k <= t % 3; ++k)
+          paths.push_back({depth(rng), amplitude(rng)});
         PhasorVector x = testing::IdealPhasors(plan, paths);
-        if (t % 4 != 0) testing::AddNoise(std::pow(10.0, -(t % 4) * 10.0 / 20.0), rng, &x);
+        if (t % 4 != 0)
+          testing::AddNoise(std::pow(10.0, -(t % 4) * 10.0 / 20.0), rng, &x);
         PixelPaths a, b;
         ASSERT_TRUE((*fast)->Estimate(x, 3, &a).ok());
         ASSERT_TRUE((*full)->Estimate(x, 3, &b).ok());
         ASSERT_EQ(a.count, b.count) << "lambda " << lambda << " trial " << t;
         for (int k = 0; k < a.count; ++k) {
-          EXPECT_EQ(a.depth_m[k], b.depth_m[k]) << "trial " << t << " path " << k;
+          EXPECT_EQ(a.depth_m[k], b.depth_m[k])
+              << "trial " << t << " path " << k;
           // Same grid point; the magnitudes differ by summation order only.
           EXPECT_NEAR(a.amplitude[k], b.amplitude[k], 1e-12 * b.amplitude[k])
               << "trial " << t;
@@ -310,7 +320,8 @@ TEST(Baseline, IsBiasedByMultipathWhereThePencilIsNot) {
 // plan (the closed form's power recurrence) and a non-uniform one.
 TEST(Baseline, ResidualIsTheOnePathLeastSquaresResidual) {
   for (const FrequencyPlan& plan :
-       {FrequencyPlan::Default(), *FrequencyPlan::Create(4e6, {1, 2, 4, 7, 11})}) {
+       {FrequencyPlan::Default(),
+        *FrequencyPlan::Create(4e6, {1, 2, 4, 7, 11})}) {
     const PhasorVector x = IdealPhasors(plan, {{3.0, 1.0}, {9.5, 0.4}});
     PixelPaths out;
     ASSERT_TRUE((*MakeBaselineEstimator(plan))->Estimate(x, 1, &out).ok());

@@ -49,8 +49,7 @@ double CircularError(double a, double b, double range) {
 class FastMatrixPencilTest : public ::testing::TestWithParam<std::string> {
  protected:
   std::unique_ptr<FastMatrixPencilEstimator> MakeFast(
-      const FrequencyPlan& plan,
-      const MatrixPencilOptions& options = {}) {
+      const FrequencyPlan& plan, const MatrixPencilOptions& options = {}) {
     setenv("TOF_FAST_MP_ISA", GetParam().c_str(), 1);
     auto fast = MakeFastMatrixPencilEstimator(plan, options);
     unsetenv("TOF_FAST_MP_ISA");
@@ -58,8 +57,7 @@ class FastMatrixPencilTest : public ::testing::TestWithParam<std::string> {
     return std::move(*fast);
   }
   std::unique_ptr<Estimator> MakeReference(
-      const FrequencyPlan& plan,
-      const MatrixPencilOptions& options = {}) {
+      const FrequencyPlan& plan, const MatrixPencilOptions& options = {}) {
     auto ref = MakeMatrixPencilEstimator(plan, options);
     EXPECT_TRUE(ref.ok()) << ref.status().ToString();
     return std::move(*ref);
@@ -75,7 +73,8 @@ TEST_P(FastMatrixPencilTest, NoiseFreeMatchesReferenceAndTruth) {
   for (int n : {4, 8, 16}) {
     const FrequencyPlan plan = *FrequencyPlan::FirstHarmonics(n);
     auto fast = MakeFast(plan);
-    if (!KernelAvailable(*fast)) GTEST_SKIP() << GetParam() << " not on this CPU";
+    if (!KernelAvailable(*fast))
+      GTEST_SKIP() << GetParam() << " not on this CPU";
     auto ref = MakeReference(plan);
     const double range = plan.unambiguous_range_m();
     for (int p = 1; p <= std::min(3, fast->max_supported_paths()); ++p) {
@@ -140,9 +139,11 @@ TEST_P(FastMatrixPencilTest, NoisyDepthRmseWithinFivePercentOfReference) {
       for (int k = 0; k < p; ++k) {
         const double truth = scenes[trial].depth_m[k];
         ref_se += std::pow(CircularError(r.depth_m[k], truth, range), 2);
-        fast_se += std::pow(CircularError(fast_out[trial].depth_m[k], truth, range), 2);
+        fast_se += std::pow(
+            CircularError(fast_out[trial].depth_m[k], truth, range), 2);
         fast_ref_max = std::max(
-            fast_ref_max, CircularError(fast_out[trial].depth_m[k], r.depth_m[k], range));
+            fast_ref_max,
+            CircularError(fast_out[trial].depth_m[k], r.depth_m[k], range));
       }
     }
     const double ref_rmse = std::sqrt(ref_se / (kTrials * p));
@@ -189,9 +190,10 @@ TEST_P(FastMatrixPencilTest, OnePathSceneAskedForThreeMatchesReference) {
     ASSERT_TRUE(ref->Estimate(x.col(i), 3, &r).ok());
     ASSERT_EQ(out[i].count, 3);
     // The strongest path (the real one) always agrees.
-    const int fs = static_cast<int>(
-        std::max_element(out[i].amplitude.begin(), out[i].amplitude.begin() + 3) -
-        out[i].amplitude.begin());
+    const int fs =
+        static_cast<int>(std::max_element(out[i].amplitude.begin(),
+                                          out[i].amplitude.begin() + 3) -
+                         out[i].amplitude.begin());
     const int rs = static_cast<int>(
         std::max_element(r.amplitude.begin(), r.amplitude.begin() + 3) -
         r.amplitude.begin());
@@ -199,7 +201,8 @@ TEST_P(FastMatrixPencilTest, OnePathSceneAskedForThreeMatchesReference) {
     EXPECT_NEAR(out[i].residual, r.residual, 1e-6);
     bool agree = true;
     for (int k = 0; k < 3; ++k) {
-      agree = agree && CircularError(out[i].depth_m[k], r.depth_m[k], range) < 1e-6;
+      agree =
+          agree && CircularError(out[i].depth_m[k], r.depth_m[k], range) < 1e-6;
     }
     all_paths_agree += agree;
     fast_se += std::pow(CircularError(out[i].depth_m[fs], truth[i], range), 2);
@@ -242,7 +245,8 @@ TEST_P(FastMatrixPencilTest, ExtraPassesAreGatheredAcrossTheCall) {
   const FastMatrixPencilStats stats = fast->stats();
   // Old behaviour: one exact batch per 8-pixel stretch (about 100 here).
   EXPECT_LE(stats.exact_eigensolver_batches,
-            static_cast<std::uint64_t>(kPixels - one_path) / 8 / 4 + one_path / 8 + 2);
+            static_cast<std::uint64_t>(kPixels - one_path) / 8 / 4 +
+                one_path / 8 + 2);
   for (int i = 0; i < kPixels; ++i) {
     PixelPaths one;
     ASSERT_TRUE(single->Estimate(x.col(i), 3, &one).ok());
@@ -271,16 +275,19 @@ TEST_P(FastMatrixPencilTest, EstimatedPathCountMatchesReference) {
     int pencil;  // 0: the default L = N / 2
     const char* what;
   };
-  for (const Case& c : {Case{16, 0, "sensor plan, kept Gram"},
-                        Case{16, 10, "generic instance, kept Gram"},
-                        Case{32, 24, "generic instance, Hankel too wide to keep"}}) {
+  for (const Case& c :
+       {Case{16, 0, "sensor plan, kept Gram"},
+        Case{16, 10, "generic instance, kept Gram"},
+        Case{32, 24, "generic instance, Hankel too wide to keep"}}) {
     SCOPED_TRACE(c.what);
-    StatusOr<FrequencyPlan> made = FrequencyPlan::FirstHarmonics(c.coefficients);
+    StatusOr<FrequencyPlan> made =
+        FrequencyPlan::FirstHarmonics(c.coefficients);
     ASSERT_TRUE(made.ok());
     const FrequencyPlan& plan = *made;
     const MatrixPencilOptions options{c.pencil, true, 0.05};
     auto fast = MakeFast(plan, options);
-    if (!KernelAvailable(*fast)) GTEST_SKIP() << GetParam() << " not on this CPU";
+    if (!KernelAvailable(*fast))
+      GTEST_SKIP() << GetParam() << " not on this CPU";
     auto ref = MakeReference(plan, options);
     const double range = plan.unambiguous_range_m();
     std::mt19937_64 rng(8);
@@ -325,7 +332,8 @@ TEST_P(FastMatrixPencilTest, BatchEqualsSinglePixelCalls) {
   // 21 pixels: two full batches and a partial one.
   PhasorMatrix x(plan.size(), 21);
   for (int i = 0; i < x.cols(); ++i) {
-    x.col(i) = NoisyCoefficients(plan, RandomScene(rng, 2, 37.0, 4.0), rng, noise);
+    x.col(i) =
+        NoisyCoefficients(plan, RandomScene(rng, 2, 37.0, 4.0), rng, noise);
   }
   std::vector<PixelPaths> batch(x.cols());
   ASSERT_TRUE(fast->EstimateBatch(x, 2, batch).ok());
@@ -372,9 +380,9 @@ TEST_P(FastMatrixPencilTest, TransformedBatchEqualsBatchOfProduct) {
     }
     EXPECT_NEAR(direct[i].residual, fused[i].residual, 1e-9);
   }
-  EXPECT_FALSE(fast->EstimateBatchTransformed(PhasorMatrix::Identity(8, 8), x,
-                                              2, fused)
-                   .ok());
+  EXPECT_FALSE(
+      fast->EstimateBatchTransformed(PhasorMatrix::Identity(8, 8), x, 2, fused)
+          .ok());
 }
 
 TEST_P(FastMatrixPencilTest, DegeneratePixelsGetTheReferenceAnswer) {
@@ -433,7 +441,8 @@ TEST_P(FastMatrixPencilTest, ExplicitPencilParameterMatchesReference) {
   for (int pencil : {3, 5, 7, 10, 12}) {
     const MatrixPencilOptions options{pencil, false, 0.05};
     auto fast = MakeFast(plan, options);
-    if (!KernelAvailable(*fast)) GTEST_SKIP() << GetParam() << " not on this CPU";
+    if (!KernelAvailable(*fast))
+      GTEST_SKIP() << GetParam() << " not on this CPU";
     auto ref = MakeReference(plan, options);
     for (int trial = 0; trial < 20; ++trial) {
       const PhasorVector x =
@@ -460,20 +469,25 @@ TEST_P(FastMatrixPencilTest, BadInputIsAnErrorNamingThePixel) {
   Status s = fast->EstimateBatch(x, 1, out);
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
   EXPECT_NE(s.message().find("pixel 9"), std::string::npos) << s.message();
-  EXPECT_NE(s.message().find("coefficient 5"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("coefficient 5"), std::string::npos)
+      << s.message();
 
   std::vector<PixelPaths> short_out(3);
-  EXPECT_FALSE(fast->EstimateBatch(PhasorMatrix::Ones(16, 4), 1, short_out).ok());
-  EXPECT_FALSE(fast->EstimateBatch(PhasorMatrix::Ones(15, 3), 1, short_out).ok());
-  EXPECT_FALSE(fast->EstimateBatch(PhasorMatrix::Ones(16, 3), 0, short_out).ok());
-  EXPECT_FALSE(fast->EstimateBatch(PhasorMatrix::Ones(16, 3), 11, short_out).ok());
+  EXPECT_FALSE(
+      fast->EstimateBatch(PhasorMatrix::Ones(16, 4), 1, short_out).ok());
+  EXPECT_FALSE(
+      fast->EstimateBatch(PhasorMatrix::Ones(15, 3), 1, short_out).ok());
+  EXPECT_FALSE(
+      fast->EstimateBatch(PhasorMatrix::Ones(16, 3), 0, short_out).ok());
+  EXPECT_FALSE(
+      fast->EstimateBatch(PhasorMatrix::Ones(16, 3), 11, short_out).ok());
   PixelPaths paths;
   EXPECT_FALSE(fast->Estimate(PhasorVector::Ones(8), 1, &paths).ok());
 
   // Same factory errors as the reference.
-  EXPECT_FALSE(MakeFastMatrixPencilEstimator(
-                   *FrequencyPlan::Create(4e6, {1, 2, 4, 8}))
-                   .ok());
+  EXPECT_FALSE(
+      MakeFastMatrixPencilEstimator(*FrequencyPlan::Create(4e6, {1, 2, 4, 8}))
+          .ok());
   EXPECT_FALSE(MakeFastMatrixPencilEstimator(plan, {16, false, 0.05}).ok());
 }
 

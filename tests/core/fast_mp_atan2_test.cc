@@ -3,11 +3,11 @@
 // arguments of every sign and scale, exact on the axes. White-box: the
 // kernel source is compiled here for the baseline instruction set.
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <limits>
 #include <random>
-
-#include <gtest/gtest.h>
 
 #define TOF_FAST_MP_NAMESPACE atan2_test
 #define TOF_FAST_MP_ENTRY FastMpKernelUnderTest
@@ -25,7 +25,8 @@ constexpr int kLanes = sizeof(Vec) / sizeof(double);
 // Ulps between a and b at the scale of b.
 double UlpDistance(double a, double b) {
   const double ulp = std::nextafter(std::abs(b), INFINITY) - std::abs(b);
-  return std::abs(a - b) / std::max(ulp, std::numeric_limits<double>::denorm_min());
+  return std::abs(a - b) /
+         std::max(ulp, std::numeric_limits<double>::denorm_min());
 }
 
 TEST(FastMpAtan2, WithinFourUlpOfStdAtan2) {

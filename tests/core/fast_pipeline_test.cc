@@ -2,10 +2,10 @@
 // refinements folded into one matrix applied inside the batch matrix pencil)
 // against the straightforward chain: Decode -> ApplyIrfGains ->
 // ApplyCompensation / CadzowDenoise over the whole cube -> the reference
-// matrix pencil per pixel (-> PolishPaths). Tolerance: depths within 1e-4 m and amplitudes
-// within 1e-4 relative (the maps are float32; the raw frame's float32
-// samples make the data slightly noisy, where both implementations agree to
-// ~1e-6 m).
+// matrix pencil per pixel (-> PolishPaths). Tolerance: depths within 1e-4 m and
+// amplitudes within 1e-4 relative (the maps are float32; the raw frame's
+// float32 samples make the data slightly noisy, where both implementations
+// agree to ~1e-6 m).
 
 #include <gtest/gtest.h>
 
@@ -62,7 +62,8 @@ PhasorMatrix Scenes(const FrequencyPlan& plan, int pixels, unsigned seed) {
     for (double d : {d0, d1}) {
       const double a = amplitude(rng);
       for (int l = 0; l < plan.size(); ++l) {
-        x(l, p) += a * std::polar(1.0, -plan.angular_frequency(l) * DepthToDelay(d));
+        x(l, p) +=
+            a * std::polar(1.0, -plan.angular_frequency(l) * DepthToDelay(d));
       }
     }
   }
@@ -89,14 +90,15 @@ std::shared_ptr<CalibrationData> Calibration(const FrequencyPlan& plan) {
   return calibration;
 }
 
-void ExpectPipelineMatchesReference(const std::vector<Refinement>& refinements) {
+void ExpectPipelineMatchesReference(
+    const std::vector<Refinement>& refinements) {
   const FrequencyPlan plan = FrequencyPlan::Default();
   constexpr int kRows = 9;  // 9 x 11 macro-pixels: not a multiple of a block
   constexpr int kCols = 11;
   const PhasorMatrix x = Scenes(plan, kRows * kCols, 31);
   const std::vector<float> samples = RawFrame(x, kRows, kCols);
-  const RawFrameView frame{kRows * kTile, kCols * kTile, SampleLayout::kFourTap,
-                           samples};
+  const RawFrameView frame{
+      kRows * kTile, kCols * kTile, SampleLayout::kFourTap, samples};
   auto calibration = Calibration(plan);
 
   PipelineConfig config;
@@ -140,7 +142,8 @@ void ExpectPipelineMatchesReference(const std::vector<Refinement>& refinements) 
     for (int k = 0; k < r.count; ++k) {
       EXPECT_NEAR(maps.depth_m[k * plane + i], r.depth_m[k], 1e-4)
           << "pixel " << i << " path " << k;
-      EXPECT_NEAR(maps.amplitude[k * plane + i], r.amplitude[k],
+      EXPECT_NEAR(maps.amplitude[k * plane + i],
+                  r.amplitude[k],
                   1e-4 * r.amplitude[k] + 1e-6)
           << "pixel " << i << " path " << k;
     }
@@ -157,7 +160,8 @@ TEST(FastPipeline, SelfCompensationFoldedIntoKernelMatchesReference) {
 }
 
 TEST(FastPipeline, IrfThenSelfCompensationComposedMatchesReference) {
-  ExpectPipelineMatchesReference({Refinement::kIrf, Refinement::kSelfCompensation});
+  ExpectPipelineMatchesReference(
+      {Refinement::kIrf, Refinement::kSelfCompensation});
 }
 
 // The kernel hands its in-register product C x to the polisher.

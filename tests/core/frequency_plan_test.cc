@@ -1,6 +1,7 @@
+#include "tof/frequency_plan.h"
+
 #include <gtest/gtest.h>
 
-#include "tof/frequency_plan.h"
 #include "tof/mosaic_tile.h"
 #include "tof/units.h"
 
@@ -12,7 +13,8 @@ TEST(Units, DepthDelayPhaseRoundTrip) {
   EXPECT_DOUBLE_EQ(DelayToDepth(DepthToDelay(12.5)), 12.5);
   // A full phase turn at f is the unambiguous range at f (eq. 1).
   EXPECT_NEAR(PhaseToDepth(kTwoPi, 4e6), UnambiguousRange(4e6), 1e-9);
-  EXPECT_NEAR(DelayToPhase(DepthToDelay(UnambiguousRange(8e6)), 8e6), kTwoPi, 1e-12);
+  EXPECT_NEAR(
+      DelayToPhase(DepthToDelay(UnambiguousRange(8e6)), 8e6), kTwoPi, 1e-12);
 }
 
 TEST(FrequencyPlan, DefaultIsSixteenHarmonicsOfFourMegahertz) {
@@ -67,7 +69,8 @@ TEST(MosaicTile, ReportsUncoveredAndUnknownHarmonics) {
   EXPECT_NE(uncovered.message().find("harmonic 4"), std::string::npos)
       << uncovered.message();
   const Status unknown = tile->Validate(*FrequencyPlan::FirstHarmonics(2));
-  EXPECT_NE(unknown.message().find("not in the frequency plan"), std::string::npos);
+  EXPECT_NE(unknown.message().find("not in the frequency plan"),
+            std::string::npos);
   EXPECT_FALSE(MosaicTile::Create(2, 2, {1, 2, 3}).ok());
   EXPECT_FALSE(MosaicTile::Create(0, 2, {}).ok());
   EXPECT_FALSE(MosaicTile::ForPlan(plan, 3, 3).ok());

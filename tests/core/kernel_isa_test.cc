@@ -5,12 +5,12 @@
 // AVX-512 CPU the default case checks the top of the order and the "avx2"
 // request the step below it.
 
-#include <cstdlib>
-#include <string>
+#include "../../core/src/kernel_isa.h"
 
 #include <gtest/gtest.h>
 
-#include "../../core/src/kernel_isa.h"
+#include <cstdlib>
+#include <string>
 
 namespace tof::internal {
 namespace {
@@ -20,7 +20,8 @@ bool CpuRunsAvx512() {
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
   __builtin_cpu_init();
   return __builtin_cpu_supports("avx512f") &&
-         __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl");
+         __builtin_cpu_supports("avx512dq") &&
+         __builtin_cpu_supports("avx512vl");
 #else
   return false;
 #endif

@@ -1,17 +1,18 @@
+#include "tof/pipeline.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/LU>
 #include <atomic>
-#include <cmath>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <thread>
 #include <vector>
 
-#include <Eigen/LU>
-#include <gtest/gtest.h>
-
 #include "support/phasor_model.h"
 #include "tof/path_count.h"
-#include "tof/pipeline.h"
 #include "tof/self_compensation.h"
 #include "tof/units.h"
 #include "tof/worker_pool.h"
@@ -20,8 +21,11 @@ namespace tof {
 namespace {
 
 // A raw four-tap frame whose macro-pixel p holds `paths_of(p)`.
-std::vector<float> Frame(const PipelineConfig& config, int mrows, int mcols,
-                         const std::function<std::vector<testing::Path>(int)>& paths_of) {
+std::vector<float> Frame(
+    const PipelineConfig& config,
+    int mrows,
+    int mcols,
+    const std::function<std::vector<testing::Path>(int)>& paths_of) {
   const MosaicTile& tile = config.tile;
   const int rows = mrows * tile.height(), cols = mcols * tile.width();
   std::vector<float> s(static_cast<std::size_t>(rows) * cols * 4);
@@ -29,7 +33,8 @@ std::vector<float> Frame(const PipelineConfig& config, int mrows, int mcols,
     for (int c = 0; c < cols; ++c) {
       const int p = (r / tile.height()) * mcols + c / tile.width();
       const PhasorVector x = testing::IdealPhasors(config.plan, paths_of(p));
-      const Complex v = x[config.plan.IndexOf(tile.harmonic_at(r % tile.height(), c % tile.width()))];
+      const Complex v = x[config.plan.IndexOf(
+          tile.harmonic_at(r % tile.height(), c % tile.width()))];
       float* t = &s[(static_cast<std::size_t>(r) * cols + c) * 4];
       t[0] = 1000 + 0.5f * v.real();
       t[1] = 1000 - 0.5f * v.real();
@@ -60,7 +65,8 @@ TEST(Pipeline, TwoPathFrameOnThePool) {
   ASSERT_TRUE(pipeline.ok()) << pipeline.status().ToString();
   const int mrows = 6, mcols = 5;
   auto truth = [](int p) {
-    return std::vector<testing::Path>{{1.0 + 0.2 * p, 1.0}, {12.0 + 0.3 * p, 0.25}};
+    return std::vector<testing::Path>{{1.0 + 0.2 * p, 1.0},
+                                      {12.0 + 0.3 * p, 0.25}};
   };
   std::vector<float> samples = Frame(config, mrows, mcols, truth);
   WorkerPool pool(2);
@@ -68,7 +74,9 @@ TEST(Pipeline, TwoPathFrameOnThePool) {
   StageTimings timings;
   ASSERT_TRUE((*pipeline)
                   ->Run({mrows * 4, mcols * 4, SampleLayout::kFourTap, samples},
-                        &pool, &maps, &timings)
+                        &pool,
+                        &maps,
+                        &timings)
                   .ok());
   ASSERT_EQ(maps.rows, mrows);
   ASSERT_EQ(maps.cols, mcols);
@@ -93,7 +101,9 @@ TEST(Pipeline, FewerPathsThanConfiguredLeaveNaNPlanes) {
                   : std::vector<testing::Path>{{2.0, 1.0}, {8.0, 0.5}};
   });
   DepthMaps maps;
-  ASSERT_TRUE(pipeline->Run({4, 8, SampleLayout::kFourTap, samples}, nullptr, &maps).ok());
+  ASSERT_TRUE(
+      pipeline->Run({4, 8, SampleLayout::kFourTap, samples}, nullptr, &maps)
+          .ok());
   EXPECT_EQ(maps.path_count[0], 1);
   EXPECT_EQ(maps.path_count[1], 2);
   EXPECT_NEAR(maps.depth(0, 0, 0), 5.0, 2e-3);
@@ -104,18 +114,21 @@ TEST(Pipeline, FewerPathsThanConfiguredLeaveNaNPlanes) {
 
 TEST(Pipeline, RefinementsRunInOrderWithTheCalibration) {
   PipelineConfig config;
-  config.refinements = {Refinement::kIrf, Refinement::kSelfCompensation,
-                        Refinement::kCadzow};
+  config.refinements = {
+      Refinement::kIrf, Refinement::kSelfCompensation, Refinement::kCadzow};
   auto calibration = std::make_shared<CalibrationData>();
   calibration->id = "unit";
   calibration->irf_gains = PhasorVector::Constant(16, Complex(2.0, 0.0));
   calibration->compensation = PhasorMatrix::Identity(16, 16);
   auto pipeline = Pipeline::Create(config, calibration);
   ASSERT_TRUE(pipeline.ok()) << pipeline.status().ToString();
-  std::vector<float> samples =
-      Frame(config, 1, 1, [](int) { return std::vector<testing::Path>{{7.0, 2.0}}; });
+  std::vector<float> samples = Frame(config, 1, 1, [](int) {
+    return std::vector<testing::Path>{{7.0, 2.0}};
+  });
   DepthMaps maps;
-  ASSERT_TRUE((*pipeline)->Run({4, 4, SampleLayout::kFourTap, samples}, nullptr, &maps).ok());
+  ASSERT_TRUE((*pipeline)
+                  ->Run({4, 4, SampleLayout::kFourTap, samples}, nullptr, &maps)
+                  .ok());
   EXPECT_NEAR(maps.depth(0, 0, 0), 7.0, 5e-3);
   EXPECT_NEAR(maps.amplitude[0], 1.0, 1e-2);  // the IRF gain of 2 divided out
 }
@@ -129,17 +142,21 @@ TEST(Pipeline, PdfSelfCompensationAppliesThePdfMatrix) {
   const int n = config.plan.size();
   PhasorMatrix mixing = PhasorMatrix::Zero(n, n);
   for (int i = 0; i < n; ++i) {
-    mixing(i, i) = std::polar(1.0, -config.plan.angular_frequency(i) * DepthToDelay(1.0));
+    mixing(i, i) =
+        std::polar(1.0, -config.plan.angular_frequency(i) * DepthToDelay(1.0));
   }
   const double truth_m = 7.3;
-  std::vector<float> samples =
-      Frame(config, 1, 1, [](int) { return std::vector<testing::Path>{{7.3, 1.0}}; });
+  std::vector<float> samples = Frame(config, 1, 1, [](int) {
+    return std::vector<testing::Path>{{7.3, 1.0}};
+  });
   // Re-mix the ideal frame's phasors by M, tap by tap.
-  const PhasorVector ideal = testing::IdealPhasors(config.plan, {{truth_m, 1.0}});
+  const PhasorVector ideal =
+      testing::IdealPhasors(config.plan, {{truth_m, 1.0}});
   const PhasorVector mixed = mixing * ideal;
   for (int r = 0; r < 4; ++r) {
     for (int c = 0; c < 4; ++c) {
-      const Complex v = mixed[config.plan.IndexOf(config.tile.harmonic_at(r, c))];
+      const Complex v =
+          mixed[config.plan.IndexOf(config.tile.harmonic_at(r, c))];
       float* t = &samples[(static_cast<std::size_t>(r) * 4 + c) * 4];
       t[0] = 1000 + 0.5f * v.real();
       t[1] = 1000 - 0.5f * v.real();
@@ -158,7 +175,10 @@ TEST(Pipeline, PdfSelfCompensationAppliesThePdfMatrix) {
     auto pipeline = Pipeline::Create(c, calibration);
     EXPECT_TRUE(pipeline.ok()) << pipeline.status().ToString();
     DepthMaps maps;
-    EXPECT_TRUE((*pipeline)->Run({4, 4, SampleLayout::kFourTap, samples}, nullptr, &maps).ok());
+    EXPECT_TRUE(
+        (*pipeline)
+            ->Run({4, 4, SampleLayout::kFourTap, samples}, nullptr, &maps)
+            .ok());
     return maps.depth(0, 0, 0);
   };
   EXPECT_NEAR(depth_with(Refinement::kPdfSelfCompensation), truth_m, 5e-3);
@@ -209,7 +229,8 @@ TEST(Pipeline, MalformedFrameIsAnErrorAndLeavesTheOutputAlone) {
   std::vector<float> samples(4 * 4 * 4, NAN);
   DepthMaps maps;
   maps.rows = 42;
-  const Status s = pipeline->Run({4, 4, SampleLayout::kFourTap, samples}, nullptr, &maps);
+  const Status s =
+      pipeline->Run({4, 4, SampleLayout::kFourTap, samples}, nullptr, &maps);
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(maps.rows, 42);
 }
@@ -234,9 +255,12 @@ TEST(Pipeline, CancelledFrameReturnsCancelledAndLeavesTheOutputAlone) {
       for (WorkerPool* pool : {static_cast<WorkerPool*>(nullptr), &two}) {
         DepthMaps maps;
         maps.rows = 42;
-        const Status s = (*pipeline)->Run(
-            {8, 12, SampleLayout::kFourTap, samples}, pool, &maps, nullptr,
-            &cancelled);
+        const Status s =
+            (*pipeline)->Run({8, 12, SampleLayout::kFourTap, samples},
+                             pool,
+                             &maps,
+                             nullptr,
+                             &cancelled);
         EXPECT_EQ(s.code(), StatusCode::kCancelled)
             << MethodName(method) << (cadzow ? " + cadzow" : "");
         EXPECT_EQ(maps.rows, 42);
@@ -244,8 +268,11 @@ TEST(Pipeline, CancelledFrameReturnsCancelledAndLeavesTheOutputAlone) {
       DepthMaps maps;
       const Cancellation untouched;
       EXPECT_TRUE((*pipeline)
-                      ->Run({8, 12, SampleLayout::kFourTap, samples}, nullptr,
-                            &maps, nullptr, &untouched)
+                      ->Run({8, 12, SampleLayout::kFourTap, samples},
+                            nullptr,
+                            &maps,
+                            nullptr,
+                            &untouched)
                       .ok());
       EXPECT_EQ(maps.rows, 2);
     }
@@ -272,12 +299,15 @@ TEST(Pipeline, CancelStopsAFrameThatIsRunning) {
   });
   DepthMaps maps;
   const auto start = std::chrono::steady_clock::now();
-  const Status s = (*pipeline)->Run(
-      {mrows * 4, mcols * 4, SampleLayout::kFourTap, samples}, &pool, &maps,
-      nullptr, &cancellation);
-  const double seconds = std::chrono::duration<double>(
-                             std::chrono::steady_clock::now() - start)
-                             .count();
+  const Status s =
+      (*pipeline)->Run({mrows * 4, mcols * 4, SampleLayout::kFourTap, samples},
+                       &pool,
+                       &maps,
+                       nullptr,
+                       &cancellation);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
   canceller.join();
   EXPECT_EQ(s.code(), StatusCode::kCancelled) << s.ToString();
   EXPECT_EQ(maps.rows, 0);
@@ -310,7 +340,8 @@ TEST(Pipeline, PolishingLowersTheNoisyDepthError) {
     double sum = 0;
     for (int i = 0; i < pixels; ++i) {
       for (int k = 0; k < 2; ++k) {
-        const double e = maps.depth_m[k * maps.plane_size() + i] - truth[i][k].depth_m;
+        const double e =
+            maps.depth_m[k * maps.plane_size() + i] - truth[i][k].depth_m;
         sum += e * e;
       }
     }
@@ -318,7 +349,8 @@ TEST(Pipeline, PolishingLowersTheNoisyDepthError) {
   };
   const double before = rmse(*plain);
   const double after = rmse(**refined);
-  EXPECT_LT(after, 0.8 * before) << "pencil " << before << " m, polished " << after;
+  EXPECT_LT(after, 0.8 * before)
+      << "pencil " << before << " m, polished " << after;
 }
 
 TEST(Pipeline, PolishMustBeLastAndNeedsNoCalibration) {
@@ -337,8 +369,10 @@ TEST(Names, RoundTrip) {
   for (Method m : {Method::kBaseline, Method::kIdft, Method::kMatrixPencil}) {
     EXPECT_EQ(*ParseMethod(MethodName(m)), m);
   }
-  for (Refinement r : {Refinement::kIrf, Refinement::kSelfCompensation,
-                       Refinement::kPdfSelfCompensation, Refinement::kCadzow,
+  for (Refinement r : {Refinement::kIrf,
+                       Refinement::kSelfCompensation,
+                       Refinement::kPdfSelfCompensation,
+                       Refinement::kCadzow,
                        Refinement::kPolish}) {
     EXPECT_EQ(*ParseRefinement(RefinementName(r)), r);
   }

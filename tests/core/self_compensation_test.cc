@@ -1,15 +1,16 @@
 // Self-compensation (eq. 19), its PDF-weighted form (eq. 20-21) and the IRF
 // gain correction, against a known harmonic distortion.
 
-#include <cmath>
-#include <vector>
+#include "tof/self_compensation.h"
 
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
 
 #include "support/phasor_model.h"
 #include "tof/irf_calibration.h"
 #include "tof/matrix_pencil.h"
-#include "tof/self_compensation.h"
 
 namespace tof {
 namespace {
@@ -51,7 +52,8 @@ Sweep SimulatedSweep(const FrequencyPlan& plan, int steps) {
 }
 
 // RMSE of single-path pencil depths over `depths`, optionally compensated.
-double Rmse(const FrequencyPlan& plan, const std::vector<double>& depths,
+double Rmse(const FrequencyPlan& plan,
+            const std::vector<double>& depths,
             const PhasorMatrix* c) {
   auto pencil = std::move(*MakeMatrixPencilEstimator(plan));
   double sum = 0;
@@ -60,7 +62,8 @@ double Rmse(const FrequencyPlan& plan, const std::vector<double>& depths,
     if (c != nullptr) x = (*c) * x;
     PixelPaths out;
     EXPECT_TRUE(pencil->Estimate(x, 1, &out).ok());
-    const double e = testing::DepthError(out.depth_m[0], d, plan.unambiguous_range_m());
+    const double e =
+        testing::DepthError(out.depth_m[0], d, plan.unambiguous_range_m());
     sum += e * e;
   }
   return std::sqrt(sum / depths.size());
@@ -68,7 +71,8 @@ double Rmse(const FrequencyPlan& plan, const std::vector<double>& depths,
 
 std::vector<double> OffGridDepths(double from, double to, int count) {
   std::vector<double> d;
-  for (int i = 0; i < count; ++i) d.push_back(from + (to - from) * (i + 0.31) / count);
+  for (int i = 0; i < count; ++i)
+    d.push_back(from + (to - from) * (i + 0.31) / count);
   return d;
 }
 
@@ -113,12 +117,15 @@ TEST(SelfCompensation, PdfWeightingFavoursTheLikelyDepths) {
   const Sweep sweep = SimulatedSweep(plan, 201);
   std::vector<double> pdf;
   const double half = DepthToDelay(plan.unambiguous_range_m() / 2);
-  for (double t : sweep.delays_s) pdf.push_back(t < half ? 1.0 + 0.5 * std::sin(t * 1e8) : 0.0);
+  for (double t : sweep.delays_s)
+    pdf.push_back(t < half ? 1.0 + 0.5 * std::sin(t * 1e8) : 0.0);
   auto plain = BuildSelfCompensation(plan, sweep.measured, sweep.delays_s);
-  auto weighted = BuildPdfSelfCompensation(plan, sweep.measured, sweep.delays_s, pdf);
+  auto weighted =
+      BuildPdfSelfCompensation(plan, sweep.measured, sweep.delays_s, pdf);
   ASSERT_TRUE(plain.ok());
   ASSERT_TRUE(weighted.ok()) << weighted.status().ToString();
-  const auto likely = OffGridDepths(0.5, plan.unambiguous_range_m() / 2 - 0.5, 60);
+  const auto likely =
+      OffGridDepths(0.5, plan.unambiguous_range_m() / 2 - 0.5, 60);
   const double plain_rmse = Rmse(plan, likely, &*plain);
   const double weighted_rmse = Rmse(plan, likely, &*weighted);
   EXPECT_LE(weighted_rmse, plain_rmse)
@@ -128,7 +135,8 @@ TEST(SelfCompensation, PdfWeightingFavoursTheLikelyDepths) {
 TEST(SelfCompensation, RejectsBadSweeps) {
   const FrequencyPlan plan = FrequencyPlan::Default();
   Sweep sweep = SimulatedSweep(plan, 201);
-  std::vector<double> short_delays(sweep.delays_s.begin(), sweep.delays_s.end() - 1);
+  std::vector<double> short_delays(sweep.delays_s.begin(),
+                                   sweep.delays_s.end() - 1);
   EXPECT_FALSE(BuildSelfCompensation(plan, sweep.measured, short_delays).ok());
   // Every target at the same delay: Phi_l has rank 1 -> singular.
   std::vector<double> same(201, 10e-9);
@@ -148,9 +156,11 @@ TEST(SelfCompensation, RejectsBadSweeps) {
   std::vector<double> spike(201, 0.0);
   spike[10] = 1.0;
   EXPECT_FALSE(
-      BuildPdfSelfCompensation(plan, sweep.measured, sweep.delays_s, spike).ok());
+      BuildPdfSelfCompensation(plan, sweep.measured, sweep.delays_s, spike)
+          .ok());
   sweep.measured(3, 4) = Complex(NAN, 0);
-  EXPECT_FALSE(BuildSelfCompensation(plan, sweep.measured, sweep.delays_s).ok());
+  EXPECT_FALSE(
+      BuildSelfCompensation(plan, sweep.measured, sweep.delays_s).ok());
   PhasorCube cube{1, 1, PhasorMatrix::Ones(16, 1)};
   EXPECT_FALSE(ApplyCompensation(PhasorMatrix::Identity(8, 8), &cube).ok());
 }
@@ -185,7 +195,8 @@ TEST(SelfCompensation, ValidateRejectsUnusableMatrices) {
 TEST(IrfCalibration, MeasuredGainsUndoTheResponse) {
   const FrequencyPlan plan = FrequencyPlan::Default();
   PhasorVector response(16);
-  for (int l = 0; l < 16; ++l) response[l] = std::polar(0.9 - 0.03 * l, 0.1 * l);
+  for (int l = 0; l < 16; ++l)
+    response[l] = std::polar(0.9 - 0.03 * l, 0.1 * l);
   auto scaled = [&](double depth, double a) {
     PhasorVector x = testing::IdealPhasors(plan, {{depth, a}});
     return PhasorVector(response.cwiseProduct(x));
@@ -195,8 +206,8 @@ TEST(IrfCalibration, MeasuredGainsUndoTheResponse) {
   EXPECT_TRUE(testing::VectorsNear(*gains, response, 1e-12));
   PhasorCube cube{1, 1, scaled(13.0, 1.0)};
   ASSERT_TRUE(ApplyIrfGains(*gains, &cube).ok());
-  EXPECT_TRUE(testing::VectorsNear(cube.data.col(0),
-                                   testing::IdealPhasors(plan, {{13.0, 1.0}}), 1e-12));
+  EXPECT_TRUE(testing::VectorsNear(
+      cube.data.col(0), testing::IdealPhasors(plan, {{13.0, 1.0}}), 1e-12));
 }
 
 TEST(IrfCalibration, RejectsSingularGains) {

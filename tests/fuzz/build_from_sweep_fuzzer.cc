@@ -7,11 +7,11 @@
 // The sweep's size is bounded by libFuzzer's -max_len (fuzz.sh), as the
 // server's is by --max-message-bytes and the write token.
 
+#include <grpcpp/grpcpp.h>
+
 #include <cstddef>
 #include <cstdint>
 #include <string>
-
-#include <grpcpp/grpcpp.h>
 
 #include "tof/server/calibration_service.h"
 #include "tof/server/raw_messages.h"

@@ -29,9 +29,11 @@ InputFile::InputFile(const std::string& name, const std::string& suffix) {
 
 InputFile::~InputFile() { std::remove(path_.c_str()); }
 
-const std::string& InputFile::Write(const std::uint8_t* data, std::size_t size) {
+const std::string& InputFile::Write(const std::uint8_t* data,
+                                    std::size_t size) {
   std::ofstream out(path_, std::ios::binary | std::ios::trunc);
-  out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
+  out.write(reinterpret_cast<const char*>(data),
+            static_cast<std::streamsize>(size));
   return path_;
 }
 

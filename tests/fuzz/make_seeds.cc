@@ -7,6 +7,9 @@
 // files of the same names are replaced). Exit status 0, or 1 when a seed
 // cannot be built or written (the message says which).
 
+#include <google/protobuf/io/zero_copy_stream_impl_lite.h>
+#include <google/protobuf/util/delimited_message_util.h>
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -15,9 +18,6 @@
 #include <fstream>
 #include <string>
 #include <vector>
-
-#include <google/protobuf/io/zero_copy_stream_impl_lite.h>
-#include <google/protobuf/util/delimited_message_util.h>
 
 #include "reconstruction_harness.h"
 #include "synthetic_sweep.h"
@@ -211,7 +211,8 @@ std::vector<StreamCase> StreamCases() {
   return cases;
 }
 
-std::string Delimited(const std::vector<tof::v1::ReconstructRequest>& requests) {
+std::string Delimited(
+    const std::vector<tof::v1::ReconstructRequest>& requests) {
   std::string bytes;
   google::protobuf::io::StringOutputStream out(&bytes);
   for (const auto& r : requests) {
@@ -242,8 +243,9 @@ void WriteReconstructionSeeds(const SeedWriter& seeds) {
 
     // The recording of the same stream, written by the client's writer.
     const fs::path path = seeds.root() / ".recording.tmp";
-    auto writer = Must(tof::client::RecordingWriter::Create(path.string(), config),
-                       "recording " + c.name);
+    auto writer =
+        Must(tof::client::RecordingWriter::Create(path.string(), config),
+             "recording " + c.name);
     for (const auto& frame : frames) Must(writer->Append(frame), "append");
     Must(writer->Close(), "close");
     std::ifstream in(path, std::ios::binary);
@@ -262,10 +264,10 @@ void WriteCalibrationSeeds(const SeedWriter& seeds) {
     tof::v1::BuildFromSweepRequest request;
   };
   std::vector<Sweep> sweeps = {
-      {"default-both", tof::fuzz::SyntheticSweepRequest(
-                           tof::FrequencyPlan::Default(), "cal-default", 24)},
-      {"small-both",
-       tof::fuzz::SyntheticSweepRequest(small, "cal-small", 12)},
+      {"default-both",
+       tof::fuzz::SyntheticSweepRequest(
+           tof::FrequencyPlan::Default(), "cal-default", 24)},
+      {"small-both", tof::fuzz::SyntheticSweepRequest(small, "cal-small", 12)},
   };
   Sweep sc = sweeps[1];
   sc.name = "small-sc";
@@ -306,7 +308,8 @@ void WriteCalibrationSeeds(const SeedWriter& seeds) {
 
 void WriteServerOptionsSeeds(const SeedWriter& seeds) {
   seeds.Write("server_options", "empty.json", "{}");
-  seeds.Write("server_options", "listen.json",
+  seeds.Write("server_options",
+              "listen.json",
               R"({"listen": "0.0.0.0:50051", "metrics-listen": ""})");
   seeds.Write("server_options", "all.json", R"({
   "listen": "127.0.0.1:0",
@@ -342,8 +345,7 @@ void WriteNpySeeds(const SeedWriter& seeds) {
   const std::vector<std::complex<double>> c128 = {{1, -1}, {0.5, 2}};
   const auto as_bytes = [](const auto& v) {
     return std::span<const std::byte>(
-        reinterpret_cast<const std::byte*>(v.data()),
-        v.size() * sizeof(v[0]));
+        reinterpret_cast<const std::byte*>(v.data()), v.size() * sizeof(v[0]));
   };
   const std::vector<std::int64_t> shape_f32 = {1, 2, 3};
   const std::vector<std::int64_t> shape_f64 = {3};
@@ -351,35 +353,43 @@ void WriteNpySeeds(const SeedWriter& seeds) {
   const std::vector<std::int64_t> shape_c128 = {2};
   const std::vector<std::int64_t> scalar = {};
   const std::vector<std::int64_t> empty = {0, 4};
-  const std::string v1_f32 = bytes(Must(
-      tof::io::SerializeNpy(tof::io::NpyDtype::kFloat32, shape_f32, as_bytes(f32)),
-      "npy"));
+  const std::string v1_f32 =
+      bytes(Must(tof::io::SerializeNpy(
+                     tof::io::NpyDtype::kFloat32, shape_f32, as_bytes(f32)),
+                 "npy"));
   seeds.Write("npy", "float32-3d.npy", v1_f32);
-  seeds.Write("npy", "float64-1d.npy",
-              bytes(Must(tof::io::SerializeNpy(tof::io::NpyDtype::kFloat64,
-                                               shape_f64, as_bytes(f64)),
-                         "npy")));
-  seeds.Write("npy", "uint8-2d.npy",
-              bytes(Must(tof::io::SerializeNpy(tof::io::NpyDtype::kUint8,
-                                               shape_u8, as_bytes(u8)),
-                         "npy")));
-  seeds.Write("npy", "complex128-1d.npy",
-              bytes(Must(tof::io::SerializeNpy(tof::io::NpyDtype::kComplex128,
-                                               shape_c128, as_bytes(c128)),
-                         "npy")));
-  seeds.Write("npy", "float64-scalar.npy",
+  seeds.Write(
+      "npy",
+      "float64-1d.npy",
+      bytes(Must(tof::io::SerializeNpy(
+                     tof::io::NpyDtype::kFloat64, shape_f64, as_bytes(f64)),
+                 "npy")));
+  seeds.Write("npy",
+              "uint8-2d.npy",
               bytes(Must(tof::io::SerializeNpy(
-                             tof::io::NpyDtype::kFloat64, scalar,
-                             as_bytes(std::vector<double>{4.0})),
+                             tof::io::NpyDtype::kUint8, shape_u8, as_bytes(u8)),
                          "npy")));
-  seeds.Write("npy", "float32-empty.npy",
-              bytes(Must(tof::io::SerializeNpy(tof::io::NpyDtype::kFloat32,
-                                               empty, {}),
+  seeds.Write("npy",
+              "complex128-1d.npy",
+              bytes(Must(tof::io::SerializeNpy(tof::io::NpyDtype::kComplex128,
+                                               shape_c128,
+                                               as_bytes(c128)),
                          "npy")));
+  seeds.Write(
+      "npy",
+      "float64-scalar.npy",
+      bytes(Must(tof::io::SerializeNpy(tof::io::NpyDtype::kFloat64,
+                                       scalar,
+                                       as_bytes(std::vector<double>{4.0})),
+                 "npy")));
+  seeds.Write(
+      "npy",
+      "float32-empty.npy",
+      bytes(Must(tof::io::SerializeNpy(tof::io::NpyDtype::kFloat32, empty, {}),
+                 "npy")));
   // Versions 2.0 and 3.0: the same header with a 4-byte length.
-  const std::uint16_t header_len =
-      static_cast<std::uint8_t>(v1_f32[8]) |
-      (static_cast<std::uint8_t>(v1_f32[9]) << 8);
+  const std::uint16_t header_len = static_cast<std::uint8_t>(v1_f32[8]) |
+                                   (static_cast<std::uint8_t>(v1_f32[9]) << 8);
   for (const char major : {'\x02', '\x03'}) {
     std::string v = v1_f32.substr(0, 6);
     v += major;
@@ -387,8 +397,8 @@ void WriteNpySeeds(const SeedWriter& seeds) {
     v += std::string(1, static_cast<char>(header_len & 0xff)) +
          static_cast<char>(header_len >> 8) + '\0' + '\0';
     v += v1_f32.substr(10);
-    seeds.Write("npy", std::string("float32-v") + (major == 2 ? "2" : "3") +
-                           ".npy", v);
+    seeds.Write(
+        "npy", std::string("float32-v") + (major == 2 ? "2" : "3") + ".npy", v);
   }
 }
 

@@ -25,14 +25,17 @@ namespace {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data,
                                       std::size_t size) {
-  tof::StatusOr<tof::io::NpyArray> array = tof::io::ParseNpy(
-      std::span<const std::byte>(reinterpret_cast<const std::byte*>(data), size));
+  tof::StatusOr<tof::io::NpyArray> array =
+      tof::io::ParseNpy(std::span<const std::byte>(
+          reinterpret_cast<const std::byte*>(data), size));
   if (!array.ok()) return 0;
   tof::StatusOr<std::vector<std::byte>> bytes =
       tof::io::SerializeNpy(array->dtype, array->shape, array->bytes);
-  if (!bytes.ok()) Fail("a parsed array does not serialise: " + bytes.status().message());
+  if (!bytes.ok())
+    Fail("a parsed array does not serialise: " + bytes.status().message());
   tof::StatusOr<tof::io::NpyArray> again = tof::io::ParseNpy(*bytes);
-  if (!again.ok()) Fail("a serialised array does not parse: " + again.status().message());
+  if (!again.ok())
+    Fail("a serialised array does not parse: " + again.status().message());
   if (again->dtype != array->dtype || again->shape != array->shape ||
       again->bytes != array->bytes) {
     Fail("an array reads back different");

@@ -23,9 +23,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data,
   using tof::fuzz::ReconstructionHarness;
   const ReconstructionHarness& harness = ReconstructionHarness::Get();
   bool complete = false;
-  const std::vector<std::string_view> messages = tof::fuzz::SplitDelimited(
-      {reinterpret_cast<const char*>(data), size},
-      tof::fuzz::kMaxFuzzMessageBytes, &complete);
+  const std::vector<std::string_view> messages =
+      tof::fuzz::SplitDelimited({reinterpret_cast<const char*>(data), size},
+                                tof::fuzz::kMaxFuzzMessageBytes,
+                                &complete);
   if (messages.empty()) return 0;
 
   tof::v1::ReconstructRequest request;

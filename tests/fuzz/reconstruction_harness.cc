@@ -1,10 +1,10 @@
 #include "reconstruction_harness.h"
 
+#include <grpcpp/grpcpp.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-
-#include <grpcpp/grpcpp.h>
 
 #include "fuzz_input.h"
 #include "fuzz_limits.h"
@@ -57,7 +57,8 @@ void CheckResultArray(const v1::Array& array,
                       const char* what,
                       Unpack unpack) {
   auto unpacked = unpack(array, what, static_cast<int>(expected.size()));
-  if (!unpacked.ok()) Fail(std::string("result ") + unpacked.status().message());
+  if (!unpacked.ok())
+    Fail(std::string("result ") + unpacked.status().message());
   if (unpacked->shape != expected) {
     Fail(std::string("result ") + what + ": shape " +
          wire::ShapeToString(unpacked->shape) + ", expected " +
@@ -89,8 +90,8 @@ ReconstructionHarness::ReconstructionHarness()
   grpc::Status opened = server::DirectoryCalibrationStore::Open(
       state_->dir.string(), options, &state_->store);
   if (!opened.ok()) Fail("store: " + opened.error_message());
-  PutSweepCalibration(state_->store.get(), FrequencyPlan::Default(),
-                      kDefaultPlanCalibrationId);
+  PutSweepCalibration(
+      state_->store.get(), FrequencyPlan::Default(), kDefaultPlanCalibrationId);
   StatusOr<FrequencyPlan> small = FrequencyPlan::FirstHarmonics(4);
   if (!small.ok()) Fail("plan: " + small.status().message());
   PutSweepCalibration(state_->store.get(), *small, kSmallPlanCalibrationId);
@@ -119,7 +120,8 @@ grpc::Status ReconstructionHarness::Open(const v1::StreamConfig& config,
   grpc::Status opened =
       server::OpenSession(config, *state_->store, state_->limits, session);
   if (Verbose()) {
-    std::fprintf(stderr, "harness: open: %s%s\n",
+    std::fprintf(stderr,
+                 "harness: open: %s%s\n",
                  opened.ok() ? "OK" : opened.error_message().c_str(),
                  opened.ok() && !WithinFuzzCaps(*session)
                      ? " (over the fuzz caps: frames not run)"
@@ -152,13 +154,20 @@ void ReconstructionHarness::Run(const server::Session& session,
                                 bool on_pool) const {
   v1::DepthResult result;
   const server::Clock::time_point now = server::Clock::now();
-  server::ProcessFrame(session, frame, on_pool ? &state_->pool : nullptr,
-                       /*metrics=*/nullptr, now, now,
-                       /*cancellation=*/nullptr, &result);
+  server::ProcessFrame(session,
+                       frame,
+                       on_pool ? &state_->pool : nullptr,
+                       /*metrics=*/nullptr,
+                       now,
+                       now,
+                       /*cancellation=*/nullptr,
+                       &result);
   if (Verbose()) {
-    std::fprintf(stderr, "harness: frame %llu: status %d %s\n",
+    std::fprintf(stderr,
+                 "harness: frame %llu: status %d %s\n",
                  static_cast<unsigned long long>(frame.frame_id()),
-                 result.status_code(), result.error_message().c_str());
+                 result.status_code(),
+                 result.error_message().c_str());
   }
   if (result.status_code() != 0) {
     if (result.error_message().empty()) Fail("error result without a message");
@@ -169,10 +178,10 @@ void ReconstructionHarness::Run(const server::Session& session,
     const wire::Shape paths = {
         static_cast<std::uint64_t>(s.pipeline.max_paths), plane[0], plane[1]};
     CheckResultArray(result.depth_m(), paths, "depth_m", wire::UnpackFloat32);
-    CheckResultArray(result.amplitude(), paths, "amplitude",
-                     wire::UnpackFloat32);
-    CheckResultArray(result.path_count(), plane, "path_count",
-                     wire::UnpackUint8);
+    CheckResultArray(
+        result.amplitude(), paths, "amplitude", wire::UnpackFloat32);
+    CheckResultArray(
+        result.path_count(), plane, "path_count", wire::UnpackUint8);
     CheckResultArray(result.quality(), plane, "quality", wire::UnpackFloat32);
   }
   grpc::ByteBuffer response;

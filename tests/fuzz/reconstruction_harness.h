@@ -16,12 +16,12 @@
 // why a session was refused or left unrun and each frame's status, for
 // checking what an input reaches.
 
+#include <google/protobuf/message.h>
+#include <grpcpp/support/status.h>
+
 #include <memory>
 #include <string>
 #include <string_view>
-
-#include <google/protobuf/message.h>
-#include <grpcpp/support/status.h>
 
 #include "tof/server/session.h"
 #include "tof/v1/reconstruction.pb.h"

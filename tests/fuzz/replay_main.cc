@@ -63,8 +63,8 @@ int main(int argc, char** argv) {
     } else if (std::filesystem::is_regular_file(path, error)) {
       inputs.push_back(path);
     } else {
-      std::fprintf(stderr, "%s: %s: no such file or directory\n", argv[0],
-                   argv[i]);
+      std::fprintf(
+          stderr, "%s: %s: no such file or directory\n", argv[0], argv[i]);
       return kExitUsage;
     }
   }
@@ -74,7 +74,8 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "%s: %s: cannot read\n", argv[0], input.c_str());
       return kExitUsage;
     }
-    std::fprintf(stderr, "replay %s (%zu bytes)\n", input.c_str(), bytes.size());
+    std::fprintf(
+        stderr, "replay %s (%zu bytes)\n", input.c_str(), bytes.size());
     LLVMFuzzerTestOneInput(reinterpret_cast<const std::uint8_t*>(bytes.data()),
                            bytes.size());
   }

@@ -42,12 +42,13 @@ v1::BuildFromSweepRequest SyntheticSweepRequest(const FrequencyPlan& plan,
   request.set_id(id);
   request.set_sensor_id("fuzz-sensor");
   wire::FrequencyPlanToProto(plan, request.mutable_frequency_plan());
-  (void)wire::PackFloat64(delays_s, {static_cast<std::uint64_t>(steps)},
+  (void)wire::PackFloat64(delays_s,
+                          {static_cast<std::uint64_t>(steps)},
                           request.mutable_delays_s());
   wire::PackPhasorMatrix(measured, request.mutable_measured());
   request.set_kind(v1::COMPENSATION_KIND_BOTH);
-  (void)wire::PackFloat64(pdf, {static_cast<std::uint64_t>(steps)},
-                          request.mutable_depth_pdf());
+  (void)wire::PackFloat64(
+      pdf, {static_cast<std::uint64_t>(steps)}, request.mutable_depth_pdf());
   wire::PackPhasorVector(gains, request.mutable_irf_gains());
   (*request.mutable_metadata())["source"] = "tests/fuzz synthetic sweep";
   return request;

@@ -30,9 +30,11 @@ struct BadStreamConfig {
 };
 
 inline const BadStreamConfig kBadStreamConfigs[] = {
-    {"max_paths_zero", [](v1::StreamConfig* c) { c->set_max_paths(0); },
+    {"max_paths_zero",
+     [](v1::StreamConfig* c) { c->set_max_paths(0); },
      "config.max_paths: 0 is not in [1, 10]"},
-    {"max_paths_too_many", [](v1::StreamConfig* c) { c->set_max_paths(11); },
+    {"max_paths_too_many",
+     [](v1::StreamConfig* c) { c->set_max_paths(11); },
      "config.max_paths: 11 is not in [1, 10]"},
     {"max_paths_baseline",
      [](v1::StreamConfig* c) {
@@ -51,7 +53,8 @@ inline const BadStreamConfig kBadStreamConfigs[] = {
        c->mutable_sensor()->set_layout(v1::SAMPLE_LAYOUT_UNSPECIFIED);
      },
      "config.sensor.layout: unspecified"},
-    {"rows_zero", [](v1::StreamConfig* c) { c->mutable_sensor()->set_rows(0); },
+    {"rows_zero",
+     [](v1::StreamConfig* c) { c->mutable_sensor()->set_rows(0); },
      "config.sensor.rows: 0 is not in [1, 16384]"},
     {"cols_huge",
      [](v1::StreamConfig* c) { c->mutable_sensor()->set_cols(1u << 20); },
@@ -66,17 +69,20 @@ inline const BadStreamConfig kBadStreamConfigs[] = {
      [](v1::StreamConfig* c) {
        c->mutable_frequency_plan()->set_base_frequency_hz(-4e6);
      },
-     "config.frequency_plan.base_frequency_hz: -4000000 Hz is not in [1000, 10000000000] Hz"},
+     "config.frequency_plan.base_frequency_hz: -4000000 Hz is not in [1000, "
+     "10000000000] Hz"},
     {"base_frequency_tiny",
      [](v1::StreamConfig* c) {
        c->mutable_frequency_plan()->set_base_frequency_hz(1e-300);
      },
-     "config.frequency_plan.base_frequency_hz: 1e-300 Hz is not in [1000, 10000000000] Hz"},
+     "config.frequency_plan.base_frequency_hz: 1e-300 Hz is not in [1000, "
+     "10000000000] Hz"},
     {"base_frequency_huge",
      [](v1::StreamConfig* c) {
        c->mutable_frequency_plan()->set_base_frequency_hz(1e300);
      },
-     "config.frequency_plan.base_frequency_hz: 1e+300 Hz is not in [1000, 10000000000] Hz"},
+     "config.frequency_plan.base_frequency_hz: 1e+300 Hz is not in [1000, "
+     "10000000000] Hz"},
     {"min_separation_default_beyond_the_range_for_idft",
      [](v1::StreamConfig* c) {
        c->set_method(v1::METHOD_IDFT);
@@ -89,9 +95,7 @@ inline const BadStreamConfig kBadStreamConfigs[] = {
      },
      "config.frequency_plan.base_frequency_hz"},
     {"harmonic_zero",
-     [](v1::StreamConfig* c) {
-       c->mutable_frequency_plan()->add_harmonics(0);
-     },
+     [](v1::StreamConfig* c) { c->mutable_frequency_plan()->add_harmonics(0); },
      "config.frequency_plan.harmonics[0]: 0 is not in [1, 65536]"},
     {"harmonics_not_increasing",
      [](v1::StreamConfig* c) {
@@ -100,7 +104,8 @@ inline const BadStreamConfig kBadStreamConfigs[] = {
      "config.frequency_plan.harmonics[2]: 2 is not greater than the previous"},
     {"tile_absent_for_non_square_plan",
      [](v1::StreamConfig* c) {
-       for (int l = 1; l <= 8; ++l) c->mutable_frequency_plan()->add_harmonics(l);
+       for (int l = 1; l <= 8; ++l)
+         c->mutable_frequency_plan()->add_harmonics(l);
      },
      "config.sensor.tile: absent, and the plan's 8 harmonics"},
     {"tile_height_zero",
@@ -174,7 +179,8 @@ inline const BadStreamConfig kBadStreamConfigs[] = {
        c->add_refinements(v1::REFINEMENT_POLISH);
        c->mutable_polish()->set_depth_tolerance_m(-1e-9);
      },
-     "config.polish.depth_tolerance_m: -1e-09 is not a finite tolerance >= 0 m"},
+     "config.polish.depth_tolerance_m: -1e-09 is not a finite tolerance >= 0 "
+     "m"},
     {"polish_tolerance_infinite",
      [](v1::StreamConfig* c) {
        c->add_refinements(v1::REFINEMENT_POLISH);
@@ -252,6 +258,5 @@ inline const BadStreamConfig kBadStreamConfigs[] = {
      },
      "config.method: matrix-pencil cannot run on this frequency plan"},
 };
-
 
 }  // namespace tof::testing

@@ -2,9 +2,10 @@
 // delete / build-from-sweep round trips, authorization of writes, and
 // streams keeping their calibration snapshot while new versions are written.
 
-#include <Eigen/LU>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
+
+#include <Eigen/LU>
 
 #include "service/server_fixture.h"
 #include "tof/self_compensation.h"
@@ -15,11 +16,16 @@
 namespace tof::testing {
 namespace {
 
-using Stream = grpc::ClientReaderWriter<v1::ReconstructRequest, v1::DepthResult>;
+using Stream =
+    grpc::ClientReaderWriter<v1::ReconstructRequest, v1::DepthResult>;
 
 // A smooth, clearly non-trivial instrument response g_l.
-std::complex<double> GainA(int l) { return std::polar(0.8 + 0.01 * l, 0.3 * l); }
-std::complex<double> GainB(int l) { return std::polar(1.2 - 0.02 * l, -0.2 * l); }
+std::complex<double> GainA(int l) {
+  return std::polar(0.8 + 0.01 * l, 0.3 * l);
+}
+std::complex<double> GainB(int l) {
+  return std::polar(1.2 - 0.02 * l, -0.2 * l);
+}
 
 v1::Calibration IrfCalibration(const std::string& id,
                                std::complex<double> (*gain)(int)) {
@@ -45,7 +51,8 @@ class CalibrationServiceTest : public ::testing::Test {
     reconstruction_ = v1::Reconstruction::NewStub(channel_);
   }
 
-  grpc::Status Put(const v1::Calibration& c, v1::Calibration* out,
+  grpc::Status Put(const v1::Calibration& c,
+                   v1::Calibration* out,
                    const char* token = kTestToken) {
     grpc::ClientContext context;
     if (token) AddToken(&context, token);
@@ -109,7 +116,8 @@ TEST_F(CalibrationServiceTest, PutGetListDeleteRoundTrip) {
     v1::DeleteCalibrationRequest request;
     request.set_id("lab-1");
     v1::DeleteCalibrationResponse response;
-    ASSERT_TRUE(calibration_->DeleteCalibration(&context, request, &response).ok());
+    ASSERT_TRUE(
+        calibration_->DeleteCalibration(&context, request, &response).ok());
     EXPECT_EQ(response.deleted(), 2u);
   }
   {
@@ -117,8 +125,9 @@ TEST_F(CalibrationServiceTest, PutGetListDeleteRoundTrip) {
     v1::GetCalibrationRequest request;
     request.set_id("lab-1");
     v1::Calibration got;
-    EXPECT_EQ(calibration_->GetCalibration(&context, request, &got).error_code(),
-              grpc::StatusCode::NOT_FOUND);
+    EXPECT_EQ(
+        calibration_->GetCalibration(&context, request, &got).error_code(),
+        grpc::StatusCode::NOT_FOUND);
   }
   EXPECT_EQ(server_->metrics().calibrations().Value(), 1);
   // The store survives a restart.
@@ -150,7 +159,8 @@ TEST_F(CalibrationServiceTest, InvalidCalibrationsAreRejectedNamingTheField) {
     const char* message;
   } unusable[] = {
       {PhasorMatrix::Zero(16, 16), "compensation matrix is zero"},
-      {1e300 * PhasorMatrix::Identity(16, 16), "compensation matrix has a gain"},
+      {1e300 * PhasorMatrix::Identity(16, 16),
+       "compensation matrix has a gain"},
       {PhasorMatrix::Ones(16, 16), "compensation matrix is singular"},
   };
   for (const auto& u : unusable) {
@@ -182,23 +192,28 @@ TEST_F(CalibrationServiceTest, RequestsThatDoNotParseGetInvalidArgument) {
   };
   for (const auto& m : methods) {
     const grpc::Status s =
-        RawUnaryRpc(channel_, std::string("/tof.v1.CalibrationService/") + m.method,
+        RawUnaryRpc(channel_,
+                    std::string("/tof.v1.CalibrationService/") + m.method,
                     kUnparseableMessage);
     EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << m.method;
     EXPECT_EQ(s.error_message(),
-              std::string("request: 4 bytes that do not parse as a tof.v1.") + m.type);
+              std::string("request: 4 bytes that do not parse as a tof.v1.") +
+                  m.type);
   }
   EXPECT_EQ(server_->store().version_count(), 0u);
 }
 
 // Credentials are checked before the request is parsed: a caller without
 // the token learns nothing about what it sent.
-TEST_F(CalibrationServiceTest, UnauthorisedWritesAreRefusedBeforeTheyAreParsed) {
+TEST_F(CalibrationServiceTest,
+       UnauthorisedWritesAreRefusedBeforeTheyAreParsed) {
   for (const char* method :
        {"PutCalibration", "DeleteCalibration", "BuildFromSweep"}) {
-    const grpc::Status s = RawUnaryRpc(
-        channel_, std::string("/tof.v1.CalibrationService/") + method,
-        kUnparseableMessage, /*with_token=*/false);
+    const grpc::Status s =
+        RawUnaryRpc(channel_,
+                    std::string("/tof.v1.CalibrationService/") + method,
+                    kUnparseableMessage,
+                    /*with_token=*/false);
     EXPECT_EQ(s.error_code(), grpc::StatusCode::UNAUTHENTICATED) << method;
   }
 }
@@ -206,22 +221,26 @@ TEST_F(CalibrationServiceTest, UnauthorisedWritesAreRefusedBeforeTheyAreParsed) 
 TEST_F(CalibrationServiceTest, WritesNeedTheBearerToken) {
   v1::Calibration out;
   const v1::Calibration c = IrfCalibration("cam", GainA);
-  EXPECT_EQ(Put(c, &out, nullptr).error_code(), grpc::StatusCode::UNAUTHENTICATED);
-  EXPECT_EQ(Put(c, &out, "wrong").error_code(), grpc::StatusCode::PERMISSION_DENIED);
+  EXPECT_EQ(Put(c, &out, nullptr).error_code(),
+            grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_EQ(Put(c, &out, "wrong").error_code(),
+            grpc::StatusCode::PERMISSION_DENIED);
   {
     grpc::ClientContext context;
     context.AddMetadata("authorization", std::string("Basic ") + kTestToken);
     v1::PutCalibrationRequest request;
     *request.mutable_calibration() = c;
-    EXPECT_EQ(calibration_->PutCalibration(&context, request, &out).error_code(),
-              grpc::StatusCode::UNAUTHENTICATED);
+    EXPECT_EQ(
+        calibration_->PutCalibration(&context, request, &out).error_code(),
+        grpc::StatusCode::UNAUTHENTICATED);
   }
   {
     grpc::ClientContext context;
     v1::DeleteCalibrationRequest request;
     request.set_id("cam");
     v1::DeleteCalibrationResponse response;
-    EXPECT_EQ(calibration_->DeleteCalibration(&context, request, &response).error_code(),
+    EXPECT_EQ(calibration_->DeleteCalibration(&context, request, &response)
+                  .error_code(),
               grpc::StatusCode::UNAUTHENTICATED);
   }
   {
@@ -229,8 +248,9 @@ TEST_F(CalibrationServiceTest, WritesNeedTheBearerToken) {
     AddToken(&context, "nope");
     v1::BuildFromSweepRequest request;
     v1::Calibration built;
-    EXPECT_EQ(calibration_->BuildFromSweep(&context, request, &built).error_code(),
-              grpc::StatusCode::PERMISSION_DENIED);
+    EXPECT_EQ(
+        calibration_->BuildFromSweep(&context, request, &built).error_code(),
+        grpc::StatusCode::PERMISSION_DENIED);
   }
   EXPECT_EQ(server_->store().version_count(), 0u);
   ASSERT_TRUE(Put(c, &out).ok());
@@ -249,7 +269,8 @@ TEST_F(CalibrationServiceTest, NoTokenConfiguredRefusesWritesUnlessAllowed) {
   const v1::Calibration c = IrfCalibration("cam", GainA);
   grpc::Status s = Put(c, &out, nullptr);
   EXPECT_EQ(s.error_code(), grpc::StatusCode::PERMISSION_DENIED);
-  EXPECT_NE(s.error_message().find("--allow-unauthenticated-writes"), std::string::npos);
+  EXPECT_NE(s.error_message().find("--allow-unauthenticated-writes"),
+            std::string::npos);
   EXPECT_EQ(Put(c, &out).error_code(), grpc::StatusCode::PERMISSION_DENIED);
   o.allow_unauthenticated_writes = true;
   Restart(o);
@@ -275,17 +296,18 @@ TEST_F(CalibrationServiceTest, BuildFromSweepComputesAndStoresTheCompensation) {
   request.set_id("swept");
   request.set_sensor_id("cam-9");
   request.set_kind(v1::COMPENSATION_KIND_BOTH);
-  (void)wire::PackFloat64(delays, {static_cast<std::uint64_t>(eta)},
-                          request.mutable_delays_s());
+  (void)wire::PackFloat64(
+      delays, {static_cast<std::uint64_t>(eta)}, request.mutable_delays_s());
   wire::PackPhasorMatrix(measured, request.mutable_measured());
   std::vector<double> pdf(eta, 1.0);
-  (void)wire::PackFloat64(pdf, {static_cast<std::uint64_t>(eta)},
-                          request.mutable_depth_pdf());
+  (void)wire::PackFloat64(
+      pdf, {static_cast<std::uint64_t>(eta)}, request.mutable_depth_pdf());
   (*request.mutable_metadata())["rig"] = "bench-2";
   grpc::ClientContext context;
   AddToken(&context);
   v1::Calibration built;
-  const grpc::Status s = calibration_->BuildFromSweep(&context, request, &built);
+  const grpc::Status s =
+      calibration_->BuildFromSweep(&context, request, &built);
   ASSERT_TRUE(s.ok()) << s.error_message();
   EXPECT_EQ(built.id(), "swept");
   EXPECT_EQ(built.version(), 1u);
@@ -312,7 +334,8 @@ TEST_F(CalibrationServiceTest, BuildFromSweepComputesAndStoresTheCompensation) {
     const char* message;
   } cases[] = {
       {[](auto* r) { r->set_id("bad id"); }, "id: "},
-      {[](auto* r) { r->set_kind(v1::COMPENSATION_KIND_UNSPECIFIED); }, "kind: "},
+      {[](auto* r) { r->set_kind(v1::COMPENSATION_KIND_UNSPECIFIED); },
+       "kind: "},
       {[](auto* r) { r->mutable_measured()->mutable_data()->resize(10); },
        "measured: "},
       {[](auto* r) { r->clear_depth_pdf(); }, "depth_pdf: absent; kinds"},
@@ -334,7 +357,8 @@ TEST_F(CalibrationServiceTest, BuildFromSweepComputesAndStoresTheCompensation) {
     c.mutate(&bad);
     grpc::ClientContext bad_context;
     AddToken(&bad_context);
-    const grpc::Status e = calibration_->BuildFromSweep(&bad_context, bad, &built);
+    const grpc::Status e =
+        calibration_->BuildFromSweep(&bad_context, bad, &built);
     EXPECT_EQ(e.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << c.message;
     EXPECT_EQ(e.error_message().rfind(c.message, 0), 0u) << e.error_message();
   }
@@ -353,7 +377,8 @@ TEST_F(CalibrationServiceTest, StreamsKeepTheirCalibrationSnapshot) {
   std::unique_ptr<Stream> stream = reconstruction_->Reconstruct(&context);
   ASSERT_TRUE(stream->Write(ConfigRequest(config)));
   auto check = [&](std::uint64_t id) {
-    ASSERT_TRUE(stream->Write(FrameRequest(MakeFrame(id, rows, cols, true, GainA))));
+    ASSERT_TRUE(
+        stream->Write(FrameRequest(MakeFrame(id, rows, cols, true, GainA))));
     v1::DepthResult r;
     ASSERT_TRUE(stream->Read(&r));
     ASSERT_EQ(r.status_code(), 0) << r.error_message();
@@ -395,7 +420,8 @@ TEST_F(CalibrationServiceTest, StreamsKeepTheirCalibrationSnapshot) {
   EXPECT_EQ(r.calibration_version(), 1u);
 }
 
-TEST_F(CalibrationServiceTest, RefinementWithoutTheDataItNeedsIsAPreconditionError) {
+TEST_F(CalibrationServiceTest,
+       RefinementWithoutTheDataItNeedsIsAPreconditionError) {
   v1::Calibration stored;
   ASSERT_TRUE(Put(IrfCalibration("cam", GainA), &stored).ok());
   v1::StreamConfig config = MakeConfig(8, 8);
@@ -406,7 +432,8 @@ TEST_F(CalibrationServiceTest, RefinementWithoutTheDataItNeedsIsAPreconditionErr
   *request.mutable_frame() = MakeFrame(0, 8, 8);
   grpc::ClientContext context;
   v1::DepthResult r;
-  const grpc::Status s = reconstruction_->ReconstructFrame(&context, request, &r);
+  const grpc::Status s =
+      reconstruction_->ReconstructFrame(&context, request, &r);
   EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
   EXPECT_NE(s.error_message().find("compensation"), std::string::npos)
       << s.error_message();

@@ -5,19 +5,17 @@
 #include "tof/server/directory_calibration_store.h"
 
 #include <fcntl.h>
-
-#include <filesystem>
-#include <fstream>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
-#include <stdexcept>
+#include <filesystem>
+#include <fstream>
 #include <map>
+#include <stdexcept>
 #include <thread>
-
-#include <gtest/gtest.h>
 
 #include "service/test_dir.h"
 #include "tof/wire/array_codec.h"
@@ -32,8 +30,7 @@ using tof::testing::TempDir;
 v1::Calibration MakeCalibration(const std::string& id, double gain_phase) {
   CalibrationData data;
   data.id = id;
-  data.irf_gains =
-      PhasorVector::Constant(16, std::polar(1.0, gain_phase));
+  data.irf_gains = PhasorVector::Constant(16, std::polar(1.0, gain_phase));
   v1::Calibration proto;
   wire::CalibrationToProto(data, &proto);
   proto.set_sensor_id("sensor-" + id);
@@ -75,8 +72,10 @@ TEST(DirectoryCalibrationStore, PutAssignsVersionsAndGetReturnsThem) {
   EXPECT_EQ(got.proto->sensor_id(), "sensor-cam");
   EXPECT_EQ(got.proto->metadata().at("operator"), "lab");
 
-  EXPECT_EQ(store->Get("cam", 7, &got).error_code(), grpc::StatusCode::NOT_FOUND);
-  EXPECT_EQ(store->Get("nope", 0, &got).error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(store->Get("cam", 7, &got).error_code(),
+            grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(store->Get("nope", 0, &got).error_code(),
+            grpc::StatusCode::NOT_FOUND);
   EXPECT_EQ(store->Get("../x", 0, &got).error_code(),
             grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_EQ(store->version_count(), 2u);
@@ -137,7 +136,8 @@ TEST(DirectoryCalibrationStore, ListAndDelete) {
 }
 
 // A client pinned to (id, version) must never get other data under it.
-TEST(DirectoryCalibrationStore, DeletedVersionNumbersAreNotReusedAfterARestart) {
+TEST(DirectoryCalibrationStore,
+     DeletedVersionNumbersAreNotReusedAfterARestart) {
   TempDir dir;
   {
     auto store = OpenStore(dir.path());
@@ -163,7 +163,8 @@ TEST(DirectoryCalibrationStore, DeletedVersionNumbersAreNotReusedAfterARestart) 
   EXPECT_EQ(e.proto->version(), 3u);
 }
 
-TEST(DirectoryCalibrationStore, ADeleteInterruptedAfterItsTombstoneCompletesOnLoad) {
+TEST(DirectoryCalibrationStore,
+     ADeleteInterruptedAfterItsTombstoneCompletesOnLoad) {
   TempDir dir;
   {
     auto store = OpenStore(dir.path());
@@ -247,14 +248,17 @@ TEST(DirectoryCalibrationStore, ProcessKilledWhileWritingLeavesALoadableStore) {
       std::unique_ptr<DirectoryCalibrationStore> store;
       if (!DirectoryCalibrationStore::Open(dir.path(), &store).ok()) ::_exit(1);
       for (int i = 0;; ++i) {
-        (void)store->Put(MakeCalibration(i % 2 ? "a" : "b", 0.001 * i), nullptr);
+        (void)store->Put(MakeCalibration(i % 2 ? "a" : "b", 0.001 * i),
+                         nullptr);
       }
     }
     // Kill it at a different moment each round, once it has written at
     // least one version of each id.
-    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-    while (!(fs::exists(dir.Sub("a/v1.pb")) && fs::exists(dir.Sub("b/v1.pb"))) &&
-           std::chrono::steady_clock::now() < give_up) {
+    const auto give_up =
+        std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (
+        !(fs::exists(dir.Sub("a/v1.pb")) && fs::exists(dir.Sub("b/v1.pb"))) &&
+        std::chrono::steady_clock::now() < give_up) {
       std::this_thread::sleep_for(std::chrono::milliseconds(1));
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(20 + 60 * round));
@@ -300,7 +304,8 @@ TEST(DirectoryCalibrationStore, CorruptFilesAreReportedAndSkipped) {
   fs::resize_file(v2, fs::file_size(v2) - 7);
   // Garbage bytes under a valid name.
   fs::create_directory(dir.Sub("junk"));
-  std::ofstream(dir.Sub("junk/v1.pb"), std::ios::binary) << "\xff\xff\xff\xff garbage";
+  std::ofstream(dir.Sub("junk/v1.pb"), std::ios::binary)
+      << "\xff\xff\xff\xff garbage";
   // A valid file whose content claims another id.
   fs::create_directory(dir.Sub("moved"));
   fs::copy_file(dir.Sub("good/v1.pb"), dir.Sub("moved/v1.pb"));
@@ -315,8 +320,10 @@ TEST(DirectoryCalibrationStore, CorruptFilesAreReportedAndSkipped) {
   CalibrationStore::Entry e;
   ASSERT_TRUE(store->Get("good", 0, &e).ok());
   EXPECT_EQ(e.proto->version(), 1u);
-  EXPECT_EQ(store->Get("junk", 0, &e).error_code(), grpc::StatusCode::NOT_FOUND);
-  EXPECT_EQ(store->Get("moved", 0, &e).error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(store->Get("junk", 0, &e).error_code(),
+            grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(store->Get("moved", 0, &e).error_code(),
+            grpc::StatusCode::NOT_FOUND);
   // The next write skips past the corrupt version rather than overwrite a
   // file still on disk.
   ASSERT_TRUE(store->Put(MakeCalibration("good", 0.3), &e).ok());
@@ -337,7 +344,6 @@ TEST(DirectoryCalibrationStore, SnapshotsSurviveNewVersionsAndDeletes) {
   EXPECT_EQ(held.proto->version(), 1u);
 }
 
-
 // Records the durability calls in order (file names only) and fails the
 // first call whose record starts with `fail_prefix`.
 class RecordingFileSystem final : public FileSystem {
@@ -351,7 +357,9 @@ class RecordingFileSystem final : public FileSystem {
     }
     return FileSystem::Open(path, flags, mode);
   }
-  ssize_t Write(int fd, const std::string& path, const char* data,
+  ssize_t Write(int fd,
+                const std::string& path,
+                const char* data,
                 std::size_t size) override {
     if (Fail("write " + Name(path))) return -1;
     return FileSystem::Write(fd, path, data, size);
@@ -386,8 +394,8 @@ class RecordingFileSystem final : public FileSystem {
   }
 };
 
-std::unique_ptr<DirectoryCalibrationStore> OpenStoreOn(const std::string& dir,
-                                                       FileSystem* file_system) {
+std::unique_ptr<DirectoryCalibrationStore> OpenStoreOn(
+    const std::string& dir, FileSystem* file_system) {
   DirectoryCalibrationStore::Options options;
   options.rescan_interval = std::chrono::milliseconds(0);
   options.file_system = file_system;
@@ -405,21 +413,29 @@ TEST(DirectoryCalibrationStore, WritesAreDurableInOrder) {
   auto store = OpenStoreOn(dir.path(), &rec);
   ASSERT_TRUE(store->Put(MakeCalibration("cam", 0.1), nullptr).ok());
   const std::string id_dir = fs::path(dir.Sub("cam")).filename().string();
-  EXPECT_EQ(rec.calls, (std::vector<std::string>{
-                           "fsync " + fs::path(dir.path()).filename().string(),
-                           "create tmp", "write tmp", "fsync tmp",
-                           "link tmp v1.pb", "unlink tmp", "fsync cam"}));
+  EXPECT_EQ(rec.calls,
+            (std::vector<std::string>{
+                "fsync " + fs::path(dir.path()).filename().string(),
+                "create tmp",
+                "write tmp",
+                "fsync tmp",
+                "link tmp v1.pb",
+                "unlink tmp",
+                "fsync cam"}));
   rec.calls.clear();
   std::uint32_t deleted = 0;
   ASSERT_TRUE(store->Delete("cam", 1, &deleted).ok());
-  EXPECT_EQ(rec.calls, (std::vector<std::string>{"create v1.deleted", "fsync cam",
-                                                 "unlink v1.pb", "fsync cam"}));
+  EXPECT_EQ(
+      rec.calls,
+      (std::vector<std::string>{
+          "create v1.deleted", "fsync cam", "unlink v1.pb", "fsync cam"}));
 }
 
 // A failure at any step before the link leaves no version behind, names the
 // call and the file, and the next write still works.
 TEST(DirectoryCalibrationStore, AFailedStepBeforeTheLinkStoresNothing) {
-  for (const char* step : {"create tmp", "write tmp", "fsync tmp", "link tmp"}) {
+  for (const char* step :
+       {"create tmp", "write tmp", "fsync tmp", "link tmp"}) {
     TempDir dir;
     RecordingFileSystem rec;
     auto store = OpenStoreOn(dir.path(), &rec);
@@ -432,7 +448,8 @@ TEST(DirectoryCalibrationStore, AFailedStepBeforeTheLinkStoresNothing) {
     EXPECT_EQ(store->version_count(), 0u) << step;
     std::size_t leftovers = 0;
     for (const auto& f : fs::directory_iterator(dir.Sub("cam"))) {
-      leftovers += f.path().filename().string().find(".tmp-") != std::string::npos;
+      leftovers +=
+          f.path().filename().string().find(".tmp-") != std::string::npos;
     }
     EXPECT_EQ(leftovers, 0u) << step;
     CalibrationStore::Entry e;
@@ -449,7 +466,8 @@ TEST(DirectoryCalibrationStore, AFailedTombstoneKeepsTheVersion) {
   ASSERT_TRUE(store->Put(MakeCalibration("cam", 0.1), nullptr).ok());
   rec.fail_prefix = "fsync cam";
   std::uint32_t deleted = 0;
-  EXPECT_EQ(store->Delete("cam", 1, &deleted).error_code(), grpc::StatusCode::INTERNAL);
+  EXPECT_EQ(store->Delete("cam", 1, &deleted).error_code(),
+            grpc::StatusCode::INTERNAL);
   EXPECT_TRUE(fs::exists(dir.Sub("cam/v1.pb")));
   CalibrationStore::Entry e;
   EXPECT_TRUE(store->Get("cam", 1, &e).ok());
@@ -470,7 +488,8 @@ TEST(DirectoryCalibrationStore, LegacyLastVersionFileKeepsItsNumbersUsed) {
 // Two stores on one directory, as two server processes sharing it: neither
 // overwrites the other's versions, each sees the other's writes on a miss
 // and by its periodic re-scan, and deletes travel the same way.
-TEST(DirectoryCalibrationStore, StoresSharingADirectoryNeverOverwriteEachOther) {
+TEST(DirectoryCalibrationStore,
+     StoresSharingADirectoryNeverOverwriteEachOther) {
   TempDir dir;
   auto a = OpenStore(dir.path());
   auto b = OpenStore(dir.path(), std::chrono::milliseconds(50));
@@ -498,7 +517,8 @@ TEST(DirectoryCalibrationStore, StoresSharingADirectoryNeverOverwriteEachOther) 
   ASSERT_TRUE(a->Delete("cam", 3, &deleted).ok());
   EXPECT_EQ(deleted, 1u);
   // b deleting it too finds it gone (its miss re-scan sees the tombstone).
-  EXPECT_EQ(b->Delete("cam", 3, &deleted).error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(b->Delete("cam", 3, &deleted).error_code(),
+            grpc::StatusCode::NOT_FOUND);
   ASSERT_TRUE(b->Put(MakeCalibration("cam", 0.4), &eb).ok());
   EXPECT_EQ(eb.proto->version(), 4u);  // 3 stays used
 }
@@ -536,7 +556,8 @@ TEST(DirectoryCalibrationStore, TwoProcessesWritingConcurrentlyLoseNothing) {
     std::uint32_t v;
     int index;
     while (log >> v >> index) {
-      EXPECT_TRUE(acknowledged.emplace(v, index).second) << "version " << v << " twice";
+      EXPECT_TRUE(acknowledged.emplace(v, index).second)
+          << "version " << v << " twice";
     }
   }
   ASSERT_EQ(acknowledged.size(), 2u * kPerProcess);
@@ -546,7 +567,8 @@ TEST(DirectoryCalibrationStore, TwoProcessesWritingConcurrentlyLoseNothing) {
   for (const auto& [version, index] : acknowledged) {
     CalibrationStore::Entry e;
     ASSERT_TRUE(store->Get("cam", version, &e).ok()) << version;
-    EXPECT_NEAR(std::arg(e.data->irf_gains(0)), 0.001 * index, 1e-12) << version;
+    EXPECT_NEAR(std::arg(e.data->irf_gains(0)), 0.001 * index, 1e-12)
+        << version;
   }
 }
 

@@ -5,10 +5,10 @@
 
 #include "tof/server/in_flight_budget.h"
 
+#include <gtest/gtest.h>
+
 #include <memory>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 namespace tof::server {
 namespace {
@@ -29,7 +29,8 @@ class InFlightBudgetTest : public ::testing::Test {
   InFlightBudget budget_{kBudget, &metrics_};
 };
 
-TEST_F(InFlightBudgetTest, ReservationsThatFitAreGrantedAndCommitsCountTheFrame) {
+TEST_F(InFlightBudgetTest,
+       ReservationsThatFitAreGrantedAndCommitsCountTheFrame) {
   Stream a(&budget_);
   ASSERT_TRUE(a.account.Reserve(60));
   EXPECT_EQ(budget_.taken_bytes(), 60u);
@@ -98,7 +99,8 @@ TEST_F(InFlightBudgetTest, AParkedRequestThatFitsPassesOneThatDoesNot) {
   EXPECT_EQ(budget_.taken_bytes(), 85u);
 }
 
-TEST_F(InFlightBudgetTest, AFrameLargerThanTheBudgetPassesWhenNothingIsInFlight) {
+TEST_F(InFlightBudgetTest,
+       AFrameLargerThanTheBudgetPassesWhenNothingIsInFlight) {
   Stream a(&budget_);
   ASSERT_TRUE(a.account.Reserve(5 * kBudget));
   const InFlightBudget::Charge charge = a.account.Commit(5 * kBudget);
@@ -117,7 +119,7 @@ TEST_F(InFlightBudgetTest, StreamsHoldingNothingPassAFullBudgetOneAtATime) {
   stuck.account.Commit(kBudget);
   Stream a(&budget_);
   Stream b(&budget_);
-  ASSERT_TRUE(a.account.Reserve(30));  // past the budget, by rule (b)
+  ASSERT_TRUE(a.account.Reserve(30));   // past the budget, by rule (b)
   ASSERT_FALSE(b.account.Reserve(30));  // the one rule (b) grant is taken
   const InFlightBudget::Charge a_frame = a.account.Commit(30);
   ASSERT_NE(a_frame.past_budget_ticket, 0u);
@@ -166,7 +168,7 @@ TEST_F(InFlightBudgetTest, AnAccountThatGoesGivesBackEverythingAndWakesOthers) {
   {
     Stream dying(&budget_);
     ASSERT_TRUE(dying.account.Reserve(kBudget));
-    dying.account.Commit(kBudget);   // a frame never answered
+    dying.account.Commit(kBudget);             // a frame never answered
     ASSERT_TRUE(waiting.account.Reserve(10));  // rule (b)
     waiting.account.Commit(10);
     ASSERT_FALSE(waiting.account.Reserve(50));

@@ -4,10 +4,10 @@
 
 #include "tof/server/memory_limit.h"
 
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <fstream>
-
-#include <gtest/gtest.h>
 
 #include "service/test_dir.h"
 
@@ -19,7 +19,8 @@ using tof::testing::TempDir;
 constexpr std::uint64_t kGiB = std::uint64_t{1} << 30;
 
 void Write(const std::string& path, const std::string& text) {
-  std::filesystem::create_directories(std::filesystem::path(path).parent_path());
+  std::filesystem::create_directories(
+      std::filesystem::path(path).parent_path());
   std::ofstream(path) << text;
 }
 
@@ -74,7 +75,8 @@ TEST(MemoryLimit, CgroupV1MemoryController) {
   const StatusOr<MemoryLimit> limit = DetectMemoryLimit(dir.path());
   ASSERT_TRUE(limit.ok()) << limit.status().ToString();
   EXPECT_EQ(limit->bytes, kGiB);
-  EXPECT_NE(limit->source.find("(cgroup v1)"), std::string::npos) << limit->source;
+  EXPECT_NE(limit->source.find("(cgroup v1)"), std::string::npos)
+      << limit->source;
 }
 
 TEST(MemoryLimit, ALimitAboveTheMachinesRamIsCappedByIt) {

@@ -1,7 +1,10 @@
 // Command-line flags, the JSON config file, token resolution, logging and
 // the metrics endpoint.
 
+#include "tof/server/options.h"
+
 #include <arpa/inet.h>
+#include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -10,12 +13,9 @@
 #include <fstream>
 #include <vector>
 
-#include <gtest/gtest.h>
-
 #include "service/server_fixture.h"
 #include "tof/fast_polish.h"
 #include "tof/server/logging.h"
-#include "tof/server/options.h"
 
 namespace tof::server {
 namespace {
@@ -24,7 +24,8 @@ using tof::testing::TempDir;
 
 ParsedOptions Parse(std::vector<const char*> args) {
   args.insert(args.begin(), "tof-server");
-  return ParseServerOptions(static_cast<int>(args.size()), args.data(), "1.2.3");
+  return ParseServerOptions(
+      static_cast<int>(args.size()), args.data(), "1.2.3");
 }
 
 TEST(ServerOptions, DefaultsAreTheDocumentedOnes) {
@@ -47,13 +48,35 @@ TEST(ServerOptions, DefaultsAreTheDocumentedOnes) {
 }
 
 TEST(ServerOptions, FlagsAreParsed) {
-  const ParsedOptions p = Parse(
-      {"--listen", "0.0.0.0:6000", "--metrics-listen", "", "--calibration-store", "dir:/x",
-       "--token-file", "/t", "--allow-unauthenticated-writes", "--tls-cert", "c",
-       "--tls-key", "k", "--tls-client-ca", "ca", "--workers", "3",
-       "--max-in-flight", "2", "--inline-frame-subpixels", "0",
-       "--max-message-bytes", "1048576",
-       "--grace-period-s", "2.5", "--log-level", "debug", "--log-format", "json"});
+  const ParsedOptions p = Parse({"--listen",
+                                 "0.0.0.0:6000",
+                                 "--metrics-listen",
+                                 "",
+                                 "--calibration-store",
+                                 "dir:/x",
+                                 "--token-file",
+                                 "/t",
+                                 "--allow-unauthenticated-writes",
+                                 "--tls-cert",
+                                 "c",
+                                 "--tls-key",
+                                 "k",
+                                 "--tls-client-ca",
+                                 "ca",
+                                 "--workers",
+                                 "3",
+                                 "--max-in-flight",
+                                 "2",
+                                 "--inline-frame-subpixels",
+                                 "0",
+                                 "--max-message-bytes",
+                                 "1048576",
+                                 "--grace-period-s",
+                                 "2.5",
+                                 "--log-level",
+                                 "debug",
+                                 "--log-format",
+                                 "json"});
   ASSERT_EQ(p.outcome, ParseOutcome::kRun);
   const ServerOptions& o = p.options;
   EXPECT_EQ(o.listen, "0.0.0.0:6000");
@@ -198,15 +221,18 @@ TEST(ServerOptions, CalibrationStoreFromFileFlagEnvironmentOrDefault) {
   TempDir dir;
   ServerOptions file;
   file.calibration_store_file = dir.Sub("dsn");
-  std::ofstream(file.calibration_store_file) << "  postgresql://tof@db:5432/tof\n";
+  std::ofstream(file.calibration_store_file)
+      << "  postgresql://tof@db:5432/tof\n";
   ASSERT_TRUE(ResolveCalibrationStore(&file).ok());
   EXPECT_EQ(file.calibration_store, "postgresql://tof@db:5432/tof");
   std::ofstream(file.calibration_store_file) << "\n";
   Status empty = ResolveCalibrationStore(&file);
-  EXPECT_NE(empty.message().find("is empty"), std::string::npos) << empty.message();
+  EXPECT_NE(empty.message().find("is empty"), std::string::npos)
+      << empty.message();
   file.calibration_store_file = dir.Sub("absent");
   Status absent = ResolveCalibrationStore(&file);
-  EXPECT_NE(absent.message().find("--calibration-store-file"), std::string::npos);
+  EXPECT_NE(absent.message().find("--calibration-store-file"),
+            std::string::npos);
 
   ::setenv("TOF_CALIBRATION_STORE", "dir:/from-env", 1);
   ServerOptions flag;
@@ -222,10 +248,10 @@ TEST(ServerOptions, CalibrationStoreFromFileFlagEnvironmentOrDefault) {
   EXPECT_EQ(none.calibration_store, "dir:./calibrations");
 
   // The flag and the file are one setting: both is a usage error.
-  EXPECT_EQ(Parse({"--calibration-store", "dir:/a", "--calibration-store-file",
-                   "/b"})
-                .outcome,
-            ParseOutcome::kExit);
+  EXPECT_EQ(
+      Parse({"--calibration-store", "dir:/a", "--calibration-store-file", "/b"})
+          .outcome,
+      ParseOutcome::kExit);
 }
 
 TEST(Metrics, EndpointServesEveryFamily) {
@@ -236,7 +262,8 @@ TEST(Metrics, EndpointServesEveryFamily) {
   ASSERT_NE(server, nullptr);
   ASSERT_GT(server->metrics_port(), 0);
 
-  auto stub = v1::Reconstruction::NewStub(tof::testing::Connect(server->port()));
+  auto stub =
+      v1::Reconstruction::NewStub(tof::testing::Connect(server->port()));
   v1::ReconstructFrameRequest request;
   *request.mutable_config() = tof::testing::MakeConfig(8, 8);
   *request.mutable_frame() = tof::testing::MakeFrame(1, 8, 8);
@@ -268,10 +295,12 @@ TEST(Metrics, EndpointServesEveryFamily) {
            "tof_calibration_store_notify_lag_seconds_count 0",
            "tof_build_info{kernels=\"" + std::string(PolishBatchKernelIsa()) +
                "\",version=\"",
-           "tof_rpc_errors_total{code=\"INVALID_ARGUMENT\",method=\"ReconstructFrame\"} 1",
+           "tof_rpc_errors_total{code=\"INVALID_ARGUMENT\",method="
+           "\"ReconstructFrame\"} 1",
        }) {
     EXPECT_NE(text.find(expected), std::string::npos)
-        << "missing: " << expected << "\n" << text.substr(0, 3000);
+        << "missing: " << expected << "\n"
+        << text.substr(0, 3000);
   }
 }
 

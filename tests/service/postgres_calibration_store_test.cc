@@ -4,10 +4,10 @@
 
 #include "tof/server/postgres_calibration_store.h"
 
+#include <gtest/gtest.h>
+
 #include <chrono>
 #include <thread>
-
-#include <gtest/gtest.h>
 
 #include "support/postgres_cluster.h"
 #include "tof/wire/calibration_codec.h"
@@ -68,8 +68,9 @@ class PostgresStoreTest : public ::testing::Test {
 TEST_F(PostgresStoreTest, PutGetListDeleteKeepTheStoreContract) {
   auto store = OpenStore(pg_.dsn());
   ASSERT_TRUE(store->writable());
-  EXPECT_EQ(store->description(),
-            "postgresql://tof@127.0.0.1:" + std::to_string(pg_.port()) + "/tof");
+  EXPECT_EQ(
+      store->description(),
+      "postgresql://tof@127.0.0.1:" + std::to_string(pg_.port()) + "/tof");
   CalibrationStore::Entry e1, e2;
   ASSERT_TRUE(store->Put(MakeCalibration("cam", 0.1), &e1).ok());
   ASSERT_TRUE(store->Put(MakeCalibration("cam", 0.2), &e2).ok());
@@ -79,7 +80,8 @@ TEST_F(PostgresStoreTest, PutGetListDeleteKeepTheStoreContract) {
   CalibrationStore::Entry got;
   ASSERT_TRUE(store->Get("cam", 0, &got).ok());
   EXPECT_EQ(got.proto->version(), 2u);
-  EXPECT_EQ(store->Get("cam", 9, &got).error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(store->Get("cam", 9, &got).error_code(),
+            grpc::StatusCode::NOT_FOUND);
   EXPECT_EQ(store->Get("bad id", 0, &got).error_code(),
             grpc::StatusCode::INVALID_ARGUMENT);
 
@@ -120,7 +122,8 @@ TEST_F(PostgresStoreTest, PutGetListDeleteKeepTheStoreContract) {
   EXPECT_EQ(e1.proto->version(), 4u);
 }
 
-TEST_F(PostgresStoreTest, SchemaMigrationsAreRecordedOnceWhateverTheReplicaCount) {
+TEST_F(PostgresStoreTest,
+       SchemaMigrationsAreRecordedOnceWhateverTheReplicaCount) {
   {
     // Three replicas starting together on an empty database.
     std::vector<std::thread> starts;
@@ -136,9 +139,12 @@ TEST_F(PostgresStoreTest, SchemaMigrationsAreRecordedOnceWhateverTheReplicaCount
   }
   auto later = OpenStore(pg_.dsn());
   std::string rows;
-  ASSERT_EQ(pg_.Psql("tof", "SELECT string_agg(version::text, ',') FROM tof_schema_migrations",
-                     &rows),
-            0);
+  ASSERT_EQ(
+      pg_.Psql(
+          "tof",
+          "SELECT string_agg(version::text, ',') FROM tof_schema_migrations",
+          &rows),
+      0);
   EXPECT_EQ(rows, "1");
 }
 
@@ -165,7 +171,8 @@ TEST_F(PostgresStoreTest, OtherStoresSeeWritesAndDeletesWithinASecond) {
   const auto gone = Until(
       [&] {
         CalibrationStore::Entry g;
-        return reader->Get("cam", 7, &g).error_code() == grpc::StatusCode::NOT_FOUND;
+        return reader->Get("cam", 7, &g).error_code() ==
+               grpc::StatusCode::NOT_FOUND;
       },
       std::chrono::seconds(1));
   EXPECT_LT(gone, std::chrono::seconds(1));
@@ -173,14 +180,16 @@ TEST_F(PostgresStoreTest, OtherStoresSeeWritesAndDeletesWithinASecond) {
   EXPECT_NEAR(std::arg(got.data->irf_gains(0)), 0.06, 1e-12);
 }
 
-TEST_F(PostgresStoreTest, DatabaseGoneServesTheCacheRefusesWritesFastAndRecovers) {
+TEST_F(PostgresStoreTest,
+       DatabaseGoneServesTheCacheRefusesWritesFastAndRecovers) {
   auto store = OpenStore(pg_.dsn());
   auto other = OpenStore(pg_.dsn());
   CalibrationStore::Entry held;
   ASSERT_TRUE(store->Put(MakeCalibration("cam", 0.1), &held).ok());
 
   pg_.Stop(/*immediate=*/true);
-  const auto noticed = Until([&] { return !store->writable(); }, std::chrono::seconds(5));
+  const auto noticed =
+      Until([&] { return !store->writable(); }, std::chrono::seconds(5));
   EXPECT_LT(noticed, std::chrono::seconds(2));
 
   // Reads from the snapshot go on.
@@ -200,7 +209,8 @@ TEST_F(PostgresStoreTest, DatabaseGoneServesTheCacheRefusesWritesFastAndRecovers
             grpc::StatusCode::UNAVAILABLE);
 
   ASSERT_TRUE(pg_.Start());
-  const auto recovered = Until([&] { return store->writable(); }, std::chrono::seconds(10));
+  const auto recovered =
+      Until([&] { return store->writable(); }, std::chrono::seconds(10));
   EXPECT_LT(recovered, std::chrono::seconds(3));
   ASSERT_TRUE(other->WaitWritable(std::chrono::seconds(10)));
   CalibrationStore::Entry e;
@@ -220,10 +230,12 @@ TEST_F(PostgresStoreTest, AReplicaThatWasAwayCatchesUpOnReconnect) {
   auto reader = OpenStore(pg_.dsn(), slow);
   ASSERT_TRUE(writer->Put(MakeCalibration("a", 0.1), nullptr).ok());
   // Everything the reader knows is dropped with its connections.
-  ASSERT_EQ(pg_.Psql("tof",
-                     "SELECT pg_terminate_backend(pid) FROM pg_stat_activity "
-                     "WHERE application_name = 'tof-server' AND pid <> pg_backend_pid()"),
-            0);
+  ASSERT_EQ(
+      pg_.Psql(
+          "tof",
+          "SELECT pg_terminate_backend(pid) FROM pg_stat_activity "
+          "WHERE application_name = 'tof-server' AND pid <> pg_backend_pid()"),
+      0);
   ASSERT_TRUE(writer->WaitWritable(std::chrono::seconds(5)));
   // Written while the reader may still be reconnecting.
   CalibrationStore::Entry e;
@@ -256,33 +268,38 @@ TEST_F(PostgresStoreTest, CorruptRowsAreSkippedNotFatal) {
     auto store = OpenStore(pg_.dsn());
     ASSERT_TRUE(store->Put(MakeCalibration("good", 0.1), nullptr).ok());
   }
-  ASSERT_EQ(pg_.Psql("tof",
-                     "INSERT INTO calibration_counters VALUES ('junk', 1); "
-                     "INSERT INTO calibrations VALUES ('junk', 1, '', 0, false, "
-                     "false, false, '\\\\xffffffff')"),
-            0);
+  ASSERT_EQ(
+      pg_.Psql("tof",
+               "INSERT INTO calibration_counters VALUES ('junk', 1); "
+               "INSERT INTO calibrations VALUES ('junk', 1, '', 0, false, "
+               "false, false, '\\\\xffffffff')"),
+      0);
   auto store = OpenStore(pg_.dsn());
   EXPECT_EQ(store->version_count(), 1u);
   CalibrationStore::Entry got;
   EXPECT_TRUE(store->Get("good", 1, &got).ok());
-  EXPECT_EQ(store->Get("junk", 1, &got).error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(store->Get("junk", 1, &got).error_code(),
+            grpc::StatusCode::NOT_FOUND);
 }
 
 TEST(PostgresStoreOpen, ABadConnectionStringIsAnInvalidArgument) {
   std::unique_ptr<PostgresCalibrationStore> store;
-  grpc::Status s =
-      PostgresCalibrationStore::Open("host=x bogus_option=1", FastOptions(), &store);
+  grpc::Status s = PostgresCalibrationStore::Open(
+      "host=x bogus_option=1", FastOptions(), &store);
   EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-  EXPECT_NE(s.error_message().find("bogus_option"), std::string::npos) << s.error_message();
+  EXPECT_NE(s.error_message().find("bogus_option"), std::string::npos)
+      << s.error_message();
 }
 
 TEST(PostgresStoreOpen, TheDescriptionNeverShowsThePassword) {
   PostgresDsn dsn;
-  ASSERT_TRUE(ParsePostgresDsn("postgresql://tof:hunter2@db.example:6543/cal?sslmode=require",
-                               &dsn)
-                  .ok());
+  ASSERT_TRUE(
+      ParsePostgresDsn(
+          "postgresql://tof:hunter2@db.example:6543/cal?sslmode=require", &dsn)
+          .ok());
   EXPECT_EQ(dsn.description, "postgresql://tof@db.example:6543/cal");
-  ASSERT_TRUE(ParsePostgresDsn("host=db user=u password=hunter2 dbname=d", &dsn).ok());
+  ASSERT_TRUE(
+      ParsePostgresDsn("host=db user=u password=hunter2 dbname=d", &dsn).ok());
   EXPECT_EQ(dsn.description, "postgresql://u@db:5432/d");
 }
 

@@ -36,8 +36,9 @@ inline double Mebibytes(std::int64_t bytes) {
 // Samples VmRSS of `pid` every `period` from construction to destruction.
 class RssSampler final {
  public:
-  explicit RssSampler(pid_t pid,
-                      std::chrono::milliseconds period = std::chrono::milliseconds(20))
+  explicit RssSampler(
+      pid_t pid,
+      std::chrono::milliseconds period = std::chrono::milliseconds(20))
       : pid_(pid), thread_([this, period] {
           while (!stop_.load()) {
             const std::int64_t rss = VmRssBytes(pid_);

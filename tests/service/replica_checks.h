@@ -6,6 +6,9 @@
 // version written or deleted through one replica reaches new streams on the
 // others.
 
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+
 #include <atomic>
 #include <chrono>
 #include <map>
@@ -13,9 +16,6 @@
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <grpcpp/grpcpp.h>
-#include <gtest/gtest.h>
 
 #include "service/server_fixture.h"
 #include "service/server_process.h"
@@ -58,31 +58,37 @@ inline v1::BuildFromSweepRequest TaggedSweep(const std::string& id, int tag) {
   request.set_id(id);
   request.set_sensor_id("sensor-" + std::to_string(tag));
   request.set_kind(v1::COMPENSATION_KIND_SC);
-  (void)wire::PackFloat64(delays, {static_cast<std::uint64_t>(eta)},
-                          request.mutable_delays_s());
+  (void)wire::PackFloat64(
+      delays, {static_cast<std::uint64_t>(eta)}, request.mutable_delays_s());
   wire::PackPhasorMatrix(mixing * IdealSensingMatrix(plan, delays),
                          request.mutable_measured());
   return request;
 }
 
-inline grpc::Status GetCalibration(const std::shared_ptr<grpc::Channel>& channel,
-                                   const std::string& id, std::uint32_t version,
-                                   v1::Calibration* out) {
+inline grpc::Status GetCalibration(
+    const std::shared_ptr<grpc::Channel>& channel,
+    const std::string& id,
+    std::uint32_t version,
+    v1::Calibration* out) {
   auto stub = v1::CalibrationService::NewStub(channel);
   grpc::ClientContext context;
-  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+  context.set_deadline(std::chrono::system_clock::now() +
+                       std::chrono::seconds(5));
   v1::GetCalibrationRequest request;
   request.set_id(id);
   request.set_version(version);
   return stub->GetCalibration(&context, request, out);
 }
 
-inline grpc::Status DeleteCalibration(const std::shared_ptr<grpc::Channel>& channel,
-                                      const std::string& id, std::uint32_t version) {
+inline grpc::Status DeleteCalibration(
+    const std::shared_ptr<grpc::Channel>& channel,
+    const std::string& id,
+    std::uint32_t version) {
   auto stub = v1::CalibrationService::NewStub(channel);
   grpc::ClientContext context;
   AddToken(&context);
-  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  context.set_deadline(std::chrono::system_clock::now() +
+                       std::chrono::seconds(10));
   v1::DeleteCalibrationRequest request;
   request.set_id(id);
   request.set_version(version);
@@ -92,14 +98,18 @@ inline grpc::Status DeleteCalibration(const std::shared_ptr<grpc::Channel>& chan
 
 // Writes calibration `tag` of `id`: a PutCalibration, or every third one a
 // BuildFromSweep.
-inline grpc::Status WriteCalibration(const std::shared_ptr<grpc::Channel>& channel,
-                                     const std::string& id, int tag,
-                                     v1::Calibration* stored) {
+inline grpc::Status WriteCalibration(
+    const std::shared_ptr<grpc::Channel>& channel,
+    const std::string& id,
+    int tag,
+    v1::Calibration* stored) {
   auto stub = v1::CalibrationService::NewStub(channel);
   grpc::ClientContext context;
   AddToken(&context);
-  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(20));
-  if (tag % 3 == 2) return stub->BuildFromSweep(&context, TaggedSweep(id, tag), stored);
+  context.set_deadline(std::chrono::system_clock::now() +
+                       std::chrono::seconds(20));
+  if (tag % 3 == 2)
+    return stub->BuildFromSweep(&context, TaggedSweep(id, tag), stored);
   v1::PutCalibrationRequest request;
   *request.mutable_calibration() = TaggedCalibration(id, tag);
   return stub->PutCalibration(&context, request, stored);
@@ -108,11 +118,14 @@ inline grpc::Status WriteCalibration(const std::shared_ptr<grpc::Channel>& chann
 // One frame through ReconstructFrame with the IRF refinement, pinned to a
 // TaggedCalibration (id, version): the status of the session's calibration
 // lookup.
-inline grpc::Status ReconstructPinned(const std::shared_ptr<grpc::Channel>& channel,
-                                      const std::string& id, std::uint32_t version) {
+inline grpc::Status ReconstructPinned(
+    const std::shared_ptr<grpc::Channel>& channel,
+    const std::string& id,
+    std::uint32_t version) {
   auto stub = v1::Reconstruction::NewStub(channel);
   grpc::ClientContext context;
-  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+  context.set_deadline(std::chrono::system_clock::now() +
+                       std::chrono::seconds(5));
   v1::ReconstructFrameRequest request;
   *request.mutable_config() = MakeConfig(8, 8);
   request.mutable_config()->add_refinements(v1::REFINEMENT_IRF);
@@ -132,7 +145,7 @@ inline grpc::Status ReconstructPinned(const std::shared_ptr<grpc::Channel>& chan
 struct ConcurrentWriteReport {
   int written = 0;
   int duplicates = 0;
-  int missing = 0;    // numbers in 1..n no write got
+  int missing = 0;     // numbers in 1..n no write got
   int mismatched = 0;  // a replica returned other bytes than were stored
   std::vector<double> latencies_s;
 };
@@ -140,10 +153,13 @@ struct ConcurrentWriteReport {
 // `writes` writes of one id from `threads` client threads, call i through
 // replica i % size; then every version is read back from every replica.
 inline ConcurrentWriteReport WriteConcurrently(
-    const std::vector<const ServerProcess*>& replicas, const std::string& id,
-    int writes, int threads) {
+    const std::vector<const ServerProcess*>& replicas,
+    const std::string& id,
+    int writes,
+    int threads) {
   std::vector<std::shared_ptr<grpc::Channel>> channels;
-  for (const ServerProcess* r : replicas) channels.push_back(ReplicaChannel(*r));
+  for (const ServerProcess* r : replicas)
+    channels.push_back(ReplicaChannel(*r));
   std::mutex mu;
   std::map<std::uint32_t, std::string> stored;  // version -> serialized bytes
   ConcurrentWriteReport report;
@@ -154,7 +170,8 @@ inline ConcurrentWriteReport WriteConcurrently(
       for (int i = next++; i < writes; i = next++) {
         v1::Calibration out;
         const auto start = ReplicaClock::now();
-        grpc::Status s = WriteCalibration(channels[i % channels.size()], id, i, &out);
+        grpc::Status s =
+            WriteCalibration(channels[i % channels.size()], id, i, &out);
         const double took =
             std::chrono::duration<double>(ReplicaClock::now() - start).count();
         std::lock_guard<std::mutex> lock(mu);
@@ -188,13 +205,18 @@ inline ConcurrentWriteReport WriteConcurrently(
 }
 
 // Time until ReconstructPinned(id, version) on `replica` gives `code`.
-inline double SecondsUntilStreamsSee(const std::shared_ptr<grpc::Channel>& replica,
-                                     const std::string& id, std::uint32_t version,
-                                     grpc::StatusCode code,
-                                     std::chrono::milliseconds limit) {
+inline double SecondsUntilStreamsSee(
+    const std::shared_ptr<grpc::Channel>& replica,
+    const std::string& id,
+    std::uint32_t version,
+    grpc::StatusCode code,
+    std::chrono::milliseconds limit) {
   const auto start = ReplicaClock::now();
-  WaitFor([&] { return ReconstructPinned(replica, id, version).error_code() == code; },
-          limit);
+  WaitFor(
+      [&] {
+        return ReconstructPinned(replica, id, version).error_code() == code;
+      },
+      limit);
   return std::chrono::duration<double>(ReplicaClock::now() - start).count();
 }
 

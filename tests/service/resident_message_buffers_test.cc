@@ -5,12 +5,11 @@
 
 #include "tof/wire/resident_message_buffers.h"
 
+#include <gtest/gtest.h>
 #include <malloc.h>
 
 #include <cstdlib>
 #include <cstring>
-
-#include <gtest/gtest.h>
 
 namespace tof::wire {
 namespace {

@@ -4,13 +4,13 @@
 // is full and resume when it frees, no frame fails; a frame larger than
 // the budget passes; a stream is served while others hold the budget).
 
-#include <chrono>
-#include <thread>
-#include <vector>
-
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 #include <prometheus/metric_family.h>
+
+#include <chrono>
+#include <thread>
+#include <vector>
 
 #include "service/server_fixture.h"
 #include "service/slow_reader.h"
@@ -21,7 +21,8 @@ namespace {
 constexpr int kRows = 16;
 constexpr int kCols = 24;
 
-using Stream = grpc::ClientReaderWriter<v1::ReconstructRequest, v1::DepthResult>;
+using Stream =
+    grpc::ClientReaderWriter<v1::ReconstructRequest, v1::DepthResult>;
 
 std::vector<std::uint64_t> Iota(int n) {
   std::vector<std::uint64_t> ids;
@@ -40,7 +41,8 @@ class ServerAdmissionTest : public InProcessServerTest {
   // returns the stream's status (results are checked for order and OK).
   grpc::Status StreamSmallFrames(int frames) {
     grpc::ClientContext context;
-    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+    context.set_deadline(std::chrono::system_clock::now() +
+                         std::chrono::seconds(30));
     std::unique_ptr<Stream> stream = stub_->Reconstruct(&context);
     std::thread writer([&] {
       if (!stream->Write(ConfigRequest(MakeConfig(kRows, kCols)))) return;
@@ -90,7 +92,8 @@ TEST_F(ServerAdmissionTest, OneStreamMoreThanMaxStreamsIsRefusedNamingTheFlag) {
   EXPECT_NE(status.error_message().find("--max-streams 2"), std::string::npos)
       << status.error_message();
   EXPECT_EQ(server_->metrics().rejected_streams().Value(), 1);
-  EXPECT_EQ(RpcErrors(server_->metrics(), "Reconstruct", "RESOURCE_EXHAUSTED"), 1);
+  EXPECT_EQ(RpcErrors(server_->metrics(), "Reconstruct", "RESOURCE_EXHAUSTED"),
+            1);
   for (auto& stream : open) {
     stream->WritesDone();
     while (stream->Read(&r)) {
@@ -128,8 +131,8 @@ TEST_F(ServerAdmissionTest, EveryWayAStreamEndsFreesItsSlot) {
     while (stream->Read(&r)) {
     }
     const grpc::Status status = stream->Finish();
-    EXPECT_EQ(status.ok(), how == "half-close") << how << ": "
-                                                << status.error_message();
+    EXPECT_EQ(status.ok(), how == "half-close")
+        << how << ": " << status.error_message();
     ASSERT_TRUE(WaitFor([&] { return server_->stats().live_streams == 0; }))
         << how;
     EXPECT_TRUE(StreamSmallFrames(2).ok()) << "after " << how;
@@ -157,16 +160,20 @@ TEST_F(ServerAdmissionTest, AFullBudgetStopsReadingAndReadsResumeWhenItFrees) {
   SlowReader b(server_->port(), kFrames);
   const std::int64_t read_while_stalled = WaitUntilReadsStall(*server_);
   ASSERT_GT(read_while_stalled, 0);
-  const double bytes_while_stalled = server_->metrics().in_flight_bytes().Value();
+  const double bytes_while_stalled =
+      server_->metrics().in_flight_bytes().Value();
   const std::size_t parked = server_->budget().parked_count();
-  RecordProperty("frames_read_while_stalled", static_cast<int>(read_while_stalled));
-  RecordProperty("in_flight_bytes_while_stalled", static_cast<int>(bytes_while_stalled));
+  RecordProperty("frames_read_while_stalled",
+                 static_cast<int>(read_while_stalled));
+  RecordProperty("in_flight_bytes_while_stalled",
+                 static_cast<int>(bytes_while_stalled));
   EXPECT_GE(parked, 1u);  // waiting for the budget, not for max_in_flight
   EXPECT_LT(read_while_stalled, 2 * kFrames);
   EXPECT_GT(bytes_while_stalled, 0);
   // Within the budget, plus at most one frame per stream let past it.
   EXPECT_LE(bytes_while_stalled,
-            static_cast<double>(o.max_in_flight_bytes + 2 * (kSlowFrameSamples + 4096)));
+            static_cast<double>(o.max_in_flight_bytes +
+                                2 * (kSlowFrameSamples + 4096)));
   std::vector<std::uint64_t> ids_a;
   std::vector<std::uint64_t> ids_b;
   std::vector<int> codes;
@@ -179,7 +186,10 @@ TEST_F(ServerAdmissionTest, AFullBudgetStopsReadingAndReadsResumeWhenItFrees) {
   EXPECT_TRUE(WaitFor([&] { return server_->stats().live_streams == 0; }));
   EXPECT_EQ(server_->metrics().in_flight_bytes().Value(), 0);
   EXPECT_EQ(server_->budget().taken_bytes(), 0u);
-  EXPECT_GE(server_->metrics().admission_wait_seconds().Collect().histogram.sample_count,
+  EXPECT_GE(server_->metrics()
+                .admission_wait_seconds()
+                .Collect()
+                .histogram.sample_count,
             parked);
 }
 
@@ -204,12 +214,13 @@ TEST_F(ServerAdmissionTest, CancellingAParkedStreamGivesBackItsBytes) {
 
 // A budget smaller than one frame: each frame passes alone (rule (b) of
 // in_flight_budget.h) instead of waiting forever.
-TEST_F(ServerAdmissionTest, AFrameLargerThanTheBudgetPassesWhenNothingElseIsInFlight) {
+TEST_F(ServerAdmissionTest,
+       AFrameLargerThanTheBudgetPassesWhenNothingElseIsInFlight) {
   server::ServerOptions o = TestOptions(dir_);
   o.max_in_flight_bytes = 4096;
   Restart(o);
   EXPECT_TRUE(StreamSmallFrames(1).ok());  // 6 KiB frames, 4 KiB budget
-  SlowReader reader(server_->port(), 4);  // 1 MiB frames
+  SlowReader reader(server_->port(), 4);   // 1 MiB frames
   std::vector<std::uint64_t> ids;
   EXPECT_TRUE(reader.ReadAll(&ids).ok());
   EXPECT_EQ(ids, Iota(4));

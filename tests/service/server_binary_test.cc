@@ -2,6 +2,8 @@
 // usage error, and SIGTERM shuts it down gracefully (exit status 0).
 
 #include <arpa/inet.h>
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <signal.h>
 #include <sys/socket.h>
@@ -13,9 +15,6 @@
 #include <filesystem>
 #include <string>
 #include <thread>
-
-#include <grpcpp/grpcpp.h>
-#include <gtest/gtest.h>
 
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "service/test_dir.h"
@@ -48,19 +47,31 @@ int FreePort() {
 
 TEST(ServerBinary, HelpDocumentsEveryFlag) {
   int status = -1;
-  const std::string help = RunAndCapture(std::string(TOF_SERVER_BINARY) + " --help", &status);
+  const std::string help =
+      RunAndCapture(std::string(TOF_SERVER_BINARY) + " --help", &status);
   EXPECT_EQ(WEXITSTATUS(status), 0);
-  for (const char* flag :
-       {"--listen", "--metrics-listen", "--calibration-store",
-        "--calibration-store-file", "TOF_CALIBRATION_STORE", "--token-file",
-        "--allow-unauthenticated-writes", "--tls-cert", "--tls-key",
-        "--tls-client-ca", "--workers", "--max-in-flight", "--max-message-bytes",
-        "--grace-period-s", "--log-level", "--log-format", "--config",
-        "TOF_SERVER_TOKEN"}) {
+  for (const char* flag : {"--listen",
+                           "--metrics-listen",
+                           "--calibration-store",
+                           "--calibration-store-file",
+                           "TOF_CALIBRATION_STORE",
+                           "--token-file",
+                           "--allow-unauthenticated-writes",
+                           "--tls-cert",
+                           "--tls-key",
+                           "--tls-client-ca",
+                           "--workers",
+                           "--max-in-flight",
+                           "--max-message-bytes",
+                           "--grace-period-s",
+                           "--log-level",
+                           "--log-format",
+                           "--config",
+                           "TOF_SERVER_TOKEN"}) {
     EXPECT_NE(help.find(flag), std::string::npos) << flag << "\n" << help;
   }
-  const std::string bad =
-      RunAndCapture(std::string(TOF_SERVER_BINARY) + " --max-in-flight 0", &status);
+  const std::string bad = RunAndCapture(
+      std::string(TOF_SERVER_BINARY) + " --max-in-flight 0", &status);
   EXPECT_NE(WEXITSTATUS(status), 0);
   EXPECT_NE(bad.find("max-in-flight"), std::string::npos) << bad;
 }
@@ -74,9 +85,20 @@ TEST(ServerBinary, SigtermShutsDownGracefully) {
   const pid_t pid = ::fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
-    ::execl(TOF_SERVER_BINARY, TOF_SERVER_BINARY, "--listen", listen.c_str(),
-            "--metrics-listen", "", "--calibration-store", cal.c_str(),
-            "--log-level", "warn", "--grace-period-s", "2", "--workers", "1",
+    ::execl(TOF_SERVER_BINARY,
+            TOF_SERVER_BINARY,
+            "--listen",
+            listen.c_str(),
+            "--metrics-listen",
+            "",
+            "--calibration-store",
+            cal.c_str(),
+            "--log-level",
+            "warn",
+            "--grace-period-s",
+            "2",
+            "--workers",
+            "1",
             static_cast<char*>(nullptr));
     ::_exit(127);
   }
@@ -85,12 +107,13 @@ TEST(ServerBinary, SigtermShutsDownGracefully) {
   args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 50);
   args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 50);
   args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 200);
-  auto channel =
-      grpc::CreateCustomChannel(listen, grpc::InsecureChannelCredentials(), args);
+  auto channel = grpc::CreateCustomChannel(
+      listen, grpc::InsecureChannelCredentials(), args);
   auto health = grpc::health::v1::Health::NewStub(channel);
   grpc::ClientContext context;
   context.set_wait_for_ready(true);  // until the server listens
-  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  context.set_deadline(std::chrono::system_clock::now() +
+                       std::chrono::seconds(10));
   grpc::health::v1::HealthCheckResponse response;
   const bool serving =
       health->Check(&context, {}, &response).ok() &&
@@ -111,9 +134,11 @@ TEST(ServerBinary, SigtermShutsDownGracefully) {
     ::waitpid(pid, &status, 0);
     FAIL() << "tof-server did not exit within 10 s of SIGTERM";
   }
-  RecordProperty("exit_ms", static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(
-                                std::chrono::steady_clock::now() - signalled)
-                                .count()));
+  RecordProperty(
+      "exit_ms",
+      static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(
+                           std::chrono::steady_clock::now() - signalled)
+                           .count()));
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 0);
   EXPECT_TRUE(std::filesystem::is_directory(cal_dir));

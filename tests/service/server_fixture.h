@@ -1,17 +1,16 @@
 #pragma once
 // In-process server fixture and request builders for the service tests.
 
-#include <chrono>
-#include <functional>
-#include <memory>
-#include <string>
-#include <thread>
-
-#include <future>
-
 #include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
+
+#include <chrono>
+#include <functional>
+#include <future>
+#include <memory>
+#include <string>
+#include <thread>
 
 #include "service/synthetic_frame.h"
 #include "service/test_dir.h"
@@ -53,7 +52,8 @@ inline std::shared_ptr<grpc::Channel> Connect(int port,
   args.SetMaxSendMessageSize(max_message_bytes);
   if (!bdp_probe) args.SetInt(GRPC_ARG_HTTP2_BDP_PROBE, 0);
   return grpc::CreateCustomChannel("127.0.0.1:" + std::to_string(port),
-                                   grpc::InsecureChannelCredentials(), args);
+                                   grpc::InsecureChannelCredentials(),
+                                   args);
 }
 
 // A TofServer in this process, with a channel and a Reconstruction stub to
@@ -107,17 +107,24 @@ inline v1::RawFrame MakeFrame(
     bool two_paths = true,
     const std::function<std::complex<double>(int)>& gain = {}) {
   const std::vector<float> samples = SyntheticSamples(
-      rows, cols, SampleLayout::kFourTap,
+      rows,
+      cols,
+      SampleLayout::kFourTap,
       [&](int r, int c) {
         std::vector<ScenePath> p = {{NearDepth(id, r, c), kNearAmplitude}};
         if (two_paths) p.push_back({kFarDepthM, kFarAmplitude});
         return p;
       },
-      MosaicTile::Default(), kDefaultBaseFrequencyHz, 1000.0, gain);
+      MosaicTile::Default(),
+      kDefaultBaseFrequencyHz,
+      1000.0,
+      gain);
   v1::RawFrame frame;
-  const Status s = wire::RawFrameToProto(
-      {rows, cols, SampleLayout::kFourTap, samples}, id,
-      static_cast<std::int64_t>(1'000'000 * id + 7), &frame);
+  const Status s =
+      wire::RawFrameToProto({rows, cols, SampleLayout::kFourTap, samples},
+                            id,
+                            static_cast<std::int64_t>(1'000'000 * id + 7),
+                            &frame);
   EXPECT_TRUE(s.ok()) << s.ToString();
   return frame;
 }
@@ -134,8 +141,9 @@ inline v1::ReconstructRequest FrameRequest(v1::RawFrame f) {
 }
 
 // Polls `condition` every 10 ms for up to `timeout`.
-inline bool WaitFor(const std::function<bool()>& condition,
-                    std::chrono::milliseconds timeout = std::chrono::seconds(10)) {
+inline bool WaitFor(
+    const std::function<bool()>& condition,
+    std::chrono::milliseconds timeout = std::chrono::seconds(10)) {
   const auto end = std::chrono::steady_clock::now() + timeout;
   while (std::chrono::steady_clock::now() < end) {
     if (condition()) return true;
@@ -151,7 +159,8 @@ inline void AddToken(grpc::ClientContext* context,
 
 // tof_rpc_errors_total{method, code} as the server's registry holds it
 // (0 when that series does not exist).
-inline double RpcErrors(server::Metrics& metrics, const std::string& method,
+inline double RpcErrors(server::Metrics& metrics,
+                        const std::string& method,
                         const std::string& code) {
   for (const prometheus::MetricFamily& family : metrics.registry()->Collect()) {
     if (family.name != "tof_rpc_errors_total") continue;
@@ -192,7 +201,11 @@ inline grpc::Status RawUnaryRpc(const std::shared_ptr<grpc::Channel>& channel,
   const grpc::ByteBuffer request = MessageBytes(request_bytes);
   grpc::ByteBuffer response;
   std::promise<grpc::Status> done;
-  stub.UnaryCall(&context, method, grpc::StubOptions(), &request, &response,
+  stub.UnaryCall(&context,
+                 method,
+                 grpc::StubOptions(),
+                 &request,
+                 &response,
                  [&done](grpc::Status s) { done.set_value(std::move(s)); });
   return done.get_future().get();
 }

@@ -6,11 +6,11 @@
 // (not `unit`): about half a minute on two cores; it prints the figures.
 // RSS against the number of slow streams: scripts/memory-test.sh.
 
-#include <cstdio>
-#include <thread>
-
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
+
+#include <cstdio>
+#include <thread>
 
 #include "service/process_rss.h"
 #include "service/server_fixture.h"
@@ -36,9 +36,12 @@ constexpr int kSmallFrames = 20;
 TEST(ServerMemory, SlowStreamsStayWithinTheBudgetAndOthersAreServed) {
   TempDir dir;
   ServerProcess server(TOF_SERVER_BINARY,
-                       {"--calibration-store", "dir:" + dir.Sub("cal"),
-                        "--max-in-flight-bytes", std::to_string(kBudget),
-                        "--grace-period-s", "2"});
+                       {"--calibration-store",
+                        "dir:" + dir.Sub("cal"),
+                        "--max-in-flight-bytes",
+                        std::to_string(kBudget),
+                        "--grace-period-s",
+                        "2"});
   ASSERT_TRUE(server.Serving());
   const std::int64_t idle = VmRssBytes(server.pid());
   RssSampler sampler(server.pid());
@@ -56,12 +59,15 @@ TEST(ServerMemory, SlowStreamsStayWithinTheBudgetAndOthersAreServed) {
     auto channel = Connect(server.port());
     auto stub = v1::Reconstruction::NewStub(channel);
     grpc::ClientContext context;
-    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+    context.set_deadline(std::chrono::system_clock::now() +
+                         std::chrono::seconds(30));
     auto stream = stub->Reconstruct(&context);
     std::thread writer([&] {
-      if (!stream->Write(ConfigRequest(MakeConfig(kSmallSide, kSmallSide)))) return;
+      if (!stream->Write(ConfigRequest(MakeConfig(kSmallSide, kSmallSide))))
+        return;
       for (int i = 0; i < kSmallFrames; ++i) {
-        if (!stream->Write(FrameRequest(MakeFrame(i, kSmallSide, kSmallSide)))) return;
+        if (!stream->Write(FrameRequest(MakeFrame(i, kSmallSide, kSmallSide))))
+          return;
       }
       stream->WritesDone();
     });
@@ -88,8 +94,12 @@ TEST(ServerMemory, SlowStreamsStayWithinTheBudgetAndOthersAreServed) {
       "tof-server VmRSS with %d slow 1024x1024 float32 streams, "
       "--max-in-flight-bytes %.0f MiB: idle %.0f MiB, peak %.0f MiB, "
       "settled %.0f MiB (%lld frames written)\n",
-      kSlowStreams, Mebibytes(kBudget), Mebibytes(idle), Mebibytes(peak),
-      Mebibytes(settled), static_cast<long long>(written));
+      kSlowStreams,
+      Mebibytes(kBudget),
+      Mebibytes(idle),
+      Mebibytes(peak),
+      Mebibytes(settled),
+      static_cast<long long>(written));
   RecordProperty("idle_rss_mib", static_cast<int>(Mebibytes(idle)));
   RecordProperty("peak_rss_mib", static_cast<int>(Mebibytes(peak)));
   RecordProperty("settled_rss_mib", static_cast<int>(Mebibytes(settled)));

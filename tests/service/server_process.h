@@ -5,6 +5,7 @@
 // compile definition) or one given by path.
 
 #include <arpa/inet.h>
+#include <grpcpp/grpcpp.h>
 #include <netinet/in.h>
 #include <signal.h>
 #include <sys/socket.h>
@@ -15,8 +16,6 @@
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <grpcpp/grpcpp.h>
 
 #include "grpc/health/v1/health.grpc.pb.h"
 
@@ -58,8 +57,13 @@ class ServerProcess final {
 
   // Starts it again (same port and arguments) after Kill.
   void Start() {
-    std::vector<std::string> argv = {binary_, "--listen", target(),
-                                     "--metrics-listen", "", "--log-level", "warn"};
+    std::vector<std::string> argv = {binary_,
+                                     "--listen",
+                                     target(),
+                                     "--metrics-listen",
+                                     "",
+                                     "--log-level",
+                                     "warn"};
     argv.insert(argv.end(), args_.begin(), args_.end());
     pid_ = ::fork();
     if (pid_ == 0) {
@@ -73,14 +77,15 @@ class ServerProcess final {
 
   // The grpc.health.v1 status of `service` ("" = the server), waiting up to
   // `timeout` for the server to listen. False when it cannot be asked.
-  bool Serving(const std::string& service = "",
-               std::chrono::milliseconds timeout = std::chrono::seconds(10)) const {
+  bool Serving(
+      const std::string& service = "",
+      std::chrono::milliseconds timeout = std::chrono::seconds(10)) const {
     grpc::ChannelArguments args;
     args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 50);
     args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 50);
     args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 200);
-    auto channel =
-        grpc::CreateCustomChannel(target(), grpc::InsecureChannelCredentials(), args);
+    auto channel = grpc::CreateCustomChannel(
+        target(), grpc::InsecureChannelCredentials(), args);
     auto health = grpc::health::v1::Health::NewStub(channel);
     grpc::ClientContext context;
     context.set_wait_for_ready(true);

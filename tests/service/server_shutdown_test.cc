@@ -3,12 +3,12 @@
 // draining", or OK when the client had half-closed), streams that outlive
 // the grace period, an idle server, and --max-connection-age-s.
 
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+
 #include <chrono>
 #include <thread>
 #include <vector>
-
-#include <grpcpp/grpcpp.h>
-#include <gtest/gtest.h>
 
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "service/server_fixture.h"
@@ -21,7 +21,8 @@ constexpr int kRows = 16;
 constexpr int kCols = 24;
 constexpr char kDrainingPrefix[] = "tof-server draining";
 
-using Stream = grpc::ClientReaderWriter<v1::ReconstructRequest, v1::DepthResult>;
+using Stream =
+    grpc::ClientReaderWriter<v1::ReconstructRequest, v1::DepthResult>;
 
 double SecondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
@@ -30,7 +31,8 @@ double SecondsSince(std::chrono::steady_clock::time_point start) {
 
 std::vector<std::uint64_t> Iota(std::int64_t n) {
   std::vector<std::uint64_t> ids;
-  for (std::int64_t i = 0; i < n; ++i) ids.push_back(static_cast<std::uint64_t>(i));
+  for (std::int64_t i = 0; i < n; ++i)
+    ids.push_back(static_cast<std::uint64_t>(i));
   return ids;
 }
 
@@ -53,7 +55,8 @@ class ServerShutdownTest : public InProcessServerTest {
 // The issue's case: frames in flight when SIGTERM comes. The stream stops
 // reading, every frame the server read is answered (in order), and then
 // the stream ends UNAVAILABLE, so the client re-sends the rest elsewhere.
-TEST_F(ServerShutdownTest, EveryFrameReadIsAnsweredThenTheStreamEndsUnavailable) {
+TEST_F(ServerShutdownTest,
+       EveryFrameReadIsAnsweredThenTheStreamEndsUnavailable) {
   constexpr int kFrames = 40;
   SlowReader reader(server_->port(), kFrames);
   const std::int64_t read_before = WaitUntilReadsStall(*server_);
@@ -83,7 +86,7 @@ TEST_F(ServerShutdownTest, EveryFrameReadIsAnsweredThenTheStreamEndsUnavailable)
       << status.error_message();
   EXPECT_EQ(ids, Iota(read_total));  // every frame read, once, in order
   for (int code : codes) EXPECT_EQ(code, 0);
-  EXPECT_LT(read_total, kFrames);  // the rest were never read
+  EXPECT_LT(read_total, kFrames);        // the rest were never read
   EXPECT_LT(SecondsSince(start), 10.0);  // the drain, not the grace, ended it
   EXPECT_EQ(server_->stats().live_streams.load(), 0);
   // New RPCs are refused once shut down, also a request that a serving
@@ -94,7 +97,8 @@ TEST_F(ServerShutdownTest, EveryFrameReadIsAnsweredThenTheStreamEndsUnavailable)
   *request.mutable_config() = MakeConfig(16, 16);
   *request.mutable_frame() = MakeFrame(0, 16, 16);
   v1::DepthResult ignored;
-  const grpc::Status late_status = stub_->ReconstructFrame(&late, request, &ignored);
+  const grpc::Status late_status =
+      stub_->ReconstructFrame(&late, request, &ignored);
   EXPECT_EQ(late_status.error_code(), grpc::StatusCode::UNAVAILABLE)
       << late_status.error_message();
 }

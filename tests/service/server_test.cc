@@ -5,17 +5,17 @@
 // settings), health checking and reflection. Shutdown and admission have
 // their own files (server_shutdown_test.cc, server_admission_test.cc).
 
+#include <grpcpp/generic/generic_stub.h>
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+#include <prometheus/metric_family.h>
+
 #include <atomic>
 #include <cmath>
 #include <cstring>
 #include <random>
 #include <set>
 #include <thread>
-
-#include <grpcpp/generic/generic_stub.h>
-#include <prometheus/metric_family.h>
-#include <grpcpp/grpcpp.h>
-#include <gtest/gtest.h>
 
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "service/bad_stream_configs.h"
@@ -31,7 +31,8 @@ constexpr int kRows = 16;  // subpixels: 4 x 4 macro-pixels
 constexpr int kCols = 24;  // 6 macro-pixel columns
 constexpr double kDepthToleranceM = 1e-3;
 
-using Stream = grpc::ClientReaderWriter<v1::ReconstructRequest, v1::DepthResult>;
+using Stream =
+    grpc::ClientReaderWriter<v1::ReconstructRequest, v1::DepthResult>;
 
 class ServerTest : public InProcessServerTest {
  protected:
@@ -41,7 +42,8 @@ class ServerTest : public InProcessServerTest {
   static void ExpectTwoPathResult(const v1::DepthResult& r, std::uint64_t id) {
     ASSERT_EQ(r.status_code(), 0) << r.error_message();
     EXPECT_EQ(r.frame_id(), id);
-    EXPECT_EQ(r.capture_time_ns(), static_cast<std::int64_t>(1'000'000 * id + 7));
+    EXPECT_EQ(r.capture_time_ns(),
+              static_cast<std::int64_t>(1'000'000 * id + 7));
     EXPECT_EQ(r.method(), v1::METHOD_MATRIX_PENCIL);
     StatusOr<DepthMaps> maps = wire::DepthMapsFromProto(r);
     ASSERT_TRUE(maps.ok()) << maps.status().ToString();
@@ -52,12 +54,13 @@ class ServerTest : public InProcessServerTest {
       for (int col = 0; col < maps->cols; ++col) {
         const std::size_t i = static_cast<std::size_t>(row) * maps->cols + col;
         ASSERT_EQ(maps->path_count[i], 2);
-        EXPECT_NEAR(maps->depth(0, row, col), NearDepth(id, row, col),
-                    kDepthToleranceM)
+        EXPECT_NEAR(
+            maps->depth(0, row, col), NearDepth(id, row, col), kDepthToleranceM)
             << "frame " << id << " pixel " << row << "," << col;
         EXPECT_NEAR(maps->depth(1, row, col), kFarDepthM, kDepthToleranceM);
         EXPECT_NEAR(maps->amplitude[i], kNearAmplitude, 0.5);
-        EXPECT_NEAR(maps->amplitude[maps->plane_size() + i], kFarAmplitude, 0.5);
+        EXPECT_NEAR(
+            maps->amplitude[maps->plane_size() + i], kFarAmplitude, 0.5);
         EXPECT_LT(maps->residual[i], 1e-3);
       }
     }
@@ -76,7 +79,8 @@ class ServerTest : public InProcessServerTest {
     std::thread writer([&] {
       ASSERT_TRUE(stream->Write(ConfigRequest(MakeConfig(kRows, kCols))));
       for (int i = 0; i < kFrames; ++i) {
-        ASSERT_TRUE(stream->Write(FrameRequest(MakeFrame(100 + i, kRows, kCols))));
+        ASSERT_TRUE(
+            stream->Write(FrameRequest(MakeFrame(100 + i, kRows, kCols))));
       }
       stream->WritesDone();
     });
@@ -131,7 +135,8 @@ TEST_F(ServerTest, MalformedFramesGetTheirOwnErrorAndTheStreamGoesOn) {
   v1::RawFrame nan_sample = MakeFrame(3, kRows, kCols);
   const float nan = std::nanf("");
   std::memcpy(nan_sample.mutable_samples()->mutable_data()->data() + 4 * 50,
-              &nan, sizeof(nan));
+              &nan,
+              sizeof(nan));
   ASSERT_TRUE(stream->Write(FrameRequest(nan_sample)));
   v1::RawFrame truncated = MakeFrame(4, kRows, kCols);
   truncated.mutable_samples()->mutable_data()->resize(100);
@@ -150,15 +155,19 @@ TEST_F(ServerTest, MalformedFramesGetTheirOwnErrorAndTheStreamGoesOn) {
     std::uint64_t id;
     const char* message;
   } errors[] = {
-      {1, "frame.samples: expected dtype FLOAT32 (or UINT16 / INT16 ADC codes), got UINT8"},
+      {1,
+       "frame.samples: expected dtype FLOAT32 (or UINT16 / INT16 ADC codes), "
+       "got UINT8"},
       {2, "frame.samples: shape [16, 28, 4] != expected [16, 24, 4]"},
       {3, ""},  // decode's NaN message (names the subpixel)
-      {4, "frame.samples: shape [16, 24, 4] of FLOAT32 needs 6144 bytes, got 100"},
+      {4,
+       "frame.samples: shape [16, 24, 4] of FLOAT32 needs 6144 bytes, got 100"},
       {0, "request: carries neither config nor frame"},
   };
   for (int i = 0; i < 5; ++i) {
     const v1::DepthResult& e = results[1 + i];
-    EXPECT_EQ(e.status_code(), static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT))
+    EXPECT_EQ(e.status_code(),
+              static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT))
         << i;
     EXPECT_EQ(e.frame_id(), errors[i].id);
     EXPECT_NE(e.error_message().find(errors[i].message), std::string::npos)
@@ -171,9 +180,8 @@ TEST_F(ServerTest, MalformedFramesGetTheirOwnErrorAndTheStreamGoesOn) {
   EXPECT_EQ(server_->metrics().frames_ok().Value(), 2);
 }
 
-class BadConfigTest
-    : public ServerTest,
-      public ::testing::WithParamInterface<BadStreamConfig> {};
+class BadConfigTest : public ServerTest,
+                      public ::testing::WithParamInterface<BadStreamConfig> {};
 
 TEST_P(BadConfigTest, EndsTheStreamWithInvalidArgumentNamingTheField) {
   v1::StreamConfig config = ValidConfig();
@@ -207,8 +215,9 @@ INSTANTIATE_TEST_SUITE_P(EveryField,
                          ::testing::ValuesIn(kBadStreamConfigs),
                          [](const auto& info) { return info.param.name; });
 
-grpc::Status RunStreamExpectingNoResult(v1::Reconstruction::Stub* stub,
-                                        const std::vector<v1::ReconstructRequest>& requests) {
+grpc::Status RunStreamExpectingNoResult(
+    v1::Reconstruction::Stub* stub,
+    const std::vector<v1::ReconstructRequest>& requests) {
   grpc::ClientContext context;
   std::unique_ptr<Stream> stream = stub->Reconstruct(&context);
   for (const auto& r : requests) stream->Write(r);
@@ -227,7 +236,8 @@ grpc::Status RawStream(grpc::Channel* channel,
   grpc::GenericStub stub(channel->shared_from_this());
   grpc::CompletionQueue cq;
   grpc::ClientContext context;
-  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(20));
+  context.set_deadline(std::chrono::system_clock::now() +
+                       std::chrono::seconds(20));
   const auto wait = [&cq] {
     void* tag = nullptr;
     bool ok = false;
@@ -249,7 +259,9 @@ grpc::Status RawStream(grpc::Channel* channel,
     call->Read(&bytes, nullptr);
     if (!wait()) break;
     v1::DepthResult result;
-    EXPECT_TRUE(grpc::SerializationTraits<v1::DepthResult>::Deserialize(&bytes, &result).ok());
+    EXPECT_TRUE(
+        grpc::SerializationTraits<v1::DepthResult>::Deserialize(&bytes, &result)
+            .ok());
     results->push_back(std::move(result));
   }
   grpc::Status status;
@@ -261,20 +273,21 @@ grpc::Status RawStream(grpc::Channel* channel,
 
 TEST_F(ServerTest, ARequestThatDoesNotParseGetsItsOwnErrorAndTheStreamGoesOn) {
   std::vector<v1::DepthResult> results;
-  const grpc::Status status = RawStream(
-      channel_.get(),
-      {MessageBytes(ConfigRequest(MakeConfig(kRows, kCols))),
-       MessageBytes(FrameRequest(MakeFrame(0, kRows, kCols))),
-       MessageBytes(kUnparseableMessage),
-       MessageBytes(FrameRequest(MakeFrame(2, kRows, kCols)))},
-      &results);
+  const grpc::Status status =
+      RawStream(channel_.get(),
+                {MessageBytes(ConfigRequest(MakeConfig(kRows, kCols))),
+                 MessageBytes(FrameRequest(MakeFrame(0, kRows, kCols))),
+                 MessageBytes(kUnparseableMessage),
+                 MessageBytes(FrameRequest(MakeFrame(2, kRows, kCols)))},
+                &results);
   EXPECT_TRUE(status.ok()) << status.error_message();
   ASSERT_EQ(results.size(), 3u);
   ExpectTwoPathResult(results[0], 0);
   EXPECT_EQ(results[1].status_code(),
             static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
-  EXPECT_EQ(results[1].error_message(),
-            "request: 4 bytes that do not parse as a tof.v1.ReconstructRequest");
+  EXPECT_EQ(
+      results[1].error_message(),
+      "request: 4 bytes that do not parse as a tof.v1.ReconstructRequest");
   ExpectTwoPathResult(results[2], 2);
   EXPECT_EQ(server_->metrics().frames_error().Value(), 1);
   EXPECT_EQ(server_->metrics().frames_ok().Value(), 2);
@@ -298,19 +311,21 @@ TEST_F(ServerTest, AUnaryRequestThatDoesNotParseGetsInvalidArgument) {
   const grpc::Status status = RawUnaryRpc(
       channel_, "/tof.v1.Reconstruction/ReconstructFrame", kUnparseableMessage);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-  EXPECT_EQ(status.error_message(),
-            "request: 4 bytes that do not parse as a tof.v1.ReconstructFrameRequest");
+  EXPECT_EQ(
+      status.error_message(),
+      "request: 4 bytes that do not parse as a tof.v1.ReconstructFrameRequest");
 }
 
 TEST_F(ServerTest, ProtocolErrorsEndTheStream) {
   // A frame before any configuration.
-  grpc::Status s =
-      RunStreamExpectingNoResult(stub_.get(), {FrameRequest(MakeFrame(0, 8, 12))});
+  grpc::Status s = RunStreamExpectingNoResult(
+      stub_.get(), {FrameRequest(MakeFrame(0, 8, 12))});
   EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_NE(s.error_message().find("first request"), std::string::npos);
   // A second configuration.
   s = RunStreamExpectingNoResult(
-      stub_.get(), {ConfigRequest(ValidConfig()), ConfigRequest(ValidConfig())});
+      stub_.get(),
+      {ConfigRequest(ValidConfig()), ConfigRequest(ValidConfig())});
   EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_NE(s.error_message().find("config: sent again"), std::string::npos);
   // An unknown calibration.
@@ -324,7 +339,8 @@ TEST_F(ServerTest, ProtocolErrorsEndTheStream) {
   config = MakeConfig(4096, 4096);
   s = RunStreamExpectingNoResult(stub_.get(), {ConfigRequest(config)});
   EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-  EXPECT_NE(s.error_message().find("config.sensor: a 4096x4096 frame needs 256.0 MiB"),
+  EXPECT_NE(s.error_message().find(
+                "config.sensor: a 4096x4096 frame needs 256.0 MiB"),
             std::string::npos)
       << s.error_message();
   // An empty stream is fine.
@@ -373,7 +389,8 @@ TEST_F(ServerTest, OversizeMessagesGetResourceExhausted) {
   ASSERT_TRUE(stream->Write(ConfigRequest(MakeConfig(kRows, kCols))));
   v1::RawFrame big;
   ASSERT_TRUE(wire::PackFloat32(std::vector<float>(512 * 512 * 4),
-                                {512, 512, 4}, big.mutable_samples())
+                                {512, 512, 4},
+                                big.mutable_samples())
                   .ok());
   stream->Write(FrameRequest(big));
   stream->WritesDone();
@@ -552,7 +569,8 @@ TEST_F(ServerTest, BackpressureBoundsFramesInFlightWithASlowReader) {
       },
       std::chrono::seconds(15)));
   const std::int64_t read_while_stalled = server_->stats().frames_read.load();
-  RecordProperty("frames_read_while_stalled", static_cast<int>(read_while_stalled));
+  RecordProperty("frames_read_while_stalled",
+                 static_cast<int>(read_while_stalled));
   RecordProperty("frames_written_while_stalled", written.load());
   // max_in_flight unanswered frames, plus the few results the transport
   // holds (each 86 kB against a 64 kB window).
@@ -605,8 +623,10 @@ TEST_F(ServerTest, UnaryReconstructFrame) {
   request.mutable_frame()->mutable_samples()->set_dtype(v1::DTYPE_FLOAT64);
   grpc::ClientContext context2;
   ASSERT_TRUE(stub_->ReconstructFrame(&context2, request, &r).ok());
-  EXPECT_EQ(r.status_code(), static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
-  EXPECT_NE(r.error_message().find("frame.samples: expected dtype FLOAT32 (or UINT16 / INT16 ADC codes), got FLOAT64"),
+  EXPECT_EQ(r.status_code(),
+            static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
+  EXPECT_NE(r.error_message().find("frame.samples: expected dtype FLOAT32 (or "
+                                   "UINT16 / INT16 ADC codes), got FLOAT64"),
             std::string::npos);
   EXPECT_EQ(r.frame_id(), 42u);
 
@@ -623,7 +643,8 @@ TEST_F(ServerTest, UnaryReconstructFrame) {
 
   request.clear_config();
   grpc::ClientContext context4;
-  const grpc::Status no_config = stub_->ReconstructFrame(&context4, request, &r);
+  const grpc::Status no_config =
+      stub_->ReconstructFrame(&context4, request, &r);
   EXPECT_EQ(no_config.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_EQ(no_config.error_message(),
             "config: absent; a ReconstructFrame request carries its "
@@ -651,8 +672,8 @@ TEST_F(ServerTest, PolishSettingsReachTheStream) {
 // the pipeline's with the stream's polish settings, not the bare pencil's.
 TEST_F(ServerTest, PolishThroughTheServiceRefitsNoisyFrames) {
   constexpr int rows = 32, cols = 32;
-  std::vector<float> samples = SyntheticSamples(
-      rows, cols, SampleLayout::kFourTap, [](int r, int c) {
+  std::vector<float> samples =
+      SyntheticSamples(rows, cols, SampleLayout::kFourTap, [](int r, int c) {
         return std::vector<ScenePath>{{3.0 + 0.1 * r + 0.05 * c, 400},
                                       {11.0, 200}};
       });
@@ -666,9 +687,12 @@ TEST_F(ServerTest, PolishThroughTheServiceRefitsNoisyFrames) {
   const auto reconstruct = [&](const v1::StreamConfig& c) {
     v1::ReconstructFrameRequest request;
     *request.mutable_config() = c;
-    EXPECT_TRUE(wire::RawFrameToProto({rows, cols, SampleLayout::kFourTap, samples},
-                                      3, 4, request.mutable_frame())
-                    .ok());
+    EXPECT_TRUE(
+        wire::RawFrameToProto({rows, cols, SampleLayout::kFourTap, samples},
+                              3,
+                              4,
+                              request.mutable_frame())
+            .ok());
     grpc::ClientContext context;
     v1::DepthResult r;
     const grpc::Status status = stub_->ReconstructFrame(&context, request, &r);
@@ -685,7 +709,8 @@ TEST_F(ServerTest, PolishThroughTheServiceRefitsNoisyFrames) {
   const DepthMaps unpolished = reconstruct(bare);
 
   // The same frame through a local pipeline with the same settings.
-  StatusOr<wire::StreamSettings> settings = wire::StreamSettingsFromProto(config);
+  StatusOr<wire::StreamSettings> settings =
+      wire::StreamSettingsFromProto(config);
   ASSERT_TRUE(settings.ok()) << settings.status().ToString();
   EXPECT_EQ(settings->pipeline.polish.max_iterations, 12);
   StatusOr<std::unique_ptr<Pipeline>> local =
@@ -693,7 +718,8 @@ TEST_F(ServerTest, PolishThroughTheServiceRefitsNoisyFrames) {
   ASSERT_TRUE(local.ok()) << local.status().ToString();
   DepthMaps expected;
   ASSERT_TRUE((*local)
-                  ->Run({rows, cols, SampleLayout::kFourTap, samples}, nullptr,
+                  ->Run({rows, cols, SampleLayout::kFourTap, samples},
+                        nullptr,
                         &expected)
                   .ok());
 
@@ -718,13 +744,17 @@ TEST_F(ServerTest, OtherMethodsAndLayouts) {
   v1::StreamConfig config = MakeConfig(rows, cols, v1::METHOD_IDFT, 1);
   config.mutable_sensor()->set_layout(v1::SAMPLE_LAYOUT_DIFFERENTIAL);
   const std::vector<float> samples = SyntheticSamples(
-      rows, cols, SampleLayout::kDifferential,
-      [](int r, int c) { return std::vector<ScenePath>{{5.0 + r + c, 50}}; });
+      rows, cols, SampleLayout::kDifferential, [](int r, int c) {
+        return std::vector<ScenePath>{{5.0 + r + c, 50}};
+      });
   v1::ReconstructFrameRequest request;
   *request.mutable_config() = config;
-  ASSERT_TRUE(wire::RawFrameToProto({rows, cols, SampleLayout::kDifferential, samples},
-                                    1, 2, request.mutable_frame())
-                  .ok());
+  ASSERT_TRUE(
+      wire::RawFrameToProto({rows, cols, SampleLayout::kDifferential, samples},
+                            1,
+                            2,
+                            request.mutable_frame())
+          .ok());
   grpc::ClientContext context;
   v1::DepthResult r;
   ASSERT_TRUE(stub_->ReconstructFrame(&context, request, &r).ok());
@@ -739,7 +769,8 @@ TEST_F(ServerTest, OtherMethodsAndLayouts) {
 
 TEST_F(ServerTest, HealthIsServingAndReflectionListsTheServices) {
   auto health = grpc::health::v1::Health::NewStub(channel_);
-  for (const char* service : {"", "tof.v1.Reconstruction", "tof.v1.CalibrationService"}) {
+  for (const char* service :
+       {"", "tof.v1.Reconstruction", "tof.v1.CalibrationService"}) {
     grpc::ClientContext context;
     grpc::health::v1::HealthCheckRequest request;
     request.set_service(service);
@@ -751,14 +782,16 @@ TEST_F(ServerTest, HealthIsServingAndReflectionListsTheServices) {
 
   const grpc::internal::RpcMethod method(
       "/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo",
-      grpc::internal::RpcMethod::BIDI_STREAMING, channel_);
+      grpc::internal::RpcMethod::BIDI_STREAMING,
+      channel_);
   grpc::ClientContext context;
   std::unique_ptr<grpc::ClientReaderWriter<tof_testing::ReflectionRequest,
                                            tof_testing::ReflectionResponse>>
       stream(grpc::internal::ClientReaderWriterFactory<
              tof_testing::ReflectionRequest,
-             tof_testing::ReflectionResponse>::Create(channel_.get(), method,
-                                                       &context));
+             tof_testing::ReflectionResponse>::Create(channel_.get(),
+                                                      method,
+                                                      &context));
   tof_testing::ReflectionRequest request;
   request.set_list_services("");
   ASSERT_TRUE(stream->Write(request));

@@ -5,13 +5,13 @@
 // window of a channel without BDP probing: once the client stops reading,
 // the server's writes stall and the frames stay in flight on the server.
 
+#include <grpcpp/grpcpp.h>
+
 #include <atomic>
 #include <chrono>
 #include <memory>
 #include <thread>
 #include <vector>
-
-#include <grpcpp/grpcpp.h>
 
 #include "service/server_fixture.h"
 
@@ -77,7 +77,8 @@ class SlowReader final {
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<v1::Reconstruction::Stub> stub_;
   grpc::ClientContext context_;
-  std::unique_ptr<grpc::ClientReaderWriter<v1::ReconstructRequest, v1::DepthResult>>
+  std::unique_ptr<
+      grpc::ClientReaderWriter<v1::ReconstructRequest, v1::DepthResult>>
       stream_;
   std::atomic<int> written_{0};
   std::thread writer_;

@@ -5,6 +5,9 @@
 // every stream shares its bytes, so the client itself holds one frame.
 // Callback API, no client threads of its own.
 
+#include <grpcpp/generic/generic_stub.h>
+#include <grpcpp/grpcpp.h>
+
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -14,9 +17,6 @@
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <grpcpp/generic/generic_stub.h>
-#include <grpcpp/grpcpp.h>
 
 #include "service/server_fixture.h"
 
@@ -34,8 +34,8 @@ class SlowStreamLoad final {
       args.SetMaxSendMessageSize(64 << 20);
       args.SetMaxReceiveMessageSize(64 << 20);
       args.SetInt("tof.testing.connection", i);  // one connection each
-      auto channel =
-          grpc::CreateCustomChannel(target, grpc::InsecureChannelCredentials(), args);
+      auto channel = grpc::CreateCustomChannel(
+          target, grpc::InsecureChannelCredentials(), args);
       streams_.push_back(std::make_unique<Stream>(this, std::move(channel)));
     }
     for (auto& stream : streams_) stream->Begin();
@@ -45,7 +45,8 @@ class SlowStreamLoad final {
     cancelling_.store(true);
     for (auto& stream : streams_) stream->context.TryCancel();
     std::unique_lock<std::mutex> lock(mu_);
-    done_cv_.wait(lock, [this] { return ended_ == static_cast<int>(streams_.size()); });
+    done_cv_.wait(
+        lock, [this] { return ended_ == static_cast<int>(streams_.size()); });
   }
   SlowStreamLoad(const SlowStreamLoad&) = delete;
   SlowStreamLoad& operator=(const SlowStreamLoad&) = delete;
@@ -81,12 +82,15 @@ class SlowStreamLoad final {
   std::size_t frame_bytes() const { return frame_.Length(); }
 
  private:
-  struct Stream final : grpc::ClientBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer> {
+  struct Stream final
+      : grpc::ClientBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer> {
     Stream(SlowStreamLoad* load, std::shared_ptr<grpc::Channel> channel)
         : load(load), stub(std::move(channel)) {}
     void Begin() {
-      stub.PrepareBidiStreamingCall(&context, "/tof.v1.Reconstruction/Reconstruct",
-                                    grpc::StubOptions(), this);
+      stub.PrepareBidiStreamingCall(&context,
+                                    "/tof.v1.Reconstruction/Reconstruct",
+                                    grpc::StubOptions(),
+                                    this);
       StartWrite(&load->config_);
       StartCall();
     }

@@ -10,12 +10,11 @@
 //   slow-streams-rss --server build/server/tof-server --streams 1,2,4,8,64
 //       -- --max-in-flight-bytes 268435456   (one command line)
 
+#include <CLI/CLI.hpp>
 #include <csignal>
 #include <cstdio>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
 
 #include "service/process_rss.h"
 #include "service/server_process.h"
@@ -29,15 +28,18 @@ int main(int argc, char** argv) {
   double quiet_s = 3;
   double timeout_s = 90;
   std::vector<std::string> server_flags;
-  CLI::App app{"RSS of a tof-server against the number of slow 1024x1024 streams",
-               "slow-streams-rss"};
+  CLI::App app{
+      "RSS of a tof-server against the number of slow 1024x1024 streams",
+      "slow-streams-rss"};
   app.add_option("--server", binary, "the tof-server binary")->required();
   app.add_option("--streams", counts, "stream counts, e.g. 1,2,4,8,64")
       ->delimiter(',');
-  app.add_option("--quiet-s", quiet_s,
+  app.add_option("--quiet-s",
+                 quiet_s,
                  "the server has stopped taking frames once no write completed "
                  "for this long");
-  app.add_option("--timeout-s", timeout_s, "give up waiting for that after this");
+  app.add_option(
+      "--timeout-s", timeout_s, "give up waiting for that after this");
   app.footer("Arguments after -- go to tof-server.");
   app.allow_extras();  // the tof-server flags after --
   CLI11_PARSE(app, argc, argv);
@@ -46,18 +48,22 @@ int main(int argc, char** argv) {
     server_flags.erase(server_flags.begin());
   }
 
-  std::printf("| slow streams | idle RSS MiB | peak RSS MiB | settled RSS MiB "
-              "| frames written | server |\n|---|---|---|---|---|---|\n");
+  std::printf(
+      "| slow streams | idle RSS MiB | peak RSS MiB | settled RSS MiB "
+      "| frames written | server |\n|---|---|---|---|---|---|\n");
   std::fflush(stdout);
   int failures = 0;
   for (const int streams : counts) {
     TempDir dir;
-    std::vector<std::string> args = {"--calibration-store", "dir:" + dir.Sub("cal"),
-                                     "--grace-period-s", "2"};
+    std::vector<std::string> args = {"--calibration-store",
+                                     "dir:" + dir.Sub("cal"),
+                                     "--grace-period-s",
+                                     "2"};
     args.insert(args.end(), server_flags.begin(), server_flags.end());
     ServerProcess server(binary, args);
     if (!server.Serving()) {
-      std::fprintf(stderr, "slow-streams-rss: %s did not start\n", binary.c_str());
+      std::fprintf(
+          stderr, "slow-streams-rss: %s did not start\n", binary.c_str());
       return 1;
     }
     const std::int64_t idle = VmRssBytes(server.pid());
@@ -76,9 +82,13 @@ int main(int argc, char** argv) {
     const std::int64_t peak = sampler.peak_bytes();
     const bool running = server.Running();
     failures += !running;
-    std::printf("| %d | %.0f | %.0f | %.0f | %lld%s | %s |\n", streams,
-                Mebibytes(idle), Mebibytes(peak), Mebibytes(settled),
-                static_cast<long long>(taken), stalled ? "" : " (still writing)",
+    std::printf("| %d | %.0f | %.0f | %.0f | %lld%s | %s |\n",
+                streams,
+                Mebibytes(idle),
+                Mebibytes(peak),
+                Mebibytes(settled),
+                static_cast<long long>(taken),
+                stalled ? "" : " (still writing)",
                 running ? "running" : "exited");
     std::fflush(stdout);
   }

@@ -2,13 +2,13 @@
 // openssl command-line tool (a throw-away CA, a server certificate for
 // localhost / 127.0.0.1 and a client certificate).
 
-#include <cstdlib>
-#include <fstream>
-#include <sstream>
-
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/security/credentials.h>
 #include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
 
 #include "service/server_fixture.h"
 
@@ -32,31 +32,38 @@ class TlsTest : public ::testing::Test {
   static void SetUpTestSuite() {
     certs_ = new TempDir();
     const std::string d = certs_->path();
-    const std::string ec = "-newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes";
-    ok_ = RunShell("cd " + d + " && openssl req -x509 " + ec +
-              " -keyout ca.key -out ca.pem -days 2 -subj /CN=tof-test-ca") &&
-          RunShell("cd " + d + " && openssl req " + ec +
-              " -keyout server.key -out server.csr -subj /CN=localhost") &&
-          RunShell("cd " + d +
-              " && printf 'subjectAltName=DNS:localhost,IP:127.0.0.1\\n"
-              "extendedKeyUsage=serverAuth\\n' > server.ext") &&
-          RunShell("cd " + d +
-              " && openssl x509 -req -in server.csr -CA ca.pem -CAkey ca.key "
-              "-CAcreateserial -out server.pem -days 2 -extfile server.ext") &&
-          RunShell("cd " + d + " && openssl req " + ec +
-              " -keyout client.key -out client.csr -subj /CN=tof-test-client") &&
-          RunShell("cd " + d +
-              " && printf 'extendedKeyUsage=clientAuth\\n' > client.ext") &&
-          RunShell("cd " + d +
-              " && openssl x509 -req -in client.csr -CA ca.pem -CAkey ca.key "
-              "-CAcreateserial -out client.pem -days 2 -extfile client.ext");
+    const std::string ec =
+        "-newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes";
+    ok_ =
+        RunShell("cd " + d + " && openssl req -x509 " + ec +
+                 " -keyout ca.key -out ca.pem -days 2 -subj /CN=tof-test-ca") &&
+        RunShell("cd " + d + " && openssl req " + ec +
+                 " -keyout server.key -out server.csr -subj /CN=localhost") &&
+        RunShell("cd " + d +
+                 " && printf 'subjectAltName=DNS:localhost,IP:127.0.0.1\\n"
+                 "extendedKeyUsage=serverAuth\\n' > server.ext") &&
+        RunShell(
+            "cd " + d +
+            " && openssl x509 -req -in server.csr -CA ca.pem -CAkey ca.key "
+            "-CAcreateserial -out server.pem -days 2 -extfile server.ext") &&
+        RunShell(
+            "cd " + d + " && openssl req " + ec +
+            " -keyout client.key -out client.csr -subj /CN=tof-test-client") &&
+        RunShell("cd " + d +
+                 " && printf 'extendedKeyUsage=clientAuth\\n' > client.ext") &&
+        RunShell(
+            "cd " + d +
+            " && openssl x509 -req -in client.csr -CA ca.pem -CAkey ca.key "
+            "-CAcreateserial -out client.pem -days 2 -extfile client.ext");
   }
   static void TearDownTestSuite() {
     delete certs_;
     certs_ = nullptr;
   }
 
-  void SetUp() override { ASSERT_TRUE(ok_) << "openssl failed to make certificates"; }
+  void SetUp() override {
+    ASSERT_TRUE(ok_) << "openssl failed to make certificates";
+  }
 
   static std::string Cert(const char* name) { return certs_->Sub(name); }
 
@@ -69,15 +76,16 @@ class TlsTest : public ::testing::Test {
     }
     grpc::ChannelArguments args;
     args.SetSslTargetNameOverride("localhost");
-    return grpc::CreateCustomChannel("127.0.0.1:" + std::to_string(port),
-                                     grpc::SslCredentials(ssl), args);
+    return grpc::CreateCustomChannel(
+        "127.0.0.1:" + std::to_string(port), grpc::SslCredentials(ssl), args);
   }
 
   // ListCalibrations with a 5 s deadline.
   static grpc::Status Call(const std::shared_ptr<grpc::Channel>& channel) {
     auto stub = v1::CalibrationService::NewStub(channel);
     grpc::ClientContext context;
-    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+    context.set_deadline(std::chrono::system_clock::now() +
+                         std::chrono::seconds(5));
     v1::ListCalibrationsResponse response;
     return stub->ListCalibrations(&context, {}, &response);
   }
@@ -102,7 +110,8 @@ TEST_F(TlsTest, ServerTlsAcceptsTlsClientsOnly) {
   EXPECT_FALSE(Call(Connect(server->port())).ok());  // plaintext client
 
   // Calibration writes over TLS still need the token.
-  auto stub = v1::CalibrationService::NewStub(TlsChannel(server->port(), false));
+  auto stub =
+      v1::CalibrationService::NewStub(TlsChannel(server->port(), false));
   grpc::ClientContext context;
   v1::PutCalibrationRequest request;
   request.mutable_calibration()->set_id("x");
@@ -140,7 +149,8 @@ TEST_F(TlsTest, BadTlsOptionsAreRejectedAtStart) {
   o = TestOptions(dir_);
   o.tls_client_ca = Cert("ca.pem");
   s = server::TofServer::Start(o, &server);
-  EXPECT_NE(s.message().find("--tls-client-ca"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("--tls-client-ca"), std::string::npos)
+      << s.message();
 }
 
 }  // namespace

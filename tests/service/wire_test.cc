@@ -1,14 +1,14 @@
 // Unit tests for tof_wire: array packing, stream configuration, raw frames,
 // depth results and calibrations (round trips and every validation error).
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <complex>
-#include <limits>
 #include <cstring>
 #include <functional>
+#include <limits>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "service/bad_stream_configs.h"
 #include "service/synthetic_frame.h"
@@ -23,12 +23,12 @@
 namespace tof::wire {
 namespace {
 
-#define EXPECT_ERROR_HAS(expr, text)                                   \
-  do {                                                                 \
-    const ::tof::Status s_ = (expr);                                   \
-    EXPECT_EQ(s_.code(), ::tof::StatusCode::kInvalidArgument)          \
-        << s_.ToString();                                              \
-    EXPECT_NE(s_.message().find(text), std::string::npos)              \
+#define EXPECT_ERROR_HAS(expr, text)                                         \
+  do {                                                                       \
+    const ::tof::Status s_ = (expr);                                         \
+    EXPECT_EQ(s_.code(), ::tof::StatusCode::kInvalidArgument)                \
+        << s_.ToString();                                                    \
+    EXPECT_NE(s_.message().find(text), std::string::npos)                    \
         << "message: " << s_.message() << "\nexpected to contain: " << text; \
   } while (0)
 
@@ -184,7 +184,8 @@ TEST(StreamConfig, MinimalConfigGetsTheDocumentedDefaults) {
 
 // The IDFT's default peak separation (1 m) does not bind the other methods,
 // whose plans may have a shorter unambiguous range (0.75 m at 200 MHz).
-TEST(StreamConfig, HighBaseFrequencyIsAcceptedWhereTheIdftSeparationDoesNotApply) {
+TEST(StreamConfig,
+     HighBaseFrequencyIsAcceptedWhereTheIdftSeparationDoesNotApply) {
   for (v1::Method method : {v1::METHOD_MATRIX_PENCIL, v1::METHOD_BASELINE}) {
     v1::StreamConfig config = ValidConfig();
     config.set_method(method);
@@ -287,8 +288,10 @@ TEST(StreamConfig, PolishFieldsArriveInThePipelineConfig) {
   EXPECT_EQ(s->pipeline.polish.restart_coherence, 0.0);
   EXPECT_EQ(s->pipeline.polish.depth_tolerance_sigma, 0.05);
   // Not exposed on the wire: left at the library's values.
-  EXPECT_EQ(s->pipeline.polish.amplitude_model, PolishOptions{}.amplitude_model);
-  EXPECT_EQ(s->pipeline.polish.initial_damping, PolishOptions{}.initial_damping);
+  EXPECT_EQ(s->pipeline.polish.amplitude_model,
+            PolishOptions{}.amplitude_model);
+  EXPECT_EQ(s->pipeline.polish.initial_damping,
+            PolishOptions{}.initial_damping);
 
   // One field alone changes only that field; the bounds are inclusive
   // where documented.
@@ -361,8 +364,10 @@ TEST(StreamConfig, EnumConversionsRoundTrip) {
   for (Method m : {Method::kBaseline, Method::kIdft, Method::kMatrixPencil}) {
     EXPECT_EQ(*MethodFromProto(MethodToProto(m), "m"), m);
   }
-  for (Refinement r : {Refinement::kIrf, Refinement::kSelfCompensation,
-                       Refinement::kPdfSelfCompensation, Refinement::kCadzow,
+  for (Refinement r : {Refinement::kIrf,
+                       Refinement::kSelfCompensation,
+                       Refinement::kPdfSelfCompensation,
+                       Refinement::kCadzow,
                        Refinement::kPolish}) {
     EXPECT_EQ(*RefinementFromProto(RefinementToProto(r), "r"), r);
   }
@@ -375,9 +380,10 @@ TEST(StreamConfig, EnumConversionsRoundTrip) {
 
 TEST(RawFrameCodec, RoundTripIsZeroCopyAndExact) {
   const FrameGeometry g{8, 4, SampleLayout::kFourTap, ""};
-  const std::vector<float> samples = testing::SyntheticSamples(
-      8, 4, SampleLayout::kFourTap,
-      [](int r, int c) { return std::vector<testing::ScenePath>{{1.0 + r + c, 10}}; });
+  const std::vector<float> samples =
+      testing::SyntheticSamples(8, 4, SampleLayout::kFourTap, [](int r, int c) {
+        return std::vector<testing::ScenePath>{{1.0 + r + c, 10}};
+      });
   RawFrameView view{8, 4, SampleLayout::kFourTap, samples};
   v1::RawFrame frame;
   ASSERT_TRUE(RawFrameToProto(view, 17, 123456789, &frame).ok());
@@ -405,12 +411,13 @@ TEST(RawFrameCodec, MisalignedBytesAreCopied) {
   std::vector<float> samples(32);
   for (std::size_t i = 0; i < samples.size(); ++i) samples[i] = 0.5f * i;
   v1::RawFrame frame;
-  ASSERT_TRUE(RawFrameToProto({4, 4, SampleLayout::kDifferential, samples}, 1, 0,
-                              &frame)
+  ASSERT_TRUE(RawFrameToProto(
+                  {4, 4, SampleLayout::kDifferential, samples}, 1, 0, &frame)
                   .ok());
   // Rebuild the bytes at an odd address inside a larger buffer.
   std::string backing(frame.samples().data().size() + 1, '\0');
-  std::memcpy(backing.data() + 1, frame.samples().data().data(),
+  std::memcpy(backing.data() + 1,
+              frame.samples().data().data(),
               frame.samples().data().size());
   v1::RawFrame odd = frame;
   odd.mutable_samples()->set_data(backing.substr(1));
@@ -442,15 +449,21 @@ TEST(RawFrameCodec, Uint16CodesRoundTripZeroCopy) {
   }
   // Codes are unsigned: the differential layout cannot carry them.
   const FrameGeometry differential{4, 8, SampleLayout::kDifferential, ""};
-  ASSERT_TRUE(PackUint16(std::vector<std::uint16_t>(4 * 8 * 2), {4, 8, 2},
+  ASSERT_TRUE(PackUint16(std::vector<std::uint16_t>(4 * 8 * 2),
+                         {4, 8, 2},
                          frame.mutable_samples())
                   .ok());
   EXPECT_ERROR_HAS(RawFrameFromProto(frame, differential).status(),
                    "frame.samples: UINT16 codes need the FOUR_TAP layout");
   EXPECT_ERROR_HAS(
-      RawFrameToProto({4, 8, SampleLayout::kDifferential, {},
+      RawFrameToProto({4,
+                       8,
+                       SampleLayout::kDifferential,
+                       {},
                        std::span<const std::uint16_t>(codes).first(64)},
-                      0, 0, &frame),
+                      0,
+                      0,
+                      &frame),
       "four-tap");
 }
 
@@ -458,7 +471,8 @@ TEST(RawFrameCodec, Int16DifferentialCodesRoundTripZeroCopy) {
   const FrameGeometry g{4, 8, SampleLayout::kDifferential, ""};
   std::vector<std::int16_t> codes(4 * 8 * 2);
   for (std::size_t i = 0; i < codes.size(); ++i) {
-    codes[i] = static_cast<std::int16_t>(static_cast<int>(i * 37 % 4096) - 2048);
+    codes[i] =
+        static_cast<std::int16_t>(static_cast<int>(i * 37 % 4096) - 2048);
   }
   RawFrameView view{4, 8, SampleLayout::kDifferential, {}, {}, codes};
   v1::RawFrame frame;
@@ -477,48 +491,61 @@ TEST(RawFrameCodec, Int16DifferentialCodesRoundTripZeroCopy) {
   // Signed codes are the differential readout: the four-tap layout cannot
   // carry them, and a view holds one kind of samples.
   const FrameGeometry four_tap{4, 8, SampleLayout::kFourTap, ""};
-  ASSERT_TRUE(PackInt16(std::vector<std::int16_t>(4 * 8 * 4), {4, 8, 4},
+  ASSERT_TRUE(PackInt16(std::vector<std::int16_t>(4 * 8 * 4),
+                        {4, 8, 4},
                         frame.mutable_samples())
                   .ok());
   EXPECT_ERROR_HAS(RawFrameFromProto(frame, four_tap).status(),
                    "frame.samples: INT16 codes need the DIFFERENTIAL layout");
-  EXPECT_ERROR_HAS(RawFrameToProto({4, 8, SampleLayout::kFourTap, {}, {},
+  EXPECT_ERROR_HAS(RawFrameToProto({4,
+                                    8,
+                                    SampleLayout::kFourTap,
+                                    {},
+                                    {},
                                     std::span<const std::int16_t>(codes)},
-                                   0, 0, &frame),
+                                   0,
+                                   0,
+                                   &frame),
                    "differential");
   const std::vector<float> floats(codes.size());
-  EXPECT_ERROR_HAS(RawFrameToProto({4, 8, SampleLayout::kDifferential, floats,
-                                    {}, codes},
-                                   0, 0, &frame),
-                   "more than one kind");
+  EXPECT_ERROR_HAS(
+      RawFrameToProto(
+          {4, 8, SampleLayout::kDifferential, floats, {}, codes}, 0, 0, &frame),
+      "more than one kind");
 }
 
 TEST(RawFrameCodec, ErrorsNameFrameSamples) {
   const FrameGeometry g{8, 8, SampleLayout::kFourTap, ""};
   v1::RawFrame frame;
-  ASSERT_TRUE(PackUint8(std::vector<std::uint8_t>(8 * 8 * 4), {8, 8, 4},
+  ASSERT_TRUE(PackUint8(std::vector<std::uint8_t>(8 * 8 * 4),
+                        {8, 8, 4},
                         frame.mutable_samples())
                   .ok());
   EXPECT_ERROR_HAS(RawFrameFromProto(frame, g).status(),
-                   "frame.samples: expected dtype FLOAT32 (or UINT16 / INT16 ADC codes), got UINT8");
-  ASSERT_TRUE(PackFloat32(std::vector<float>(8 * 8 * 2), {8, 8, 2},
+                   "frame.samples: expected dtype FLOAT32 (or UINT16 / INT16 "
+                   "ADC codes), got UINT8");
+  ASSERT_TRUE(PackFloat32(std::vector<float>(8 * 8 * 2),
+                          {8, 8, 2},
                           frame.mutable_samples())
                   .ok());
   EXPECT_ERROR_HAS(RawFrameFromProto(frame, g).status(),
                    "frame.samples: shape [8, 8, 2] != expected [8, 8, 4]");
-  ASSERT_TRUE(PackFloat32(std::vector<float>(256), {256},
-                          frame.mutable_samples())
-                  .ok());
+  ASSERT_TRUE(
+      PackFloat32(std::vector<float>(256), {256}, frame.mutable_samples())
+          .ok());
   EXPECT_ERROR_HAS(RawFrameFromProto(frame, g).status(),
                    "frame.samples: expected rank 3, got rank 1");
   frame.clear_samples();
   EXPECT_ERROR_HAS(RawFrameFromProto(frame, g).status(),
-                   "frame.samples: expected dtype FLOAT32 (or UINT16 / INT16 ADC codes), got "
+                   "frame.samples: expected dtype FLOAT32 (or UINT16 / INT16 "
+                   "ADC codes), got "
                    "UNSPECIFIED");
-  EXPECT_ERROR_HAS(RawFrameToProto({8, 8, SampleLayout::kFourTap,
-                                    std::span<const float>()},
-                                   0, 0, &frame),
-                   "frame.samples");
+  EXPECT_ERROR_HAS(
+      RawFrameToProto({8, 8, SampleLayout::kFourTap, std::span<const float>()},
+                      0,
+                      0,
+                      &frame),
+      "frame.samples");
 }
 
 // ---------------------------------------------------------- depth results
@@ -570,15 +597,16 @@ TEST(DepthResultCodec, InconsistentArraysAreRejected) {
   ASSERT_TRUE(DepthMapsToProto(SampleMaps(), &r).ok());
   v1::DepthResult bad = r;
   // Same element count, different shape.
-  ASSERT_TRUE(PackFloat32(std::vector<float>(2 * 2 * 3), {2, 3, 2},
+  ASSERT_TRUE(PackFloat32(std::vector<float>(2 * 2 * 3),
+                          {2, 3, 2},
                           bad.mutable_amplitude())
                   .ok());
   EXPECT_ERROR_HAS(DepthMapsFromProto(bad).status(),
                    "result.amplitude: shape [2, 3, 2] != expected [2, 2, 3]");
   bad = r;
-  ASSERT_TRUE(PackUint8(std::vector<std::uint8_t>(6), {3, 2},
-                        bad.mutable_path_count())
-                  .ok());
+  ASSERT_TRUE(
+      PackUint8(std::vector<std::uint8_t>(6), {3, 2}, bad.mutable_path_count())
+          .ok());
   EXPECT_ERROR_HAS(DepthMapsFromProto(bad).status(),
                    "result.path_count: shape [3, 2] != expected [2, 3]");
   bad = r;
@@ -677,8 +705,8 @@ TEST(CalibrationId, OnlySafePathComponents) {
   for (const char* ok : {"a", "cam-1", "Lab_3.v2", "0123456789"}) {
     EXPECT_TRUE(IsValidCalibrationId(ok)) << ok;
   }
-  for (const char* bad : {"", ".", "..", "a/b", "../x", "a b", "caf\xc3\xa9",
-                          "x\n"}) {
+  for (const char* bad :
+       {"", ".", "..", "a/b", "../x", "a b", "caf\xc3\xa9", "x\n"}) {
     EXPECT_FALSE(IsValidCalibrationId(bad)) << bad;
   }
   EXPECT_TRUE(IsValidCalibrationId(std::string(64, 'x')));

@@ -8,6 +8,9 @@
 // whose stream the driver itself cancelled or let run out of time are
 // counted apart, not as lost.
 
+#include <grpcpp/grpcpp.h>
+
+#include <CLI/CLI.hpp>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -16,9 +19,6 @@
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <CLI/CLI.hpp>
-#include <grpcpp/grpcpp.h>
 
 #include "tof/client/channel.h"
 #include "tof/client/simulated_camera.h"
@@ -36,13 +36,14 @@ struct Counters {
   std::atomic<std::uint64_t> streams{0};
   std::atomic<std::uint64_t> sent{0};
   std::atomic<std::uint64_t> ok{0};
-  std::atomic<std::uint64_t> frame_errors{0};     // per-frame error results
+  std::atomic<std::uint64_t> frame_errors{0};  // per-frame error results
   std::atomic<std::uint64_t> malformed_sent{0};
-  std::atomic<std::uint64_t> client_abandoned{0};  // unanswered, stream cancelled by us
+  std::atomic<std::uint64_t> client_abandoned{
+      0};  // unanswered, stream cancelled by us
   std::atomic<std::uint64_t> lost{0};
   std::atomic<std::uint64_t> cancels{0};
   std::atomic<std::uint64_t> deadlines{0};
-  std::atomic<std::uint64_t> stream_failures{0};   // unexpected stream status
+  std::atomic<std::uint64_t> stream_failures{0};  // unexpected stream status
   std::atomic<std::uint64_t> calibration_writes{0};
   std::atomic<std::uint64_t> calibration_failures{0};
 };
@@ -69,13 +70,16 @@ bool Build(int rows, int cols, Shape* out) {
     if (!camera->RenderFrame(k, 0.0, r.mutable_frame()).ok()) return false;
     out->frames.push_back(std::move(r));
   }
-  auto make = [&](const char* method, const char* refine, tof::v1::StreamConfig* c) {
+  auto make = [&](const char* method,
+                  const char* refine,
+                  tof::v1::StreamConfig* c) {
     tof::client::ReconstructionOptions o;
     o.method = method;
     o.refine = refine;
     o.max_paths = std::string(method) == "baseline" ? 1 : 2;
     if (std::string(refine) == "sc") o.calibration_id = "soak";
-    auto config = tof::client::MakeStreamConfig(o, camera->sensor().config(), "soak");
+    auto config =
+        tof::client::MakeStreamConfig(o, camera->sensor().config(), "soak");
     if (!config.ok()) {
       std::fprintf(stderr, "soak: %s\n", config.status().ToString().c_str());
       return false;
@@ -91,8 +95,10 @@ bool Build(int rows, int cols, Shape* out) {
 
 // One stream: a random config and frame count; may be cancelled or given a
 // short deadline.
-void RunStream(tof::v1::Reconstruction::Stub& stub, const Shape& shape,
-               std::mt19937_64& rng, Counters& c) {
+void RunStream(tof::v1::Reconstruction::Stub& stub,
+               const Shape& shape,
+               std::mt19937_64& rng,
+               Counters& c) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   const double pick = u(rng);
   const tof::v1::StreamConfig& config = pick < 0.4   ? shape.config_mp
@@ -105,8 +111,9 @@ void RunStream(tof::v1::Reconstruction::Stub& stub, const Shape& shape,
   const bool deadline = !cancel && u(rng) < 0.1;
   grpc::ClientContext context;
   if (deadline) {
-    context.set_deadline(std::chrono::system_clock::now() +
-                         std::chrono::milliseconds(50 + static_cast<int>(u(rng) * 400)));
+    context.set_deadline(
+        std::chrono::system_clock::now() +
+        std::chrono::milliseconds(50 + static_cast<int>(u(rng) * 400)));
   }
   auto stream = stub.Reconstruct(&context);
   ++c.streams;
@@ -114,12 +121,15 @@ void RunStream(tof::v1::Reconstruction::Stub& stub, const Shape& shape,
   *first.mutable_config() = config;
   if (!stream->Write(first)) {
     const grpc::Status status = stream->Finish();
-    if (deadline && status.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED) {
+    if (deadline &&
+        status.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED) {
       ++c.deadlines;
       return;
     }
     ++c.stream_failures;
-    std::fprintf(stderr, "soak: stream refused its config: %d: %s\n", status.error_code(),
+    std::fprintf(stderr,
+                 "soak: stream refused its config: %d: %s\n",
+                 status.error_code(),
                  status.error_message().c_str());
     return;
   }
@@ -132,7 +142,8 @@ void RunStream(tof::v1::Reconstruction::Stub& stub, const Shape& shape,
       r.mutable_frame()->set_frame_id(static_cast<std::uint64_t>(i));
       if (std::uniform_real_distribution<double>(0, 1)(local) < 0.01) {
         // Samples one byte short: a per-frame INVALID_ARGUMENT.
-        std::string* data = r.mutable_frame()->mutable_samples()->mutable_data();
+        std::string* data =
+            r.mutable_frame()->mutable_samples()->mutable_data();
         if (!data->empty()) data->pop_back();
         ++c.malformed_sent;
       }
@@ -143,8 +154,8 @@ void RunStream(tof::v1::Reconstruction::Stub& stub, const Shape& shape,
       }
       if (!stream->Write(r)) break;
       ++sent;
-      std::this_thread::sleep_for(std::chrono::milliseconds(
-          static_cast<int>(std::uniform_real_distribution<double>(0, 1)(local) * 20)));
+      std::this_thread::sleep_for(std::chrono::milliseconds(static_cast<int>(
+          std::uniform_real_distribution<double>(0, 1)(local) * 20)));
     }
     stream->WritesDone();
   });
@@ -165,13 +176,16 @@ void RunStream(tof::v1::Reconstruction::Stub& stub, const Shape& shape,
   if (cancelled) {
     ++c.cancels;
     c.client_abandoned += unanswered;
-  } else if (deadline && status.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED) {
+  } else if (deadline &&
+             status.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED) {
     ++c.deadlines;
     c.client_abandoned += unanswered;
   } else if (!status.ok()) {
     ++c.stream_failures;
     c.lost += unanswered;
-    std::fprintf(stderr, "soak: stream ended with %d: %s\n", status.error_code(),
+    std::fprintf(stderr,
+                 "soak: stream ended with %d: %s\n",
+                 status.error_code(),
                  status.error_message().c_str());
   } else {
     c.lost += unanswered;
@@ -181,16 +195,21 @@ void RunStream(tof::v1::Reconstruction::Stub& stub, const Shape& shape,
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"tof-soak-driver: mixed, faulty client load for scripts/soak.sh"};
+  CLI::App app{
+      "tof-soak-driver: mixed, faulty client load for scripts/soak.sh"};
   std::string target = "127.0.0.1:50051";
   std::string token_file;
   double duration_s = 60;
   double report_s = 10;
-  app.add_option("--target", target, "tof-server host:port")->capture_default_str();
-  app.add_option("--token-file", token_file, "bearer token for calibration writes")
+  app.add_option("--target", target, "tof-server host:port")
+      ->capture_default_str();
+  app.add_option(
+         "--token-file", token_file, "bearer token for calibration writes")
       ->required();
-  app.add_option("--duration-s", duration_s, "how long to run")->capture_default_str();
-  app.add_option("--report-s", report_s, "progress line period")->capture_default_str();
+  app.add_option("--duration-s", duration_s, "how long to run")
+      ->capture_default_str();
+  app.add_option("--report-s", report_s, "progress line period")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
   tof::client::ChannelOptions channel_options;
@@ -198,15 +217,18 @@ int main(int argc, char** argv) {
   auto channel = tof::client::MakeChannel(channel_options);
   auto token = tof::client::LoadBearerToken(token_file);
   if (!channel.ok() || !token.ok()) {
-    std::fprintf(stderr, "soak: %s\n",
-                 (!channel.ok() ? channel.status() : token.status()).ToString().c_str());
+    std::fprintf(
+        stderr,
+        "soak: %s\n",
+        (!channel.ok() ? channel.status() : token.status()).ToString().c_str());
     return 2;
   }
   std::vector<Shape> shapes(4);
   const int sides[] = {64, 96, 128, 256};
   for (int i = 0; i < 4; ++i) {
     if (!Build(sides[i], sides[i], &shapes[i])) {
-      std::fprintf(stderr, "soak: cannot render %dx%d frames\n", sides[i], sides[i]);
+      std::fprintf(
+          stderr, "soak: cannot render %dx%d frames\n", sides[i], sides[i]);
       return 2;
     }
   }
@@ -219,13 +241,14 @@ int main(int argc, char** argv) {
   auto write_calibration = [&](int tag) {
     tof::CalibrationData data;
     data.id = "soak";
-    data.compensation = tof::PhasorMatrix::Identity(16, 16) *
-                        std::polar(1.0, 1e-3 * tag);
+    data.compensation =
+        tof::PhasorMatrix::Identity(16, 16) * std::polar(1.0, 1e-3 * tag);
     tof::v1::PutCalibrationRequest request;
     tof::wire::CalibrationToProto(data, request.mutable_calibration());
     grpc::ClientContext context;
     tof::client::AddBearerToken(*token, &context);
-    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    context.set_deadline(std::chrono::system_clock::now() +
+                         std::chrono::seconds(10));
     tof::v1::Calibration stored;
     if (calib->PutCalibration(&context, request, &stored).ok()) {
       ++c.calibration_writes;
@@ -266,15 +289,24 @@ int main(int argc, char** argv) {
   });
 
   for (double next = report_s;; next += report_s) {
-    std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(
-                                              std::chrono::duration<double>(next)));
-    const double t = std::chrono::duration<double>(Clock::now() - start).count();
-    std::printf("soak t=%.0fs streams=%llu sent=%llu ok=%llu frame_errors=%llu lost=%llu "
-                "cancels=%llu deadlines=%llu calibration_writes=%llu\n",
-                t, (unsigned long long)c.streams, (unsigned long long)c.sent,
-                (unsigned long long)c.ok, (unsigned long long)c.frame_errors,
-                (unsigned long long)c.lost, (unsigned long long)c.cancels,
-                (unsigned long long)c.deadlines, (unsigned long long)c.calibration_writes);
+    std::this_thread::sleep_until(start +
+                                  std::chrono::duration_cast<Clock::duration>(
+                                      std::chrono::duration<double>(next)));
+    const double t =
+        std::chrono::duration<double>(Clock::now() - start).count();
+    std::printf(
+        "soak t=%.0fs streams=%llu sent=%llu ok=%llu frame_errors=%llu "
+        "lost=%llu "
+        "cancels=%llu deadlines=%llu calibration_writes=%llu\n",
+        t,
+        (unsigned long long)c.streams,
+        (unsigned long long)c.sent,
+        (unsigned long long)c.ok,
+        (unsigned long long)c.frame_errors,
+        (unsigned long long)c.lost,
+        (unsigned long long)c.cancels,
+        (unsigned long long)c.deadlines,
+        (unsigned long long)c.calibration_writes);
     std::fflush(stdout);
     if (t >= duration_s) break;
   }
@@ -284,18 +316,25 @@ int main(int argc, char** argv) {
   never_reader.join();
   never_reads->Finish();
 
-  std::printf("soak summary streams=%llu sent=%llu ok=%llu frame_errors=%llu "
-              "malformed_sent=%llu lost=%llu abandoned_by_client=%llu cancels=%llu "
-              "deadlines=%llu stream_failures=%llu calibration_writes=%llu "
-              "calibration_failures=%llu\n",
-              (unsigned long long)c.streams, (unsigned long long)c.sent,
-              (unsigned long long)c.ok, (unsigned long long)c.frame_errors,
-              (unsigned long long)c.malformed_sent, (unsigned long long)c.lost,
-              (unsigned long long)c.client_abandoned, (unsigned long long)c.cancels,
-              (unsigned long long)c.deadlines, (unsigned long long)c.stream_failures,
-              (unsigned long long)c.calibration_writes,
-              (unsigned long long)c.calibration_failures);
-  const bool clean = c.lost == 0 && c.stream_failures == 0 && c.calibration_failures == 0 &&
-                     c.ok > 0 && c.frame_errors <= c.malformed_sent;
+  std::printf(
+      "soak summary streams=%llu sent=%llu ok=%llu frame_errors=%llu "
+      "malformed_sent=%llu lost=%llu abandoned_by_client=%llu cancels=%llu "
+      "deadlines=%llu stream_failures=%llu calibration_writes=%llu "
+      "calibration_failures=%llu\n",
+      (unsigned long long)c.streams,
+      (unsigned long long)c.sent,
+      (unsigned long long)c.ok,
+      (unsigned long long)c.frame_errors,
+      (unsigned long long)c.malformed_sent,
+      (unsigned long long)c.lost,
+      (unsigned long long)c.client_abandoned,
+      (unsigned long long)c.cancels,
+      (unsigned long long)c.deadlines,
+      (unsigned long long)c.stream_failures,
+      (unsigned long long)c.calibration_writes,
+      (unsigned long long)c.calibration_failures);
+  const bool clean = c.lost == 0 && c.stream_failures == 0 &&
+                     c.calibration_failures == 0 && c.ok > 0 &&
+                     c.frame_errors <= c.malformed_sent;
   return clean ? 0 : 1;
 }

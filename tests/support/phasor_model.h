@@ -3,12 +3,12 @@
 // X_l = sum_k a_k exp(-j w_l t_k) (+ complex white Gaussian noise), and an
 // assertion that prints both vectors when they differ.
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <random>
 #include <sstream>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "tof/frequency_plan.h"
 #include "tof/phasor_cube.h"
@@ -26,8 +26,9 @@ inline PhasorVector IdealPhasors(const FrequencyPlan& plan,
   PhasorVector x = PhasorVector::Zero(plan.size());
   for (int l = 0; l < plan.size(); ++l) {
     for (const Path& p : paths) {
-      x[l] += p.amplitude *
-              std::polar(1.0, -plan.angular_frequency(l) * DepthToDelay(p.depth_m));
+      x[l] +=
+          p.amplitude *
+          std::polar(1.0, -plan.angular_frequency(l) * DepthToDelay(p.depth_m));
     }
   }
   return x;
@@ -57,8 +58,8 @@ inline ::testing::AssertionResult VectorsNear(const PhasorVector& a,
   const double diff = (a - b).cwiseAbs().maxCoeff();
   if (diff <= tolerance) return ::testing::AssertionSuccess();
   std::ostringstream os;
-  os << "max |a - b| = " << diff << " > " << tolerance << "\n a = "
-     << a.transpose() << "\n b = " << b.transpose();
+  os << "max |a - b| = " << diff << " > " << tolerance
+     << "\n a = " << a.transpose() << "\n b = " << b.transpose();
   return ::testing::AssertionFailure() << os.str();
 }
 

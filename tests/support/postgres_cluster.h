@@ -5,10 +5,10 @@
 // as the `postgres` system user that Debian's package creates (runuser).
 // Trust authentication on 127.0.0.1 only: a test cluster, never a deployment.
 //
-//   PostgresCluster pg;                   // ASSERT_TRUE(pg.ok()) << pg.error();
-//   pg.dsn()                              // "postgresql://tof@127.0.0.1:PORT/tof"
-//   pg.Stop(/*immediate=*/true);          // a crash
-//   pg.Start();                           // the same data, the same port
+//   PostgresCluster pg;                   // ASSERT_TRUE(pg.ok()) <<
+//   pg.error(); pg.dsn()                              //
+//   "postgresql://tof@127.0.0.1:PORT/tof" pg.Stop(/*immediate=*/true); // a
+//   crash pg.Start();                           // the same data, the same port
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -74,8 +74,8 @@ class PostgresCluster final {
   bool Start() {
     const std::string cmd = AsServerUser(
         std::string(kBinDir) + "/pg_ctl -D " + dir_ + "/data -l " + dir_ +
-        "/server.log -w -t 30 -o \"-p " + std::to_string(port_) + " -k " + dir_ +
-        " -c listen_addresses=127.0.0.1 -c fsync=off\" start");
+        "/server.log -w -t 30 -o \"-p " + std::to_string(port_) + " -k " +
+        dir_ + " -c listen_addresses=127.0.0.1 -c fsync=off\" start");
     if (Run(cmd + " > /dev/null") != 0) {
       error_ = "pg_ctl start failed: see " + dir_ + "/server.log";
       return false;
@@ -93,11 +93,12 @@ class PostgresCluster final {
   }
 
   // Runs SQL through psql; returns its exit status. Output to `out` if set.
-  int Psql(const std::string& db, const std::string& sql,
+  int Psql(const std::string& db,
+           const std::string& sql,
            std::string* out = nullptr) const {
-    const std::string cmd = "psql -X -q -t -A -v ON_ERROR_STOP=1 -h 127.0.0.1 -p " +
-                            std::to_string(port_) + " -U tof -d " + db +
-                            " -c \"" + sql + "\" 2>&1";
+    const std::string cmd =
+        "psql -X -q -t -A -v ON_ERROR_STOP=1 -h 127.0.0.1 -p " +
+        std::to_string(port_) + " -U tof -d " + db + " -c \"" + sql + "\" 2>&1";
     FILE* pipe = ::popen(cmd.c_str(), "r");
     if (pipe == nullptr) return -1;
     std::string text;

@@ -30,8 +30,7 @@ Status ValidateCadzow(const FrequencyPlan& plan, const CadzowOptions& options);
 // iterations warm-started from the previous iteration's eigenvectors, not a
 // full eigendecomposition; the result equals CadzowDenoiseReference's to
 // ~1e-9 relative (tests/core/cadzow_test.cc).
-void CadzowDenoise(const CadzowOptions& options,
-                   Eigen::Ref<PhasorVector> x);
+void CadzowDenoise(const CadzowOptions& options, Eigen::Ref<PhasorVector> x);
 
 // The straightforward Algorithm 1 (full eigendecomposition of T in every
 // iteration), kept as the reference the tests compare CadzowDenoise with.

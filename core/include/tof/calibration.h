@@ -13,14 +13,14 @@
 namespace tof {
 
 struct CalibrationData {
-  std::string id;        // e.g. the sensor id; "" for "none"
+  std::string id;  // e.g. the sensor id; "" for "none"
   int version = 0;
   FrequencyPlan plan = FrequencyPlan::Default();
-  PhasorVector irf_gains;         // N, or empty (no IRF calibration)
-  PhasorMatrix compensation;      // N x N (eq. 19), or empty
-  PhasorMatrix pdf_compensation;  // N x N (eq. 21), or empty
-  std::vector<double> depth_pdf_m;       // PDF support depths, m (may be empty)
-  std::vector<double> depth_pdf;         // PDF values on depth_pdf_m
+  PhasorVector irf_gains;           // N, or empty (no IRF calibration)
+  PhasorMatrix compensation;        // N x N (eq. 19), or empty
+  PhasorMatrix pdf_compensation;    // N x N (eq. 21), or empty
+  std::vector<double> depth_pdf_m;  // PDF support depths, m (may be empty)
+  std::vector<double> depth_pdf;    // PDF values on depth_pdf_m
 };
 
 // Checks internal consistency: sizes match the plan, values finite, gains

@@ -30,7 +30,8 @@ class Estimator {
 
 // Which estimator, by name; the names are the wire and CLI spellings.
 enum class Method { kBaseline, kIdft, kMatrixPencil };
-std::string_view MethodName(Method method);   // "baseline", "idft", "matrix-pencil"
+std::string_view MethodName(
+    Method method);  // "baseline", "idft", "matrix-pencil"
 StatusOr<Method> ParseMethod(std::string_view name);
 
 }  // namespace tof

@@ -14,9 +14,8 @@ class FrequencyPlan final {
   // f0 = 4 MHz, l = 1..16.
   static FrequencyPlan Default();
   // f0 = 4 MHz, l = 1..count.
-  static StatusOr<FrequencyPlan> FirstHarmonics(int count,
-                                                double base_frequency_hz =
-                                                    4.0e6);
+  static StatusOr<FrequencyPlan> FirstHarmonics(
+      int count, double base_frequency_hz = 4.0e6);
   // Any subset: base frequency > 0 and finite; harmonics >= 1, strictly
   // increasing, at least one. Errors name the offending entry.
   static StatusOr<FrequencyPlan> Create(double base_frequency_hz,
@@ -26,7 +25,9 @@ class FrequencyPlan final {
   const std::vector<int>& harmonics() const { return harmonics_; }
   int size() const { return static_cast<int>(harmonics_.size()); }
   int harmonic(int i) const { return harmonics_[i]; }
-  double frequency_hz(int i) const { return harmonics_[i] * base_frequency_hz_; }
+  double frequency_hz(int i) const {
+    return harmonics_[i] * base_frequency_hz_;
+  }
   // Angular frequency w_l = 2 pi l f0 of entry i, rad/s.
   double angular_frequency(int i) const;
   // Index of harmonic l in the plan, or -1.

@@ -10,8 +10,8 @@
 namespace tof {
 
 struct IdftOptions {
-  double lambda = 1000.0;          // super-resolution factor, >= 1
-  double min_separation_m = 1.0;   // closest two reported peaks may be, m
+  double lambda = 1000.0;         // super-resolution factor, >= 1
+  double min_separation_m = 1.0;  // closest two reported peaks may be, m
   // Peaks below this fraction of the strongest are not reported as paths.
   double relative_peak_threshold = 0.02;
   // Evaluate |x_n| at every grid point (the straightforward eq. 13, the
@@ -22,7 +22,6 @@ struct IdftOptions {
 
 // Errors: lambda < 1 or non-finite, min_separation_m < 0.
 StatusOr<std::unique_ptr<Estimator>> MakeIdftEstimator(
-    const FrequencyPlan& plan,
-    const IdftOptions& options = {});
+    const FrequencyPlan& plan, const IdftOptions& options = {});
 
 }  // namespace tof

@@ -35,13 +35,11 @@ struct MatrixPencilOptions {
 // max_supported_paths() is the largest P for which the stacked Hankel still
 // has rank headroom: P <= floor(2N/3) (10 for N = 16).
 StatusOr<std::unique_ptr<Estimator>> MakeMatrixPencilEstimator(
-    const FrequencyPlan& plan,
-    const MatrixPencilOptions& options = {});
+    const FrequencyPlan& plan, const MatrixPencilOptions& options = {});
 
 // The singular values (descending) of the forward-backward Hankel matrix of
 // x with pencil parameter L; the path-count rule works on these.
 std::vector<double> ForwardBackwardHankelSingularValues(
-    const Eigen::Ref<const PhasorVector>& x,
-    int pencil_parameter);
+    const Eigen::Ref<const PhasorVector>& x, int pencil_parameter);
 
 }  // namespace tof

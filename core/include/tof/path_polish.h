@@ -28,8 +28,8 @@
 // Replaced paths: depths wrapped into [0, plan.unambiguous_range_m()) and
 // re-sorted by depth, amplitude[k] = |a_k|, residual = ||X - V a|| / ||X||.
 
-#include "tof/frequency_plan.h"
 #include "tof/crlb.h"
+#include "tof/frequency_plan.h"
 #include "tof/phasor_cube.h"
 #include "tof/pixel_paths.h"
 #include "tof/status.h"
@@ -105,10 +105,11 @@ struct PolishOptions {
 };
 
 // Errors: invalid options (iterations < 1; negative restarts; tolerance or
-// damping negative or not finite; restart coherence outside [0, 1)), x's size differs
-// from the plan or holds NaN/Inf, inout is null or its count is outside
+// damping negative or not finite; restart coherence outside [0, 1)), x's size
+// differs from the plan or holds NaN/Inf, inout is null or its count is outside
 // 1..kMaxPaths or above what the plan identifies (P with real amplitudes
-// needs 2P <= 2N, complex 3P <= 2N), or a starting depth is not finite. A pixel with count == 0 is left alone (OK).
+// needs 2P <= 2N, complex 3P <= 2N), or a starting depth is not finite. A pixel
+// with count == 0 is left alone (OK).
 Status PolishPaths(const FrequencyPlan& plan,
                    const Eigen::Ref<const PhasorVector>& x,
                    const PolishOptions& options,

@@ -8,9 +8,8 @@
 // row-major macro-pixel order, so a per-frame linear operator (IRF gains,
 // self-compensation) is one matrix product over the whole frame.
 
-#include <complex>
-
 #include <Eigen/Core>
+#include <complex>
 
 namespace tof {
 
@@ -19,8 +18,8 @@ using PhasorMatrix = Eigen::Matrix<Complex, Eigen::Dynamic, Eigen::Dynamic>;
 using PhasorVector = Eigen::Matrix<Complex, Eigen::Dynamic, 1>;
 
 struct PhasorCube {
-  int rows = 0;  // macro-pixel rows
-  int cols = 0;  // macro-pixel columns
+  int rows = 0;       // macro-pixel rows
+  int cols = 0;       // macro-pixel columns
   PhasorMatrix data;  // frequencies x (rows * cols)
 
   int pixel_count() const { return rows * cols; }

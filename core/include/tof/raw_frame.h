@@ -10,7 +10,8 @@
 // SampleLayout::kDifferential (2 samples per subpixel): the column readout
 // outputs COL_A - COL_B per subframe:
 //   k = 0: m(0) - m(pi), k = 1: m(pi/2) - m(3pi/2).
-// Units are arbitrary (electrons, volts or ADC codes); the phasor inherits them.
+// Units are arbitrary (electrons, volts or ADC codes); the phasor inherits
+// them.
 //
 // Samples come as float32, or as 16-bit integer ADC codes (what a capture
 // gateway reads off a 12-bit sensor: half the bytes of float32, exact):

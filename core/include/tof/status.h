@@ -60,7 +60,8 @@ inline Status Cancelled(std::string message) {
 template <typename T>
 class [[nodiscard]] StatusOr final {
  public:
-  StatusOr(T value) : storage_(std::move(value)) {}  // NOLINT: implicit by design
+  StatusOr(T value)
+      : storage_(std::move(value)) {}  // NOLINT: implicit by design
   StatusOr(Status status) : storage_(std::move(status)) {  // NOLINT
     assert(!std::get<Status>(storage_).ok());
   }
@@ -85,8 +86,8 @@ class [[nodiscard]] StatusOr final {
 }  // namespace tof
 
 // Returns early from the enclosing function if `expr` yields a non-OK Status.
-#define TOF_RETURN_IF_ERROR(expr)             \
-  do {                                        \
-    ::tof::Status tof_status_ = (expr);       \
+#define TOF_RETURN_IF_ERROR(expr)              \
+  do {                                         \
+    ::tof::Status tof_status_ = (expr);        \
     if (!tof_status_.ok()) return tof_status_; \
   } while (0)

@@ -54,9 +54,7 @@ bool ShapeProduct(const Shape& shape, std::uint64_t* product) {
   return true;
 }
 
-std::string Prefix(std::string_view field) {
-  return std::string(field) + ": ";
-}
+std::string Prefix(std::string_view field) { return std::string(field) + ": "; }
 
 template <typename T>
 Status PackScalar(std::span<const T> values,
@@ -199,22 +197,22 @@ StatusOr<TypedArray<double>> UnpackFloat64(const v1::Array& array,
 StatusOr<TypedArray<std::uint8_t>> UnpackUint8(const v1::Array& array,
                                                std::string_view field,
                                                int expected_rank) {
-  return UnpackScalar<std::uint8_t>(array, v1::DTYPE_UINT8, field,
-                                    expected_rank);
+  return UnpackScalar<std::uint8_t>(
+      array, v1::DTYPE_UINT8, field, expected_rank);
 }
 
 StatusOr<TypedArray<std::uint16_t>> UnpackUint16(const v1::Array& array,
                                                  std::string_view field,
                                                  int expected_rank) {
-  return UnpackScalar<std::uint16_t>(array, v1::DTYPE_UINT16, field,
-                                     expected_rank);
+  return UnpackScalar<std::uint16_t>(
+      array, v1::DTYPE_UINT16, field, expected_rank);
 }
 
 StatusOr<TypedArray<std::int16_t>> UnpackInt16(const v1::Array& array,
                                                std::string_view field,
                                                int expected_rank) {
-  return UnpackScalar<std::int16_t>(array, v1::DTYPE_INT16, field,
-                                    expected_rank);
+  return UnpackScalar<std::int16_t>(
+      array, v1::DTYPE_INT16, field, expected_rank);
 }
 
 StatusOr<std::vector<double>> UnpackFloat64Vector(const v1::Array& array,
@@ -245,8 +243,8 @@ StatusOr<PhasorVector> UnpackPhasorVector(const v1::Array& array,
   PhasorVector v(n);
   static_assert(sizeof(Complex) == 16);
   // std::complex<double> is layout-compatible with double[2].
-  CopyFromWire(array.data(), v.data(), static_cast<std::size_t>(n) * 2,
-               sizeof(double));
+  CopyFromWire(
+      array.data(), v.data(), static_cast<std::size_t>(n) * 2, sizeof(double));
   return v;
 }
 
@@ -263,16 +261,17 @@ StatusOr<PhasorMatrix> UnpackPhasorMatrix(const v1::Array& array,
     return InvalidArgument(
         Prefix(field) + "expected shape [" +
         (expected_rows >= 0 ? std::to_string(expected_rows) : "*") + ", " +
-        (expected_cols >= 0 ? std::to_string(expected_cols) : "*") +
-        "], got " + ShapeToString(*shape));
+        (expected_cols >= 0 ? std::to_string(expected_cols) : "*") + "], got " +
+        ShapeToString(*shape));
   }
   using RowMajor =
       Eigen::Matrix<Complex, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   RowMajor m(rows, cols);
-  CopyFromWire(array.data(), m.data(),
-               static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols) *
-                   2,
-               sizeof(double));
+  CopyFromWire(
+      array.data(),
+      m.data(),
+      static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols) * 2,
+      sizeof(double));
   return PhasorMatrix(m);
 }
 
@@ -310,8 +309,10 @@ void PackPhasorVector(const PhasorVector& values, v1::Array* out) {
   out->Clear();
   out->add_shape(static_cast<std::uint64_t>(values.size()));
   out->set_dtype(v1::DTYPE_COMPLEX128);
-  CopyToWire(values.data(), static_cast<std::size_t>(values.size()) * 2,
-             sizeof(double), out->mutable_data());
+  CopyToWire(values.data(),
+             static_cast<std::size_t>(values.size()) * 2,
+             sizeof(double),
+             out->mutable_data());
 }
 
 void PackPhasorMatrix(const PhasorMatrix& values, v1::Array* out) {
@@ -322,7 +323,9 @@ void PackPhasorMatrix(const PhasorMatrix& values, v1::Array* out) {
   out->add_shape(static_cast<std::uint64_t>(m.rows()));
   out->add_shape(static_cast<std::uint64_t>(m.cols()));
   out->set_dtype(v1::DTYPE_COMPLEX128);
-  CopyToWire(m.data(), static_cast<std::size_t>(m.size()) * 2, sizeof(double),
+  CopyToWire(m.data(),
+             static_cast<std::size_t>(m.size()) * 2,
+             sizeof(double),
              out->mutable_data());
 }
 

@@ -34,18 +34,19 @@ Status ValidateCalibrationId(std::string_view id, std::string_view field) {
   for (char& c : shown) {
     if (!IsIdChar(c)) c = '?';
   }
-  return InvalidArgument(std::string(field) + ": \"" + shown +
-                         (id.size() > kMaxCalibrationIdLength ? "...\"" : "\"") +
-                         " is not a valid calibration id (1 to 64 characters "
-                         "of A-Z a-z 0-9 . _ -, not \".\" or \"..\")");
+  return InvalidArgument(
+      std::string(field) + ": \"" + shown +
+      (id.size() > kMaxCalibrationIdLength ? "...\"" : "\"") +
+      " is not a valid calibration id (1 to 64 characters "
+      "of A-Z a-z 0-9 . _ -, not \".\" or \"..\")");
 }
 
 StatusOr<CalibrationData> CalibrationFromProto(const v1::Calibration& c,
                                                std::string_view field) {
   CalibrationData data;
   data.id = c.id();
-  data.version = static_cast<int>(c.version() > 0x7fffffffu ? 0x7fffffffu
-                                                             : c.version());
+  data.version =
+      static_cast<int>(c.version() > 0x7fffffffu ? 0x7fffffffu : c.version());
   StatusOr<FrequencyPlan> plan =
       FrequencyPlanFromProto(c.frequency_plan(), Join(field, "frequency_plan"));
   if (!plan.ok()) return plan.status();
@@ -77,15 +78,16 @@ StatusOr<CalibrationData> CalibrationFromProto(const v1::Calibration& c,
     data.depth_pdf_m = std::move(v).value();
   }
   if (!IsAbsent(c.depth_pdf())) {
-    StatusOr<std::vector<double>> v = UnpackFloat64Vector(
-        c.depth_pdf(), Join(field, "depth_pdf"),
-        static_cast<int>(data.depth_pdf_m.size()));
+    StatusOr<std::vector<double>> v =
+        UnpackFloat64Vector(c.depth_pdf(),
+                            Join(field, "depth_pdf"),
+                            static_cast<int>(data.depth_pdf_m.size()));
     if (!v.ok()) return v.status();
     data.depth_pdf = std::move(v).value();
   } else if (!data.depth_pdf_m.empty()) {
-    return InvalidArgument(Join(field, "depth_pdf") +
-                           ": absent, but depth_pdf_m has " +
-                           std::to_string(data.depth_pdf_m.size()) + " entries");
+    return InvalidArgument(
+        Join(field, "depth_pdf") + ": absent, but depth_pdf_m has " +
+        std::to_string(data.depth_pdf_m.size()) + " entries");
   }
   Status valid = ValidateCalibration(data);
   if (!valid.ok()) {
@@ -117,8 +119,8 @@ void CalibrationToProto(const CalibrationData& data, v1::Calibration* out) {
     (void)PackFloat64(data.depth_pdf_m, pdf_shape, out->mutable_depth_pdf_m());
   }
   if (!data.depth_pdf.empty()) {
-    (void)PackFloat64(data.depth_pdf, Shape{data.depth_pdf.size()},
-                      out->mutable_depth_pdf());
+    (void)PackFloat64(
+        data.depth_pdf, Shape{data.depth_pdf.size()}, out->mutable_depth_pdf());
   }
 }
 

@@ -21,9 +21,8 @@ StatusOr<Method> MethodFromProto(v1::Method method, std::string_view field) {
     case v1::METHOD_MATRIX_PENCIL:
       return Method::kMatrixPencil;
     default:
-      return InvalidArgument(
-          Unknown(field, method,
-                  "METHOD_BASELINE, METHOD_IDFT, METHOD_MATRIX_PENCIL"));
+      return InvalidArgument(Unknown(
+          field, method, "METHOD_BASELINE, METHOD_IDFT, METHOD_MATRIX_PENCIL"));
   }
 }
 
@@ -53,7 +52,8 @@ StatusOr<Refinement> RefinementFromProto(v1::Refinement refinement,
     case v1::REFINEMENT_POLISH:
       return Refinement::kPolish;
     default:
-      return InvalidArgument(Unknown(field, refinement,
+      return InvalidArgument(Unknown(field,
+                                     refinement,
                                      "REFINEMENT_IRF, REFINEMENT_SC, "
                                      "REFINEMENT_PDF_SC, REFINEMENT_CADZOW, "
                                      "REFINEMENT_POLISH"));
@@ -84,9 +84,8 @@ StatusOr<SampleLayout> SampleLayoutFromProto(v1::SampleLayout layout,
     case v1::SAMPLE_LAYOUT_DIFFERENTIAL:
       return SampleLayout::kDifferential;
     default:
-      return InvalidArgument(
-          Unknown(field, layout,
-                  "SAMPLE_LAYOUT_FOUR_TAP, SAMPLE_LAYOUT_DIFFERENTIAL"));
+      return InvalidArgument(Unknown(
+          field, layout, "SAMPLE_LAYOUT_FOUR_TAP, SAMPLE_LAYOUT_DIFFERENTIAL"));
   }
 }
 

@@ -41,7 +41,6 @@ Status Field(std::string_view field, const std::string& what) {
   return InvalidArgument(std::string(field) + ": " + what);
 }
 
-
 // Polishing options: the library defaults, each replaced by the field of
 // `in` that is present. A present field must be within the wire's cap, and
 // the options with it changed must pass ValidatePolishOptions (the library's
@@ -92,12 +91,10 @@ StatusOr<PolishOptions> PolishOptionsFromProto(const v1::PolishSettings& in,
   }
   if (in.has_restart_coherence()) {
     const double v = in.restart_coherence();
-    TOF_RETURN_IF_ERROR(
-        apply("restart_coherence",
-              true,
-              Num(v),
-              "in [0, 1)",
-              [v](PolishOptions& o) { o.restart_coherence = v; }));
+    TOF_RETURN_IF_ERROR(apply(
+        "restart_coherence", true, Num(v), "in [0, 1)", [v](PolishOptions& o) {
+          o.restart_coherence = v;
+        }));
   }
   if (in.has_depth_tolerance_sigma()) {
     const double v = in.depth_tolerance_sigma();
@@ -141,11 +138,12 @@ StatusOr<FrequencyPlan> FrequencyPlanFromProto(const v1::FrequencyPlan& plan,
                                                std::string_view field) {
   double f0 = plan.base_frequency_hz();
   if (f0 == 0.0) f0 = kDefaultBaseFrequencyHz;
-  if (!std::isfinite(f0) || f0 < kMinBaseFrequencyHz || f0 > kMaxBaseFrequencyHz) {
+  if (!std::isfinite(f0) || f0 < kMinBaseFrequencyHz ||
+      f0 > kMaxBaseFrequencyHz) {
     return Field(Join(field, "base_frequency_hz"),
                  Num(plan.base_frequency_hz()) + " Hz is not in [" +
-                     Num(kMinBaseFrequencyHz) + ", " + Num(kMaxBaseFrequencyHz) +
-                     "] Hz");
+                     Num(kMinBaseFrequencyHz) + ", " +
+                     Num(kMaxBaseFrequencyHz) + "] Hz");
   }
   if (plan.harmonics_size() > kMaxHarmonicCount) {
     return Field(Join(field, "harmonics"),
@@ -162,14 +160,16 @@ StatusOr<FrequencyPlan> FrequencyPlanFromProto(const v1::FrequencyPlan& plan,
       const std::string name =
           Join(field, "harmonics[" + std::to_string(i) + "]");
       if (l < 1 || l > static_cast<std::uint32_t>(kMaxHarmonicIndex)) {
-        return Field(name, std::to_string(l) + " is not in [1, " +
-                               std::to_string(kMaxHarmonicIndex) + "]");
+        return Field(name,
+                     std::to_string(l) + " is not in [1, " +
+                         std::to_string(kMaxHarmonicIndex) + "]");
       }
       if (!harmonics.empty() && static_cast<int>(l) <= harmonics.back()) {
-        return Field(name, std::to_string(l) +
-                               " is not greater than the previous harmonic " +
-                               std::to_string(harmonics.back()) +
-                               " (harmonics must be strictly increasing)");
+        return Field(name,
+                     std::to_string(l) +
+                         " is not greater than the previous harmonic " +
+                         std::to_string(harmonics.back()) +
+                         " (harmonics must be strictly increasing)");
       }
       harmonics.push_back(static_cast<int>(l));
     }
@@ -182,7 +182,8 @@ StatusOr<FrequencyPlan> FrequencyPlanFromProto(const v1::FrequencyPlan& plan,
 void FrequencyPlanToProto(const FrequencyPlan& plan, v1::FrequencyPlan* out) {
   out->Clear();
   out->set_base_frequency_hz(plan.base_frequency_hz());
-  for (int l : plan.harmonics()) out->add_harmonics(static_cast<std::uint32_t>(l));
+  for (int l : plan.harmonics())
+    out->add_harmonics(static_cast<std::uint32_t>(l));
 }
 
 StatusOr<MosaicTile> MosaicTileFromProto(const v1::MosaicTile& tile,
@@ -193,9 +194,10 @@ StatusOr<MosaicTile> MosaicTileFromProto(const v1::MosaicTile& tile,
     const int n = plan.size();
     const int side = static_cast<int>(std::lround(std::sqrt(n)));
     if (side * side != n) {
-      return Field(field, "absent, and the plan's " + std::to_string(n) +
-                              " harmonics do not fill a square tile; send "
-                              "the tile explicitly");
+      return Field(field,
+                   "absent, and the plan's " + std::to_string(n) +
+                       " harmonics do not fill a square tile; send "
+                       "the tile explicitly");
     }
     result = MosaicTile::ForPlan(plan, side, side);
   } else {
@@ -240,7 +242,8 @@ void MosaicTileToProto(const MosaicTile& tile, v1::MosaicTile* out) {
   out->Clear();
   out->set_height(static_cast<std::uint32_t>(tile.height()));
   out->set_width(static_cast<std::uint32_t>(tile.width()));
-  for (int l : tile.harmonics()) out->add_harmonics(static_cast<std::uint32_t>(l));
+  for (int l : tile.harmonics())
+    out->add_harmonics(static_cast<std::uint32_t>(l));
 }
 
 StatusOr<StreamSettings> StreamSettingsFromProto(const v1::StreamConfig& config,
@@ -256,8 +259,8 @@ StatusOr<StreamSettings> StreamSettingsFromProto(const v1::StreamConfig& config,
   s.geometry.layout = *layout;
   s.geometry.sensor_id = config.sensor().sensor_id();
 
-  StatusOr<FrequencyPlan> plan =
-      FrequencyPlanFromProto(config.frequency_plan(), Join(field, "frequency_plan"));
+  StatusOr<FrequencyPlan> plan = FrequencyPlanFromProto(
+      config.frequency_plan(), Join(field, "frequency_plan"));
   if (!plan.ok()) return plan.status();
   p.plan = std::move(plan).value();
 
@@ -271,25 +274,28 @@ StatusOr<StreamSettings> StreamSettingsFromProto(const v1::StreamConfig& config,
     std::uint32_t value;
     int tile;
     int* out;
-  } dims[] = {{"rows", config.sensor().rows(), p.tile.height(), &s.geometry.rows},
-              {"cols", config.sensor().cols(), p.tile.width(), &s.geometry.cols}};
+  } dims[] = {
+      {"rows", config.sensor().rows(), p.tile.height(), &s.geometry.rows},
+      {"cols", config.sensor().cols(), p.tile.width(), &s.geometry.cols}};
   for (const auto& d : dims) {
-    if (d.value < 1 || d.value > static_cast<std::uint32_t>(kMaxSensorDimension)) {
-      return Field(Join(sensor, d.name), std::to_string(d.value) +
-                                             " is not in [1, " +
-                                             std::to_string(kMaxSensorDimension) +
-                                             "]");
+    if (d.value < 1 ||
+        d.value > static_cast<std::uint32_t>(kMaxSensorDimension)) {
+      return Field(Join(sensor, d.name),
+                   std::to_string(d.value) + " is not in [1, " +
+                       std::to_string(kMaxSensorDimension) + "]");
     }
     if (d.value % static_cast<std::uint32_t>(d.tile) != 0) {
       return Field(Join(sensor, d.name),
-                   std::to_string(d.value) + " is not a multiple of the tile's " +
+                   std::to_string(d.value) +
+                       " is not a multiple of the tile's " +
                        std::to_string(d.tile));
     }
     *d.out = static_cast<int>(d.value);
   }
 
   // Method and its options.
-  StatusOr<Method> method = MethodFromProto(config.method(), Join(field, "method"));
+  StatusOr<Method> method =
+      MethodFromProto(config.method(), Join(field, "method"));
   if (!method.ok()) return method.status();
   p.method = *method;
 
@@ -307,15 +313,16 @@ StatusOr<StreamSettings> StreamSettingsFromProto(const v1::StreamConfig& config,
   // unambiguous range can be below the default 1 m).
   const double range = p.plan.unambiguous_range_m();
   const bool separation_default = config.min_separation_m() == 0.0;
-  const double separation = separation_default ? kDefaultMinSeparationM
-                                               : config.min_separation_m();
+  const double separation =
+      separation_default ? kDefaultMinSeparationM : config.min_separation_m();
   if ((!separation_default || p.method == Method::kIdft) &&
       (!std::isfinite(separation) || separation < 0.0 || separation >= range)) {
-    return Field(Join(field, "min_separation_m"),
-                 (separation_default ? "the default " + Num(separation) + " m (0 set)"
-                                     : Num(separation)) +
-                     " is not in [0, " + Num(range) +
-                     ") m, the plan's unambiguous range");
+    return Field(
+        Join(field, "min_separation_m"),
+        (separation_default ? "the default " + Num(separation) + " m (0 set)"
+                            : Num(separation)) +
+            " is not in [0, " + Num(range) +
+            ") m, the plan's unambiguous range");
   }
   p.idft.min_separation_m = separation;
 
@@ -336,23 +343,28 @@ StatusOr<StreamSettings> StreamSettingsFromProto(const v1::StreamConfig& config,
   // Refinements, in order. The rules on them, on max_paths and on the
   // method are the pipeline's (Pipeline::Check, below); the wire only
   // bounds what a client may ask for.
-  p.max_paths = static_cast<int>(std::min<std::uint32_t>(config.max_paths(), INT_MAX));
-  if (config.cadzow_iterations() > static_cast<std::uint32_t>(kMaxCadzowIterations)) {
+  p.max_paths =
+      static_cast<int>(std::min<std::uint32_t>(config.max_paths(), INT_MAX));
+  if (config.cadzow_iterations() >
+      static_cast<std::uint32_t>(kMaxCadzowIterations)) {
     return Field(Join(field, "cadzow_iterations"),
-                 std::to_string(config.cadzow_iterations()) + " is not in [1, " +
-                     std::to_string(kMaxCadzowIterations) + "]");
+                 std::to_string(config.cadzow_iterations()) +
+                     " is not in [1, " + std::to_string(kMaxCadzowIterations) +
+                     "]");
   }
   p.cadzow_iterations = config.cadzow_iterations() == 0
                             ? kDefaultCadzowIterations
                             : static_cast<int>(config.cadzow_iterations());
   for (int i = 0; i < config.refinements_size(); ++i) {
-    const std::string name = Join(field, "refinements[" + std::to_string(i) + "]");
+    const std::string name =
+        Join(field, "refinements[" + std::to_string(i) + "]");
     StatusOr<Refinement> r = RefinementFromProto(config.refinements(i), name);
     if (!r.ok()) return r.status();
     p.refinements.push_back(*r);
   }
-  const bool polishes = std::find(p.refinements.begin(), p.refinements.end(),
-                                Refinement::kPolish) != p.refinements.end();
+  const bool polishes = std::find(p.refinements.begin(),
+                                  p.refinements.end(),
+                                  Refinement::kPolish) != p.refinements.end();
 
   // Polishing options: only with the polish refinement, whose speed and
   // accuracy they set.
@@ -382,8 +394,9 @@ StatusOr<StreamSettings> StreamSettingsFromProto(const v1::StreamConfig& config,
   } else if (s.needs_calibration()) {
     for (Refinement r : p.refinements) {
       if (RefinementNeedsCalibration(r)) {
-        return Field(Join(field, "calibration_id"),
-                     "required by refinement " + std::string(RefinementName(r)));
+        return Field(
+            Join(field, "calibration_id"),
+            "required by refinement " + std::string(RefinementName(r)));
       }
     }
   }

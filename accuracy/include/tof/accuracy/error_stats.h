@@ -35,7 +35,10 @@ class ErrorStats final {
   void Add(double error_m);
   // Adds the Cramer-Rao bound (standard deviation, m) of one trial; the
   // reference for the trials is sqrt(mean of squared bounds).
-  void AddBound(double crlb_m) { bound_sq_ += crlb_m * crlb_m; ++bounds_; }
+  void AddBound(double crlb_m) {
+    bound_sq_ += crlb_m * crlb_m;
+    ++bounds_;
+  }
   void Merge(const ErrorStats& other);
 
   int count() const { return count_; }
@@ -45,8 +48,8 @@ class ErrorStats final {
   double mae() const;
   double bias() const;
   double max_abs() const { return max_abs_; }
-  double crlb() const;            // sqrt(mean squared bound), NaN if none
-  double ratio_to_crlb() const;   // rmse() / crlb()
+  double crlb() const;           // sqrt(mean squared bound), NaN if none
+  double ratio_to_crlb() const;  // rmse() / crlb()
   // Fraction of the found samples with |error| <= limit.
   double FractionWithin(double limit_m) const;
 

@@ -12,9 +12,9 @@
 namespace tof::accuracy {
 
 struct ExperimentResult {
-  std::string name;      // experiment name, e.g. "frequencies"
-  std::string heading;   // section heading in docs/accuracy.md
-  std::string intro;     // markdown: what was run and how to read it
+  std::string name;     // experiment name, e.g. "frequencies"
+  std::string heading;  // section heading in docs/accuracy.md
+  std::string intro;    // markdown: what was run and how to read it
   std::vector<Table> tables;
   std::string findings;  // markdown after the tables: what the numbers say
 };

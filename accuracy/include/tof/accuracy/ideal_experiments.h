@@ -60,7 +60,7 @@ struct EfficiencyOptions {
   std::vector<int> path_counts = {1, 2, 3};
   std::vector<double> snrs_db = {30.0, 40.0};
   std::vector<double> amplitudes = {1.0, 0.25, 1.0 / 16};  // >= max P
-  int frequencies = 16;  // l = 1..N at 4 MHz
+  int frequencies = 16;                                    // l = 1..N at 4 MHz
   Geometry geometry;
 };
 
@@ -84,7 +84,8 @@ struct SnrSweepOptions {
   int trials = 300;  // per (N, SNR, P)
   std::uint64_t seed = 20261214;
   std::vector<int> frequency_counts = {2, 4, 8, 16};
-  std::vector<double> snrs_db = {0, 5, 10, 15, 20, 25, 30, 35, 40, 45, 50, 55, 60};
+  std::vector<double> snrs_db = {
+      0, 5, 10, 15, 20, 25, 30, 35, 40, 45, 50, 55, 60};
   double second_amplitude = 0.25;  // a2 / a1 of the two-path case
   Geometry geometry;
 };
@@ -98,7 +99,8 @@ struct SnrPoint {
   ErrorStats polished;    // first path
 };
 
-StatusOr<std::vector<SnrPoint>> RunSnrSweepTrials(const SnrSweepOptions& options);
+StatusOr<std::vector<SnrPoint>> RunSnrSweepTrials(
+    const SnrSweepOptions& options);
 StatusOr<ExperimentResult> RunSnrSweep(const SnrSweepOptions& options);
 
 }  // namespace tof::accuracy

@@ -19,9 +19,9 @@ namespace tof::accuracy {
 class Rng final {
  public:
   explicit Rng(std::uint64_t seed) : engine_(seed) {}
-  double Uniform();                          // [0, 1)
-  double Uniform(double lo, double hi);      // [lo, hi)
-  double Gaussian();                         // N(0, 1)
+  double Uniform();                      // [0, 1)
+  double Uniform(double lo, double hi);  // [lo, hi)
+  double Gaussian();                     // N(0, 1)
   std::uint64_t Next() { return engine_(); }
 
  private:

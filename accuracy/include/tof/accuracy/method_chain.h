@@ -48,8 +48,7 @@ StatusOr<MethodRun> RunMethod(const MethodSpec& spec,
 
 // The calibration restricted to the first `count` frequencies of `plan`
 // (IRF gains only; compensation matrices are dropped).
-CalibrationData FirstFrequencies(const CalibrationData& calibration,
-                                 int count);
+CalibrationData FirstFrequencies(const CalibrationData& calibration, int count);
 // The first `count` rows of a cube.
 PhasorCube FirstFrequencies(const PhasorCube& cube, int count);
 

@@ -80,5 +80,4 @@ class SimBench final {
   double phasor_scale_ = 1.0;
 };
 
-
 }  // namespace tof::accuracy

@@ -48,20 +48,20 @@ struct ResolvabilityOptions {
   std::uint64_t seed = 13;
   double first_depth_m = 1.0;
   // Separation sweep (second path at first + s), a2 = a1 * separation_ratio.
-  std::vector<double> separations_m = {0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0,
-                                       2.5, 3.0, 4.0, 6.0};
+  std::vector<double> separations_m = {
+      0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0, 6.0};
   double separation_ratio = 0.125;  // 1/8 as in sec. V-B
   // Ratio sweep: second path at every one of `ratio_positions` depths over
   // [first + 2 m, range - 2.5 m).
-  std::vector<double> ratios = {0.5, 0.25, 0.125, 0.0625, 0.05, 0.04, 0.03,
-                                0.02, 0.01};
+  std::vector<double> ratios = {
+      0.5, 0.25, 0.125, 0.0625, 0.05, 0.04, 0.03, 0.02, 0.01};
   int ratio_positions = 60;
   double recovered_limit_m = 0.15;  // |error| <= this counts as recovered
   double required_fraction = 0.95;  // of the trials of one configuration
   double idft_lambda = 1000.0;
 };
-StatusOr<ExperimentResult> RunResolvability(const SimBench& bench,
-                                            const ResolvabilityOptions& options);
+StatusOr<ExperimentResult> RunResolvability(
+    const SimBench& bench, const ResolvabilityOptions& options);
 
 struct TimingOptions {
   int positions = 200;
@@ -79,10 +79,10 @@ struct PercentileOptions {
   double transient_scale = 1.0;
   int macro_rows = 48;
   int macro_cols = 64;
-  int max_paths = 2;             // paths fitted; depth = strongest
-  double max_depth_m = 7.5;      // truth beyond is masked, as in [44]
+  int max_paths = 2;         // paths fitted; depth = strongest
+  double max_depth_m = 7.5;  // truth beyond is masked, as in [44]
   std::uint64_t seed = 15;
-  double idft_lambda = 100.0;    // as the paper's Table V
+  double idft_lambda = 100.0;  // as the paper's Table V
 };
 StatusOr<ExperimentResult> RunPercentile(const SimBench& bench,
                                          const PercentileOptions& options);

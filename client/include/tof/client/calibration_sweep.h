@@ -17,8 +17,8 @@
 namespace tof::client {
 
 struct SweepRequestOptions {
-  std::string id;         // calibration id (required)
-  std::string sensor_id;  // default: simulation.sensor_id
+  std::string id;           // calibration id (required)
+  std::string sensor_id;    // default: simulation.sensor_id
   std::string kind = "sc";  // sc | pdf-sc | both
   bool irf_gains = true;    // also send IRF gains measured from the sweep
   // Load the sweep from this directory (as `tof-sim sweep` writes it)
@@ -32,8 +32,8 @@ struct SweepRequestOptions {
   std::string sweep_dir;
   // The simulated sensor (sweep source) and scene (depth PDF source).
   SimulationOptions simulation;
-  int steps = 201;            // eta, delays over one period of f0
-  int frames_per_step = 1;    // frames averaged per delay
+  int steps = 201;          // eta, delays over one period of f0
+  int frames_per_step = 1;  // frames averaged per delay
   // "key=value" entries stored as calibration metadata.
   std::vector<std::string> metadata;
 };
@@ -53,10 +53,11 @@ StatusOr<PhasorVector> IrfGainsFromSweep(const FrequencyPlan& plan,
 // the sweep's period); the histogram is normalised to unit l1 norm.
 // Errors: no delays, no path in the truth, fewer than `min_support`
 // non-zero bins (the PDF-weighted Gram matrix would be singular).
-StatusOr<std::vector<double>> DepthPdfOnDelays(const sim::GroundTruth& truth,
-                                               const std::vector<double>& delays_s,
-                                               double period_s,
-                                               int min_support);
+StatusOr<std::vector<double>> DepthPdfOnDelays(
+    const sim::GroundTruth& truth,
+    const std::vector<double>& delays_s,
+    double period_s,
+    int min_support);
 
 // Assembles the request. Errors name the flag or file that is wrong.
 StatusOr<tof::v1::BuildFromSweepRequest> MakeBuildFromSweepRequest(

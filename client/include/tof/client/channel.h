@@ -2,10 +2,10 @@
 // How the client CLIs reach a server: a gRPC channel (plaintext, TLS or
 // mTLS) plus the bearer token that calibration writes need.
 
+#include <grpcpp/grpcpp.h>
+
 #include <memory>
 #include <string>
-
-#include <grpcpp/grpcpp.h>
 
 #include "tof/status.h"
 
@@ -43,9 +43,9 @@ struct ChannelOptions {
 // The load-balancing policy MakeChannel uses for `options`.
 std::string EffectiveLbPolicy(const ChannelOptions& options);
 
-// Builds the channel. Errors: a malformed target, an unknown lb_policy, unreadable PEM files
-// (names the file), a
-// client certificate without its key or the reverse, cert/key without a CA.
+// Builds the channel. Errors: a malformed target, an unknown lb_policy,
+// unreadable PEM files (names the file), a client certificate without its key
+// or the reverse, cert/key without a CA.
 StatusOr<std::shared_ptr<grpc::Channel>> MakeChannel(
     const ChannelOptions& options);
 

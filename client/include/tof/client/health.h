@@ -1,19 +1,19 @@
 #pragma once
 // grpc.health.v1.Health/Check against a server.
 
+#include <grpcpp/grpcpp.h>
+
 #include <cstddef>
 #include <memory>
 #include <string>
 #include <vector>
 
-#include <grpcpp/grpcpp.h>
-
 namespace tof::client {
 
 struct HealthCheckOutcome {
-  grpc::Status rpc_status;      // the call itself
-  bool serving = false;         // status == SERVING
-  std::string serving_status;   // "SERVING", "NOT_SERVING", "UNKNOWN", ...
+  grpc::Status rpc_status;     // the call itself
+  bool serving = false;        // status == SERVING
+  std::string serving_status;  // "SERVING", "NOT_SERVING", "UNKNOWN", ...
 };
 
 // Checks `service` ("" = the server as a whole) with a deadline of
@@ -30,7 +30,9 @@ HealthCheckOutcome CheckHealth(const std::shared_ptr<grpc::Channel>& channel,
 // `expected` distinct servers (gRPC peers) have answered SERVING or
 // `timeout_s` has passed; returns the servers that did, in the order they
 // first answered (fewer than `expected` on timeout).
-std::vector<std::string> WaitForServers(const std::shared_ptr<grpc::Channel>& channel,
-                                        std::size_t expected, double timeout_s);
+std::vector<std::string> WaitForServers(
+    const std::shared_ptr<grpc::Channel>& channel,
+    std::size_t expected,
+    double timeout_s);
 
 }  // namespace tof::client

@@ -54,7 +54,7 @@ struct LoadReport {
   std::uint64_t ok = 0;
   std::uint64_t lost = 0;
   std::uint64_t out_of_order = 0;
-  std::uint64_t reconnects = 0;     // failover, all streams (stream_runner.h)
+  std::uint64_t reconnects = 0;  // failover, all streams (stream_runner.h)
   std::uint64_t frames_resent = 0;
   std::uint64_t duplicates = 0;
   std::uint64_t calibration_mismatches = 0;
@@ -67,7 +67,7 @@ struct LoadReport {
   double macro_pixels_per_s = 0;
   LatencySummary latency;
   std::vector<std::string> stream_errors;  // final statuses that were not OK
-  double cpu_s = 0;             // the load generator's CPU time, s
+  double cpu_s = 0;                        // the load generator's CPU time, s
   double cpu_ms_per_frame = 0;  // cpu_s per result received, ms; 0 if none
 };
 

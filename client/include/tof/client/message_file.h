@@ -3,9 +3,9 @@
 // canonical JSON mapping, bytes as base64) when the path ends in ".json",
 // binary wire format otherwise.
 
-#include <string>
-
 #include <google/protobuf/message.h>
+
+#include <string>
 
 #include "tof/status.h"
 

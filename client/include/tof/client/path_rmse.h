@@ -50,10 +50,10 @@ std::vector<int> MatchPaths(std::span<const double> truth,
                             double range_m);
 
 struct PathRmse {
-  int path = 0;              // 0-based rank; printed 1-based
-  std::size_t pixels = 0;    // matched pixels in rmse_m
-  std::size_t missing = 0;   // truth has the path, estimate did not
-  double rmse_m = 0;         // NaN when pixels == 0
+  int path = 0;             // 0-based rank; printed 1-based
+  std::size_t pixels = 0;   // matched pixels in rmse_m
+  std::size_t missing = 0;  // truth has the path, estimate did not
+  double rmse_m = 0;        // NaN when pixels == 0
   double max_abs_error_m = 0;
 };
 

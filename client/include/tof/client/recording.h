@@ -6,12 +6,12 @@
 // exactly the request sequence of a Reconstruct stream, so a capture
 // gateway can replay a file without understanding it.
 
+#include <google/protobuf/io/zero_copy_stream_impl.h>
+
 #include <cstdint>
 #include <fstream>
 #include <memory>
 #include <string>
-
-#include <google/protobuf/io/zero_copy_stream_impl.h>
 
 #include "tof/status.h"
 #include "tof/v1/reconstruction.pb.h"
@@ -27,8 +27,7 @@ class RecordingWriter final {
  public:
   // Creates (truncates) `path` and writes `config` as the first message.
   static StatusOr<std::unique_ptr<RecordingWriter>> Create(
-      const std::string& path,
-      const tof::v1::StreamConfig& config);
+      const std::string& path, const tof::v1::StreamConfig& config);
 
   // Appends one frame. Errors: I/O failure (names the file).
   Status Append(const tof::v1::RawFrame& frame);

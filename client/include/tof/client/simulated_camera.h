@@ -34,7 +34,7 @@ struct SimulationOptions {
   // When finite, white Gaussian noise at this per-coefficient SNR (dB)
   // replaces the noise model (paper Fig. 13); else unused.
   double snr_db = std::numeric_limits<double>::quiet_NaN();
-  std::uint64_t seed = 1;         // temporal noise seed
+  std::uint64_t seed = 1;           // temporal noise seed
   std::string layout = "four-tap";  // or "differential"
   // Samples on the wire: "float32", "uint16" (the sensor model's 12-bit
   // ADC codes as they are read out: half the bytes; needs --noise sensor

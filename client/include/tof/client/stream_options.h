@@ -19,22 +19,23 @@ namespace tof::client {
 struct ReconstructionOptions {
   std::string method = "matrix-pencil";  // baseline | idft | matrix-pencil
   int max_paths = 2;
-  std::string refine;  // comma list of irf, sc, pdf-sc, cadzow, polish; "" = none
-  std::string calibration_id;          // needed by irf, sc, pdf-sc
+  std::string
+      refine;  // comma list of irf, sc, pdf-sc, cadzow, polish; "" = none
+  std::string calibration_id;             // needed by irf, sc, pdf-sc
   std::uint32_t calibration_version = 0;  // 0 = latest
-  bool estimate_path_count = true;     // matrix pencil per-pixel count
-  double path_count_threshold = 0;     // 0 = library default
-  double idft_lambda = 0;              // 0 = 1000
-  double min_separation_m = 0;         // 0 = 1 m
-  int cadzow_iterations = 0;           // 0 = 15
-  std::uint32_t max_in_flight = 0;     // 0 = server default
+  bool estimate_path_count = true;        // matrix pencil per-pixel count
+  double path_count_threshold = 0;        // 0 = library default
+  double idft_lambda = 0;                 // 0 = 1000
+  double min_separation_m = 0;            // 0 = 1 m
+  int cadzow_iterations = 0;              // 0 = 15
+  std::uint32_t max_in_flight = 0;        // 0 = server default
   // Polishing (polish in `refine`); unset = the library default, and the
   // StreamConfig's polish field stays absent.
-  std::optional<std::uint32_t> polish_iterations;     // [1, 100]; 6
-  std::optional<double> polish_tolerance_m;           // >= 0; 1e-7 m
-  std::optional<std::uint32_t> polish_restarts;       // [0, 8]; 1
-  std::optional<double> polish_restart_coherence;     // [0, 1); 0.5
-  std::optional<double> polish_tolerance_sigma;       // >= 0; 0.01
+  std::optional<std::uint32_t> polish_iterations;  // [1, 100]; 6
+  std::optional<double> polish_tolerance_m;        // >= 0; 1e-7 m
+  std::optional<std::uint32_t> polish_restarts;    // [0, 8]; 1
+  std::optional<double> polish_restart_coherence;  // [0, 1); 0.5
+  std::optional<double> polish_tolerance_sigma;    // >= 0; 0.01
 };
 
 // "irf,sc" -> {kIrf, kSelfCompensation}. Empty string -> none. Errors name

@@ -5,14 +5,14 @@
 // one from the moment its frame was handed to gRPC to the arrival of its
 // result.
 
+#include <grpcpp/grpcpp.h>
+
 #include <atomic>
 #include <cstdint>
 #include <functional>
 #include <map>
 #include <string>
 #include <vector>
-
-#include <grpcpp/grpcpp.h>
 
 #include "tof/status.h"
 #include "tof/v1/reconstruction.grpc.pb.h"
@@ -22,14 +22,13 @@ namespace tof::client {
 // Produces frame `index` (0-based) of the stream into `frame`, with its
 // frame_id set. Returns false when there are no more frames; an error stops
 // the stream (the results of frames already sent are still read).
-using FrameSource =
-    std::function<StatusOr<bool>(std::uint64_t index, tof::v1::RawFrame* frame)>;
+using FrameSource = std::function<StatusOr<bool>(std::uint64_t index,
+                                                 tof::v1::RawFrame* frame)>;
 
 // Receives each result in order on the reading thread; `latency_s` is the
 // time from sending its frame to receiving the result.
-using ResultSink = std::function<void(std::uint64_t index,
-                                      const tof::v1::DepthResult& result,
-                                      double latency_s)>;
+using ResultSink = std::function<void(
+    std::uint64_t index, const tof::v1::DepthResult& result, double latency_s)>;
 
 // Failover, the capture gateway's promise: when a stream ends with a status
 // that means "this server cannot go on, another may" (IsFailoverStatus), the
@@ -54,7 +53,8 @@ bool IsFailoverStatus(const grpc::Status& status);
 
 // The delay before reconnect `attempt` (1-based, counted since the last
 // result), `unit_jitter` in [0, 1).
-double FailoverBackoffSeconds(const FailoverOptions& options, std::uint32_t attempt,
+double FailoverBackoffSeconds(const FailoverOptions& options,
+                              std::uint32_t attempt,
                               double unit_jitter);
 
 struct StreamRunOptions {
@@ -75,18 +75,19 @@ struct StreamRunOptions {
 };
 
 struct StreamRunReport {
-  std::uint64_t sent = 0;       // frames written to the stream
-  std::uint64_t received = 0;   // results read, any status
-  std::uint64_t ok = 0;         // results with status_code 0
+  std::uint64_t sent = 0;      // frames written to the stream
+  std::uint64_t received = 0;  // results read, any status
+  std::uint64_t ok = 0;        // results with status_code 0
   // Per-frame error results by google.rpc code name, and the stream's own
   // final status when it is not OK (key "stream:<CODE>").
   std::map<std::string, std::uint64_t> errors_by_status;
   std::uint64_t out_of_order = 0;  // results whose frame_id was unexpected
-  std::uint64_t reconnects = 0;     // new streams opened after a failover status
+  std::uint64_t reconnects = 0;    // new streams opened after a failover status
   std::uint64_t frames_resent = 0;  // frames sent again on a new stream
   // Frames sent and never answered when the stream finally ended.
   std::uint64_t frames_lost = 0;
-  std::uint64_t duplicates = 0;  // results for frames already answered (dropped)
+  std::uint64_t duplicates =
+      0;  // results for frames already answered (dropped)
   // Results naming another calibration version than the stream's first.
   std::uint64_t calibration_mismatches = 0;
   // The server (gRPC peer, e.g. "ipv4:127.0.0.1:50051") that answered each
@@ -103,10 +104,11 @@ std::string RpcCodeName(int code);
 
 // Runs one stream to completion (all frames sent and answered, stop, the
 // deadline, or a stream error the failover options do not recover).
-StreamRunReport RunReconstructStream(tof::v1::Reconstruction::StubInterface& stub,
-                                     const tof::v1::StreamConfig& config,
-                                     const FrameSource& source,
-                                     const ResultSink& sink,
-                                     const StreamRunOptions& options);
+StreamRunReport RunReconstructStream(
+    tof::v1::Reconstruction::StubInterface& stub,
+    const tof::v1::StreamConfig& config,
+    const FrameSource& source,
+    const ResultSink& sink,
+    const StreamRunOptions& options);
 
 }  // namespace tof::client

@@ -7,9 +7,9 @@
 //       unless unauthenticated writes are explicitly allowed
 // Tokens are compared in constant time.
 
-#include <string>
-
 #include <grpcpp/server_context.h>
+
+#include <string>
 
 namespace tof::server {
 

@@ -23,9 +23,11 @@ class CalibrationServiceImpl final
     : public v1::CalibrationService::WithRawCallbackMethod_PutCalibration<
           v1::CalibrationService::WithRawCallbackMethod_GetCalibration<
               v1::CalibrationService::WithRawCallbackMethod_ListCalibrations<
-                  v1::CalibrationService::WithRawCallbackMethod_DeleteCalibration<
-                      v1::CalibrationService::WithRawCallbackMethod_BuildFromSweep<
-                          v1::CalibrationService::Service>>>>> {
+                  v1::CalibrationService::
+                      WithRawCallbackMethod_DeleteCalibration<
+                          v1::CalibrationService::
+                              WithRawCallbackMethod_BuildFromSweep<
+                                  v1::CalibrationService::Service>>>>> {
  public:
   // All pointers must outlive every RPC; `io` runs the writes.
   CalibrationServiceImpl(CalibrationStore* store,
@@ -39,12 +41,14 @@ class CalibrationServiceImpl final
   grpc::ServerUnaryReactor* GetCalibration(grpc::CallbackServerContext* context,
                                            const grpc::ByteBuffer* request,
                                            grpc::ByteBuffer* response) override;
-  grpc::ServerUnaryReactor* ListCalibrations(grpc::CallbackServerContext* context,
-                                             const grpc::ByteBuffer* request,
-                                             grpc::ByteBuffer* response) override;
-  grpc::ServerUnaryReactor* DeleteCalibration(grpc::CallbackServerContext* context,
-                                              const grpc::ByteBuffer* request,
-                                              grpc::ByteBuffer* response) override;
+  grpc::ServerUnaryReactor* ListCalibrations(
+      grpc::CallbackServerContext* context,
+      const grpc::ByteBuffer* request,
+      grpc::ByteBuffer* response) override;
+  grpc::ServerUnaryReactor* DeleteCalibration(
+      grpc::CallbackServerContext* context,
+      const grpc::ByteBuffer* request,
+      grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* BuildFromSweep(grpc::CallbackServerContext* context,
                                            const grpc::ByteBuffer* request,
                                            grpc::ByteBuffer* response) override;

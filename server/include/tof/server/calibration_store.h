@@ -20,6 +20,10 @@
 //
 // Thread-safe.
 
+#include <grpcpp/support/status.h>
+#include <prometheus/gauge.h>
+#include <prometheus/histogram.h>
+
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -28,10 +32,6 @@
 #include <string>
 #include <vector>
 
-#include <grpcpp/support/status.h>
-#include <prometheus/gauge.h>
-#include <prometheus/histogram.h>
-
 #include "tof/calibration.h"
 #include "tof/v1/calibration.pb.h"
 
@@ -39,10 +39,10 @@ namespace tof::server {
 
 // Where a store reports itself; any member may be null.
 struct CalibrationStoreMetrics {
-  prometheus::Gauge* up = nullptr;                   // 1 while writable()
-  prometheus::Histogram* write_seconds = nullptr;    // one Put or Delete
+  prometheus::Gauge* up = nullptr;                      // 1 while writable()
+  prometheus::Histogram* write_seconds = nullptr;       // one Put or Delete
   prometheus::Histogram* notify_lag_seconds = nullptr;  // another process's
-                                                     // write -> snapshot
+                                                        // write -> snapshot
 };
 
 class CalibrationStore {
@@ -68,12 +68,15 @@ class CalibrationStore {
   // backing store fails (nothing is stored then).
   grpc::Status Put(v1::Calibration calibration, Entry* out);
   // version 0 = latest. NOT_FOUND when absent, INVALID_ARGUMENT for a bad id.
-  grpc::Status Get(const std::string& id, std::uint32_t version, Entry* out) const;
+  grpc::Status Get(const std::string& id,
+                   std::uint32_t version,
+                   Entry* out) const;
   // Every stored version (of `id` alone when not empty), by id then version.
   grpc::Status List(const std::string& id,
                     std::vector<v1::CalibrationSummary>* out) const;
   // version 0 = every version of `id`. NOT_FOUND when nothing matched.
-  grpc::Status Delete(const std::string& id, std::uint32_t version,
+  grpc::Status Delete(const std::string& id,
+                      std::uint32_t version,
                       std::uint32_t* deleted);
 
   // Number of versions in the snapshot, all ids.
@@ -110,13 +113,15 @@ class CalibrationStore {
   bool SnapshotReplace(const std::string& id, Versions versions) const;
   bool SnapshotReplaceAll(std::map<std::string, Versions> all) const;
   // The cached entry of (id, version), if any.
-  bool SnapshotFind(const std::string& id, std::uint32_t version,
+  bool SnapshotFind(const std::string& id,
+                    std::uint32_t version,
                     Entry* out) const;
   std::vector<std::uint32_t> SnapshotVersions(const std::string& id) const;
   void NotifyObserver() const;
 
  private:
-  grpc::Status FindInSnapshot(const std::string& id, std::uint32_t version,
+  grpc::Status FindInSnapshot(const std::string& id,
+                              std::uint32_t version,
                               Entry* out) const;
 
   mutable std::mutex mu_;

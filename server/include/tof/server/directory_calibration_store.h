@@ -8,10 +8,11 @@
 // each deleted version. Every file is created once and never overwritten:
 // - Put writes the bytes to a temporary file in the id's directory
 //   (".v<version>.pb.tmp-<host>-<pid>-<n>", locked with flock from before
-//   its first byte until it is removed), fsyncs it, and link()s it to v<version>.pb, which fails if the
-//   name exists: another process took that number, so Put re-scans and tries
-//   the next one. Then the temporary name is removed and the directory
-//   fsync'ed. A crash leaves the old state or the new one.
+//   its first byte until it is removed), fsyncs it, and link()s it to
+//   v<version>.pb, which fails if the name exists: another process took that
+//   number, so Put re-scans and tries the next one. Then the temporary name is
+//   removed and the directory fsync'ed. A crash leaves the old state or the new
+//   one.
 // - Delete creates the tombstone (O_EXCL), fsyncs the directory, then
 //   removes the version file. A number with a version file or a tombstone
 //   is never handed out again, by any process, after any restart. A legacy

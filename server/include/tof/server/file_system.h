@@ -15,7 +15,9 @@ class FileSystem {
  public:
   virtual ~FileSystem() = default;
   virtual int Open(const std::string& path, int flags, mode_t mode);
-  virtual ssize_t Write(int fd, const std::string& path, const char* data,
+  virtual ssize_t Write(int fd,
+                        const std::string& path,
+                        const char* data,
                         std::size_t size);
   virtual int Fsync(int fd, const std::string& path);
   virtual int Link(const std::string& from, const std::string& to);

@@ -112,7 +112,7 @@ class InFlightBudget final {
     // not yet reconstructed (at most one, since rule (b) needs held_ == 0).
     std::uint64_t reserved_ticket_ = 0;
     std::uint64_t frame_ticket_ = 0;
-    std::uint64_t wanted_ = 0;    // the parked request
+    std::uint64_t wanted_ = 0;  // the parked request
     bool parked_ = false;
     std::chrono::steady_clock::time_point parked_since_;
     std::list<Account*>::iterator parked_at_;

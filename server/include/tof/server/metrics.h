@@ -22,16 +22,16 @@
 //   tof_rpc_errors_total{method, code}                        counter
 // Histogram buckets: 1-2-5 steps from 10 us to 10 s.
 
-#include <memory>
-#include <string>
-#include <string_view>
-
 #include <prometheus/counter.h>
 #include <prometheus/exposer.h>
 #include <prometheus/family.h>
 #include <prometheus/gauge.h>
 #include <prometheus/histogram.h>
 #include <prometheus/registry.h>
+
+#include <memory>
+#include <string>
+#include <string_view>
 
 #include "tof/status.h"
 

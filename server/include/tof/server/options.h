@@ -22,20 +22,21 @@ inline constexpr std::size_t kDefaultInlineFrameSubpixels = 256 * 256;
 inline constexpr std::uint64_t kDefaultMaxCadzowPixelIterations = 65536 * 15;
 
 struct ServerOptions {
-  std::string listen = "127.0.0.1:50051";       // host:port; port 0 = any
+  std::string listen = "127.0.0.1:50051";         // host:port; port 0 = any
   std::string metrics_listen = "127.0.0.1:9464";  // "" disables /metrics
   // dir:PATH, a postgresql:// URI or a libpq key-value DSN (see
   // calibration_store_factory.h). Resolved by ResolveCalibrationStore.
   std::string calibration_store;
   std::string calibration_store_file;  // a file holding the spec (a Secret)
-  std::string token_file;  // bearer token for calibration writes
+  std::string token_file;              // bearer token for calibration writes
   // Resolved token: contents of token_file (trimmed), else $TOF_SERVER_TOKEN.
   std::string token;
   bool allow_unauthenticated_writes = false;
-  std::string tls_cert;       // PEM server certificate chain
-  std::string tls_key;        // PEM private key
-  std::string tls_client_ca;  // PEM CA bundle; set -> clients must present a cert
-  unsigned workers = 0;       // 0 = every core
+  std::string tls_cert;  // PEM server certificate chain
+  std::string tls_key;   // PEM private key
+  std::string
+      tls_client_ca;     // PEM CA bundle; set -> clients must present a cert
+  unsigned workers = 0;  // 0 = every core
   unsigned max_in_flight = 8;  // frames per stream read but not yet written
   // Reconstruct streams open at once; one more is refused with
   // RESOURCE_EXHAUSTED. 0 = DefaultMaxStreams(the memory limit).
@@ -73,7 +74,8 @@ struct ServerOptions {
 // workers, else 0. gRPC 1.51 runs callbacks on max(2, min(16, cores / 2))
 // threads, so frames run there can use every worker's core only when there
 // are at most two; with more, the pool's threads would sit idle.
-std::size_t InlineFrameSubpixels(const ServerOptions& options, unsigned workers);
+std::size_t InlineFrameSubpixels(const ServerOptions& options,
+                                 unsigned workers);
 
 // Admission defaults for a process that may use `memory_limit_bytes`
 // (memory_limit.h). Frames in flight get a quarter of it. Streams: one per
@@ -96,8 +98,8 @@ std::uint64_t GrpcBufferQuotaBytes(std::uint64_t max_in_flight_bytes,
 
 // What ParseServerOptions decided.
 enum class ParseOutcome {
-  kRun,       // options are valid; start the server
-  kExit,      // --help or --version printed; exit with `exit_code`
+  kRun,   // options are valid; start the server
+  kExit,  // --help or --version printed; exit with `exit_code`
 };
 
 struct ParsedOptions {

@@ -56,7 +56,8 @@ class PostgresCalibrationStore final : public CalibrationStore {
   // load once (bounded by the DSN's connect_timeout and query_timeout); if
   // the database is not reachable the store starts empty and not writable,
   // and keeps trying in the background.
-  static grpc::Status Open(const std::string& dsn, const Options& options,
+  static grpc::Status Open(const std::string& dsn,
+                           const Options& options,
                            std::unique_ptr<PostgresCalibrationStore>* out);
   ~PostgresCalibrationStore() override;
 

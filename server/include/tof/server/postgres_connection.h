@@ -9,12 +9,12 @@
 //
 // Not thread-safe: one owner at a time.
 
+#include <grpcpp/support/status.h>
+
 #include <chrono>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <grpcpp/support/status.h>
 
 struct pg_conn;
 struct pg_result;
@@ -91,7 +91,8 @@ class PostgresConnection final {
   grpc::Status TakeNotifications(std::vector<PostgresNotification>* out);
 
  private:
-  PostgresConnection(pg_conn* conn, std::string description,
+  PostgresConnection(pg_conn* conn,
+                     std::string description,
                      std::chrono::milliseconds timeout);
   grpc::Status Broken(const std::string& what);
 

@@ -6,12 +6,12 @@
 // UNIMPLEMENTED and no message; raw, such a request gets INVALID_ARGUMENT
 // naming what it should have been.
 
-#include <string>
-#include <string_view>
-
 #include <google/protobuf/message.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/impl/codegen/proto_utils.h>
+
+#include <string>
+#include <string_view>
 
 #include "tof/cancellation.h"
 #include "tof/server/metrics.h"

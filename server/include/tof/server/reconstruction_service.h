@@ -8,13 +8,13 @@
 // thread whose read delivered it, after that thread has started the
 // stream's next read (so consecutive frames of one stream run on different
 // threads): no hand-off and no wake-up per frame, which on small frames
-// are a large share of the server's CPU (docs/performance-log.md). Larger frames
-// go to the worker pool and are split over it. The results leave in frame
-// order, one write in flight at a time. A stream has at most max_in_flight
-// frames read but not yet answered, and before each frame read it takes
-// room in the server-wide InFlightBudget (the largest request its geometry
-// allows; in_flight_budget.h): when either is full the reactor does not
-// read, so HTTP/2 flow control pushes back on the client. A stream parked
+// are a large share of the server's CPU (docs/performance-log.md). Larger
+// frames go to the worker pool and are split over it. The results leave in
+// frame order, one write in flight at a time. A stream has at most
+// max_in_flight frames read but not yet answered, and before each frame read it
+// takes room in the server-wide InFlightBudget (the largest request its
+// geometry allows; in_flight_budget.h): when either is full the reactor does
+// not read, so HTTP/2 flow control pushes back on the client. A stream parked
 // for the budget starts its read as soon as room is given back (never
 // fails the frame). A malformed frame gets status_code/error_message in its
 // own result and the stream goes on. Client cancellation and deadlines end

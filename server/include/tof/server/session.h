@@ -4,11 +4,11 @@
 // Shared by the streaming and the unary RPC; immutable once opened, so every
 // worker thread may use it concurrently.
 
+#include <grpcpp/support/status.h>
+
 #include <chrono>
 #include <cstddef>
 #include <memory>
-
-#include <grpcpp/support/status.h>
 
 #include "tof/calibration.h"
 #include "tof/cancellation.h"

@@ -8,12 +8,12 @@
 //   ... server->port() ...                            //   use port 0
 //   server->Shutdown(std::chrono::seconds(10));
 
+#include <grpcpp/server.h>
+
 #include <chrono>
 #include <memory>
 #include <mutex>
 #include <string>
-
-#include <grpcpp/server.h>
 
 #include "tof/server/auth.h"
 #include "tof/server/calibration_service.h"
@@ -42,7 +42,7 @@ class TofServer final {
   TofServer(const TofServer&) = delete;
   TofServer& operator=(const TofServer&) = delete;
 
-  int port() const { return port_; }          // the bound gRPC port
+  int port() const { return port_; }  // the bound gRPC port
   int metrics_port() const { return metrics_->exposer_port(); }
   bool tls() const { return tls_; }
 

@@ -27,8 +27,7 @@ Status ValidateCalibrationId(std::string_view id, std::string_view field);
 // "calibration.irf_gains: expected 16 entries, got 8". The id is not checked
 // here (an empty id is allowed); see ValidateCalibrationId.
 StatusOr<CalibrationData> CalibrationFromProto(
-    const v1::Calibration& calibration,
-    std::string_view field = "calibration");
+    const v1::Calibration& calibration, std::string_view field = "calibration");
 
 // Writes id, version, frequency_plan and the arrays of `data` into `out`
 // (empty core arrays become absent wire arrays). sensor_id, metadata and

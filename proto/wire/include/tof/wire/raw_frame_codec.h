@@ -26,8 +26,8 @@ class DecodedRawFrame final {
  public:
   const RawFrameView& view() const { return view_; }
   bool zero_copy() const {
-    return copy_.empty() && codes_copy_.empty() &&
-           signed_codes_copy_.empty() && view_.sample_count() > 0;
+    return copy_.empty() && codes_copy_.empty() && signed_codes_copy_.empty() &&
+           view_.sample_count() > 0;
   }
   std::uint64_t frame_id() const { return frame_id_; }
   std::int64_t capture_time_ns() const { return capture_time_ns_; }
@@ -47,8 +47,9 @@ class DecodedRawFrame final {
 // Validates frame.samples against the stream's geometry (dtype FLOAT32,
 // UINT16 with the four-tap layout or INT16 with the differential layout;
 // shape [rows][cols][SamplesPerSubpixel(layout)], byte size) and returns a
-// view on it (view().samples, view().codes or view().signed_codes). Errors (INVALID_ARGUMENT) name "<field>.samples". Sample
-// values are not inspected here (Decode rejects NaN/Inf).
+// view on it (view().samples, view().codes or view().signed_codes). Errors
+// (INVALID_ARGUMENT) name "<field>.samples". Sample values are not inspected
+// here (Decode rejects NaN/Inf).
 StatusOr<DecodedRawFrame> RawFrameFromProto(const v1::RawFrame& frame,
                                             const FrameGeometry& geometry,
                                             std::string_view field = "frame");

@@ -78,9 +78,9 @@ struct FrameGeometry {
 struct StreamSettings {
   PipelineConfig pipeline;
   FrameGeometry geometry;
-  std::string calibration_id;            // "" = none
-  std::uint32_t calibration_version = 0; // 0 = latest at stream start
-  std::uint32_t max_in_flight = 0;       // 0 = server default
+  std::string calibration_id;             // "" = none
+  std::uint32_t calibration_version = 0;  // 0 = latest at stream start
+  std::uint32_t max_in_flight = 0;        // 0 = server default
 
   int macro_rows() const { return geometry.rows / pipeline.tile.height(); }
   int macro_cols() const { return geometry.cols / pipeline.tile.width(); }
@@ -103,8 +103,7 @@ void MosaicTileToProto(const MosaicTile& tile, v1::MosaicTile* out);
 // Validates `config` completely (field paths start with `field`, "config"
 // by default) and converts it.
 StatusOr<StreamSettings> StreamSettingsFromProto(
-    const v1::StreamConfig& config,
-    std::string_view field = "config");
+    const v1::StreamConfig& config, std::string_view field = "config");
 
 // The inverse: every field written explicitly (no zero defaults), so the
 // result round-trips through StreamSettingsFromProto. `polish` is written
