@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, and runs every test, in stages:
+#   0. format: every C++ source formatted per .clang-format
+#      (scripts/check-format.sh, clang-format 14);
 #   1. the regular build (./build): unit, integration, end-to-end, database,
 #      deploy, memory, chaos, a 60 s soak and the quick accuracy tests;
 #   2. asan: AddressSanitizer + UBSan over the unit and e2e tests and the fuzz
@@ -10,13 +12,13 @@
 #      (scripts/test-sanitized.sh tsan, ./build-tsan).
 # Usage: scripts/test.sh [--help] [ctest options...]
 #   ctest options go to stage 1 only.
-# Environment: TOF_TEST_STAGES (default "regular asan fuzz tsan": which
+# Environment: TOF_TEST_STAGES (default "format regular asan fuzz tsan": which
 # stages run), TOF_FUZZ_SECONDS. Prints each stage's wall time at the end.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-case "${1:-}" in -h | --help) sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
+case "${1:-}" in -h | --help) sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
 
-STAGES=${TOF_TEST_STAGES:-regular asan fuzz tsan}
+STAGES=${TOF_TEST_STAGES:-format regular asan fuzz tsan}
 times=()
 run_stage() {  # name command...
   local name=$1 start
@@ -29,6 +31,7 @@ run_stage() {  # name command...
 
 for stage in $STAGES; do
   case "$stage" in
+    format) run_stage format scripts/check-format.sh ;;
     regular)
       run_stage regular bash -c 'scripts/setup.sh &&
         ctest --test-dir "${TOF_BUILD_DIR:-build}" --output-on-failure -j"$(nproc)" "$@"' \
