@@ -69,12 +69,6 @@ void StorePaths(int i, const PixelPaths& paths, DepthMaps* maps) {
   maps->residual[i] = static_cast<float>(paths.residual);
 }
 
-// CANCELLED once `c` is cancelled, else OK.
-Status CheckCancelled(const Cancellation* c) {
-  return IsCancelled(c) ? Cancelled("frame: cancelled while it ran")
-                        : Status::Ok();
-}
-
 EstimatorOptions EstimatorOptionsOf(const PipelineConfig& config) {
   EstimatorOptions o;
   o.idft = config.idft;

@@ -182,9 +182,7 @@ Status RefinementChain::Apply(Eigen::Ref<PhasorMatrix> block,
         break;
       case Refinement::kCadzow:
         for (Eigen::Index i = 0; i < block.cols(); ++i) {
-          if (IsCancelled(cancellation)) {
-            return Cancelled("frame: cancelled while it ran");
-          }
+          TOF_RETURN_IF_ERROR(CheckCancelled(cancellation));
           CadzowDenoise(cadzow, block.col(i));
         }
         break;

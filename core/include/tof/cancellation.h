@@ -10,6 +10,8 @@
 
 #include <atomic>
 
+#include "tof/status.h"
+
 namespace tof {
 
 class Cancellation final {
@@ -24,6 +26,13 @@ class Cancellation final {
 // True when `c` is set and cancelled (null: never cancelled).
 inline bool IsCancelled(const Cancellation* c) {
   return c != nullptr && c->cancelled();
+}
+
+// CANCELLED once `c` is cancelled, else OK: what a frame's work returns at
+// a point where it polls.
+inline Status CheckCancelled(const Cancellation* c) {
+  return IsCancelled(c) ? Cancelled("frame: cancelled while it ran")
+                        : Status::Ok();
 }
 
 }  // namespace tof
