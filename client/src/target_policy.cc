@@ -158,7 +158,14 @@ StatusOr<std::vector<HostPort>> ParseTargetAddresses(std::string_view target) {
 
 namespace {
 
-Status CheckLoadTestHost(const std::string& host, bool allow_remote_test_host) {
+struct ResolvedAddress {
+  std::string text;  // numeric, as FormatAddress writes it
+  AddressClass cls;
+};
+
+// Every IPv4 and IPv6 address `host` resolves to (numeric literals need no
+// DNS). Errors: a host that does not resolve.
+StatusOr<std::vector<ResolvedAddress>> ResolveHost(const std::string& host) {
   addrinfo hints{};
   hints.ai_family = AF_UNSPEC;
   hints.ai_socktype = SOCK_STREAM;
@@ -168,65 +175,57 @@ Status CheckLoadTestHost(const std::string& host, bool allow_remote_test_host) {
     return FailedPrecondition("cannot resolve host '" + host +
                               "': " + gai_strerror(rc));
   }
-  Status verdict = Status::Ok();
-  int addresses = 0;
-  for (addrinfo* it = results; it != nullptr && verdict.ok();
-       it = it->ai_next) {
-    AddressClass cls = AddressClass::kPublic;
+  std::vector<ResolvedAddress> out;
+  for (addrinfo* it = results; it != nullptr; it = it->ai_next) {
     if (it->ai_family == AF_INET) {
       const auto* v4 = reinterpret_cast<const sockaddr_in*>(it->ai_addr);
-      cls = ClassifyIpv4(ntohl(v4->sin_addr.s_addr));
+      out.push_back({FormatAddress(it->ai_addr),
+                     ClassifyIpv4(ntohl(v4->sin_addr.s_addr))});
     } else if (it->ai_family == AF_INET6) {
       const auto* v6 = reinterpret_cast<const sockaddr_in6*>(it->ai_addr);
       std::uint8_t bytes[16];
       std::memcpy(bytes, v6->sin6_addr.s6_addr, 16);
-      cls = ClassifyIpv6(bytes);
-    } else {
-      continue;
+      out.push_back({FormatAddress(it->ai_addr), ClassifyIpv6(bytes)});
     }
-    ++addresses;
-    const std::string address = FormatAddress(it->ai_addr);
-    if (cls == AddressClass::kPublic) {
-      verdict = FailedPrecondition(
-          "host '" + host + "' resolves to public address " + address +
+  }
+  freeaddrinfo(results);
+  return out;
+}
+
+Status CheckLoadTestHost(const std::string& host, bool allow_remote_test_host) {
+  StatusOr<std::vector<ResolvedAddress>> addresses = ResolveHost(host);
+  if (!addresses.ok()) return addresses.status();
+  for (const ResolvedAddress& a : *addresses) {
+    if (a.cls == AddressClass::kPublic) {
+      return FailedPrecondition(
+          "host '" + host + "' resolves to public address " + a.text +
           "; load tests run only against loopback or private/test ranges");
-    } else if (cls == AddressClass::kPrivateOrTest && !allow_remote_test_host) {
-      verdict = FailedPrecondition(
-          "host '" + host + "' (" + address +
+    }
+    if (a.cls == AddressClass::kPrivateOrTest && !allow_remote_test_host) {
+      return FailedPrecondition(
+          "host '" + host + "' (" + a.text +
           ") is not loopback; pass --allow-remote-test-host to load a "
           "private/test-range host");
     }
   }
-  freeaddrinfo(results);
-  if (verdict.ok() && addresses == 0) {
+  if (addresses->empty()) {
     return FailedPrecondition("host '" + host + "' has no IP address");
   }
-  return verdict;
+  return Status::Ok();
 }
 
 }  // namespace
 
 StatusOr<std::size_t> CountServerAddresses(std::string_view target) {
-  StatusOr<std::vector<HostPort>> addresses = ParseTargetAddresses(target);
-  if (!addresses.ok()) return addresses.status();
+  StatusOr<std::vector<HostPort>> hosts = ParseTargetAddresses(target);
+  if (!hosts.ok()) return hosts.status();
   std::set<std::string> distinct;
-  for (const HostPort& a : *addresses) {
-    addrinfo hints{};
-    hints.ai_family = AF_UNSPEC;
-    hints.ai_socktype = SOCK_STREAM;
-    addrinfo* results = nullptr;
-    const int rc = getaddrinfo(a.host.c_str(), nullptr, &hints, &results);
-    if (rc != 0) {
-      return FailedPrecondition("cannot resolve host '" + a.host +
-                                "': " + gai_strerror(rc));
+  for (const HostPort& h : *hosts) {
+    StatusOr<std::vector<ResolvedAddress>> addresses = ResolveHost(h.host);
+    if (!addresses.ok()) return addresses.status();
+    for (const ResolvedAddress& a : *addresses) {
+      distinct.insert(a.text + ":" + std::to_string(h.port));
     }
-    for (addrinfo* it = results; it != nullptr; it = it->ai_next) {
-      if (it->ai_family == AF_INET || it->ai_family == AF_INET6) {
-        distinct.insert(FormatAddress(it->ai_addr) + ":" +
-                        std::to_string(a.port));
-      }
-    }
-    freeaddrinfo(results);
   }
   return distinct.size();
 }
