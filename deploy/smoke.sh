@@ -218,7 +218,14 @@ wait_serving() {
 
 # metric TEXT NAME: the sum of every series of NAME (0 when absent).
 metric() { awk -v n="$2" '$1 == n || index($1, n "{") == 1 {s += $NF} END {print s + 0}' <<<"$1"; }
-scrape() { curl -fsS --max-time 5 "http://127.0.0.1:$1/metrics"; }
+# scrape PORT | HOST:PORT: the /metrics text (host 127.0.0.1 by default).
+scrape() {
+  local at=$1
+  [[ "$at" == *:* ]] || at=127.0.0.1:$at
+  curl -fsS --max-time 5 "http://$at/metrics"
+}
+# ok_frames METRICS_TEXT: the sum of tof_frames_total{status="ok"}.
+ok_frames() { awk '/^tof_frames_total\{.*status="ok"/ {s += $NF} END {print s + 0}' <<<"$1"; }
 
 # stop_clean CONTAINER: SIGTERM (the image's STOPSIGNAL), exit code 0.
 stop_clean() {
@@ -261,7 +268,7 @@ if [[ "$STORE" == dir || "$STORE" == both ]]; then
   METRICS=$(scrape "$METRICS_PORT")
   grep -E '^tof_(frames_total|macropixels_total|active_streams|frames_in_flight|calibrations|calibration_store_up|build_info)' <<<"$METRICS"
   grep -E '^tof_stage_duration_seconds_(count|sum)' <<<"$METRICS"
-  ok=$(awk '/^tof_frames_total\{.*status="ok"/ {s += $NF} END {print s + 0}' <<<"$METRICS")
+  ok=$(ok_frames "$METRICS")
   [[ "$ok" == "$FRAMES" ]] || fail "tof_frames_total{status=ok} = $ok, expected $FRAMES"
   echo "tof_frames_total{status=\"ok\"} = $ok == frames sent"
   if command -v promtool >/dev/null; then
@@ -402,7 +409,7 @@ if [[ "$STORE" == postgres || "$STORE" == both ]]; then
       --refine sc --calibration-id smoke-pg || fail "stream through $t failed"
   done
   for m in "$METRICS1" "$METRICS2"; do
-    ok=$(awk '/^tof_frames_total\{.*status="ok"/ {s += $NF} END {print s + 0}' <<<"$(scrape "$m")")
+    ok=$(ok_frames "$(scrape "$m")")
     [[ "$ok" == "$FRAMES" ]] || fail "tof_frames_total{status=ok} = $ok on 127.0.0.1:$m, expected $FRAMES"
   done
   echo "tof_frames_total{status=\"ok\"} = $FRAMES on each replica"
@@ -515,10 +522,7 @@ if [[ "$STORE" == postgres || "$STORE" == both ]]; then
     done
   done
   unset TOF_TOKEN
-  kube_ok_frames() {
-    awk '/^tof_frames_total\{.*status="ok"/ {s += $NF} END {print s + 0}' \
-      <<<"$(curl -fsS --max-time 5 "http://${1%:*}:9464/metrics")"
-  }
+  kube_ok_frames() { ok_frames "$(scrape "${1%:*}:9464")"; }  # pod's gRPC target
   for t in "${KUBE_TARGETS[@]}"; do
     client stream --target "$t" --scene two-bounce --frames "$FRAMES" --save none \
       --refine sc --calibration-id smoke-kube || fail "stream through pod $t failed"
